@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.25)
+project(openmaster VERSION 0.1.0 LANGUAGES C CXX
+        DESCRIPTION "Surgical master console software: PiPER arms, direct-drive wrist, grasp, clutch, RCM follower")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(OPENMASTER_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(OPENMASTER_WERROR "Treat compiler warnings as errors" OFF)
+option(OPENMASTER_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(OPENMASTER_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+include(cmake/OpenMaster.cmake)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(Threads REQUIRED)
+find_package(mujoco QUIET)
+find_package(urdfdom QUIET)
+find_package(orocos_kdl QUIET)
+find_package(zstd QUIET)
+find_package(CycloneDDS QUIET)
+
+if(OPENMASTER_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  include(GoogleTest)
+endif()
+if(OPENMASTER_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()
+
+# Parts in dependency order (DESIGN.md §2): a part may use only the parts before it.
+set(OPENMASTER_ALL_PARTS core model link devices leader follower sim record analysis calibration)
+set(OPENMASTER_PARTS "")
+foreach(part IN LISTS OPENMASTER_ALL_PARTS)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${part}/CMakeLists.txt)
+    add_subdirectory(src/${part})
+    list(APPEND OPENMASTER_PARTS ${part})
+  endif()
+endforeach()
+
+add_subdirectory(apps)
+
+if(OPENMASTER_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(OPENMASTER_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()

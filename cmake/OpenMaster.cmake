@@ -1,0 +1,47 @@
+# Shared build helpers for OpenMaster's parts.
+
+set(OPENMASTER_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
+if(OPENMASTER_WERROR)
+  list(APPEND OPENMASTER_WARNINGS -Werror)
+endif()
+
+if(OPENMASTER_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Compile flags of every OpenMaster target (not applied to generated or third-party code).
+function(openmaster_target_defaults target)
+  target_compile_options(${target} PRIVATE ${OPENMASTER_WARNINGS})
+  target_compile_features(${target} PUBLIC cxx_std_20)
+endfunction()
+
+# openmaster_add_part(<part> [DEPS <targets>...] [PRIVATE_DEPS <targets>...])
+# Builds src/<part>/*.cpp into library openmaster_<part>, alias openmaster::<part>.
+# Headers live beside their sources and are included as "part/header.hpp".
+function(openmaster_add_part part)
+  cmake_parse_arguments(ARG "" "" "DEPS;PRIVATE_DEPS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+  add_library(openmaster_${part} STATIC ${sources})
+  add_library(openmaster::${part} ALIAS openmaster_${part})
+  target_include_directories(openmaster_${part} PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(openmaster_${part} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  set_target_properties(openmaster_${part} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  openmaster_target_defaults(openmaster_${part})
+endfunction()
+
+# openmaster_add_tests(<part> [DEPS <targets>...])
+# Builds tests/<part>/*.cpp into test_<part>, registered with CTest per test case.
+function(openmaster_add_tests part)
+  cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+  add_executable(test_${part} ${sources})
+  target_link_libraries(test_${part} PRIVATE openmaster::${part} openmaster_test_support ${ARG_DEPS}
+                        GTest::gtest GTest::gmock)
+  target_compile_definitions(test_${part} PRIVATE
+    OPENMASTER_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    OPENMASTER_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  openmaster_target_defaults(test_${part})
+  gtest_discover_tests(test_${part} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                       DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()

@@ -1,0 +1,1 @@
+openmaster_add_part(devices DEPS openmaster::core)
