@@ -1,0 +1,7 @@
+set(sim_test_deps mujoco::mujoco)
+foreach(part leader follower link)
+  if(TARGET openmaster_${part})
+    list(APPEND sim_test_deps openmaster::${part})
+  endif()
+endforeach()
+openmaster_add_tests(sim DEPS ${sim_test_deps})
