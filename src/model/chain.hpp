@@ -25,28 +25,28 @@ enum class JointType { kRevolute, kPrismatic };
 struct Joint {
   std::string name;
   JointType type = JointType::kRevolute;
-  Pose X_PJ = Pose::Identity();  // joint frame in the previous moving body's frame at q = 0
-  Vec3 axis = Vec3::UnitZ();     // unit axis in the joint frame
-  double lower = 0.0, upper = 0.0;    // position limits, rad or m
-  double velocity_limit = 0.0;        // rad/s or m/s
-  double effort_limit = 0.0;          // N·m or N
-  double damping = 0.0;               // N·m·s/rad (URDF <dynamics>)
-  double friction = 0.0;              // N·m (URDF <dynamics>)
+  Pose X_PJ = Pose::Identity();     // joint frame in the previous moving body's frame at q = 0
+  Vec3 axis = Vec3::UnitZ();        // unit axis in the joint frame
+  double lower = 0.0, upper = 0.0;  // position limits, rad or m
+  double velocity_limit = 0.0;      // rad/s or m/s
+  double effort_limit = 0.0;        // N·m or N
+  double damping = 0.0;             // N·m·s/rad (URDF <dynamics>)
+  double friction = 0.0;            // N·m (URDF <dynamics>)
   // Inertia of the body moved by this joint (including every body fixed to it), in the joint frame.
-  double mass = 0.0;                  // kg
-  Vec3 com = Vec3::Zero();            // m, in the joint frame
-  Mat3 inertia = Mat3::Zero();        // kg·m², about the COM, joint-frame axes
+  double mass = 0.0;            // kg
+  Vec3 com = Vec3::Zero();      // m, in the joint frame
+  Mat3 inertia = Mat3::Zero();  // kg·m², about the COM, joint-frame axes
 };
 
 struct ChainOptions {
-  std::string base_link;                 // empty: the URDF root link
-  std::string tip_link;                  // empty: the single leaf reached through moving joints
+  std::string base_link;                   // empty: the URDF root link
+  std::string tip_link;                    // empty: the single leaf reached through moving joints
   std::vector<std::string> locked_joints;  // treated as fixed at their zero position
   // Inertials of these links are scaled by mass_scale (e.g. the distal module: 207 g measured vs
   // 203 g in the URDF → 1.0197). Mass and inertia scale together; COM unchanged.
   std::vector<std::string> scaled_links;
   double mass_scale = 1.0;
-  Pose X_tip_tool = Pose::Identity();   // tool point in the tip link frame
+  Pose X_tip_tool = Pose::Identity();      // tool point in the tip link frame
   Vec3 gravity_B = Vec3(0.0, 0.0, -9.81);  // gravity in the base frame, m/s²
 };
 
@@ -56,7 +56,8 @@ class Chain {
   static Chain from_urdf_string(const std::string& xml, const ChainOptions& options = {},
                                 const std::string& source = "<string>");
   // Programmatic construction (e.g. the FR3 from modified-DH facts).
-  Chain(std::vector<Joint> joints, Pose X_tip_tool, Vec3 gravity_B, Pose X_B_first = Pose::Identity());
+  Chain(std::vector<Joint> joints, Pose X_tip_tool, Vec3 gravity_B,
+        Pose X_B_first = Pose::Identity());
 
   [[nodiscard]] int dof() const { return static_cast<int>(joints_.size()); }
   [[nodiscard]] const std::vector<Joint>& joints() const { return joints_; }
