@@ -46,6 +46,16 @@ class SpscRing {
     return true;
   }
 
+  // Consumer side: the oldest element without removing it (nullptr when empty).
+  [[nodiscard]] const T* peek() noexcept {
+    const uint64_t tail = tail_.load(std::memory_order_relaxed);
+    if (tail == head_cache_) {
+      head_cache_ = head_.load(std::memory_order_acquire);
+      if (tail == head_cache_) return nullptr;
+    }
+    return &slots_[tail & (Capacity - 1)];
+  }
+
   [[nodiscard]] std::size_t size() const noexcept {
     return static_cast<std::size_t>(head_.load(std::memory_order_acquire) -
                                     tail_.load(std::memory_order_acquire));
