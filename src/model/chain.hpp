@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,13 @@ using core::Pose;
 using core::Vec3;
 using VectorX = Eigen::VectorXd;
 using Jacobian = Eigen::Matrix<double, 6, Eigen::Dynamic>;  // rows: linear (3), angular (3)
+
+// Setup error of the model part (bad URDF, unknown link or joint, bad options). The message
+// names the source (file) and the offending element.
+class ModelError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 enum class JointType { kRevolute, kPrismatic };
 
@@ -38,6 +46,13 @@ struct Joint {
   Mat3 inertia = Mat3::Zero();  // kg·m², about the COM, joint-frame axes
 };
 
+// A named frame rigidly attached to one body (every URDF link of the chain, after folding).
+struct LinkFrame {
+  std::string name;
+  int body = -1;                 // index of the moving joint whose body carries it; −1 = base
+  Pose X_JL = Pose::Identity();  // link frame in that joint frame (or in B for the base)
+};
+
 struct ChainOptions {
   std::string base_link;                   // empty: the URDF root link
   std::string tip_link;                    // empty: the single leaf reached through moving joints
@@ -55,7 +70,10 @@ class Chain {
   static Chain from_urdf_file(const std::string& path, const ChainOptions& options = {});
   static Chain from_urdf_string(const std::string& xml, const ChainOptions& options = {},
                                 const std::string& source = "<string>");
-  // Programmatic construction (e.g. the FR3 from modified-DH facts).
+  // Programmatic construction (e.g. the FR3 from modified-DH facts). joints[0].X_PJ is given in
+  // the frame X_B_first (the first joint frame is X_B_first · joints[0].X_PJ); X_tip_tool is
+  // given in the last joint's frame. Throws ModelError on an empty chain, a zero axis, a
+  // negative mass or lower > upper.
   Chain(std::vector<Joint> joints, Pose X_tip_tool, Vec3 gravity_B,
         Pose X_B_first = Pose::Identity());
 
@@ -64,26 +82,39 @@ class Chain {
   [[nodiscard]] const Joint& joint(int i) const { return joints_[static_cast<std::size_t>(i)]; }
   [[nodiscard]] int joint_index(const std::string& name) const;  // −1 if absent
   [[nodiscard]] const Pose& X_tip_tool() const { return X_tip_tool_; }
+  // Tool point in the last joint's frame (X_J_tip · X_tip_tool).
+  [[nodiscard]] const Pose& X_last_tool() const { return X_last_tool_; }
+  [[nodiscard]] const std::string& tip_link() const { return tip_link_; }
   [[nodiscard]] const Vec3& gravity_B() const { return gravity_B_; }
   // Mass of the base link and everything fixed to it (not moved by any joint), kg.
   [[nodiscard]] double base_mass() const { return base_mass_; }
+  // Mass of the moving bodies, kg.
+  [[nodiscard]] double moving_mass() const;
+  // Every link frame of the chain (URDF links; for a programmatic chain the joint names).
+  [[nodiscard]] const std::vector<LinkFrame>& link_frames() const { return frames_; }
+  // Index into link_frames(), −1 if absent.
+  [[nodiscard]] int frame_index(const std::string& link_name) const;
 
  private:
   Chain() = default;
+  void validate(const std::string& source) const;
   std::vector<Joint> joints_;
+  std::vector<LinkFrame> frames_;
   Pose X_tip_tool_ = Pose::Identity();
+  Pose X_last_tool_ = Pose::Identity();
+  std::string tip_link_;
   Vec3 gravity_B_ = Vec3(0.0, 0.0, -9.81);
   double base_mass_ = 0.0;
-  friend class ChainBuilder;
 };
 
 // Preallocated scratch for one chain; one per thread that calls the algorithms.
 struct Workspace {
   explicit Workspace(const Chain& chain);
-  std::vector<Pose> X_BJ;  // joint frames in B after forward_kinematics (size dof)
+  std::vector<Pose> X_BJ;  // joint frames in B after forward_kinematics (size dof), at q
   Pose X_BT = Pose::Identity();
-  // RNEA scratch, sized dof.
-  std::vector<Vec3> f, n, a_c;
+  // RNEA scratch, sized dof, all in B: force and moment (about the joint origin) that joint i
+  // transmits to its body, and the body's COM.
+  std::vector<Vec3> f, n, com_B;
 };
 
 // X_BJ for every joint and X_BT for the tool point. No allocation.
@@ -93,6 +124,8 @@ const Pose& tool_pose(const Chain& chain, Workspace& ws, const Eigen::Ref<const 
 // Geometric Jacobian of the tool point in B: [v; ω] = J q̇. J must be 6×dof. No allocation.
 void tool_jacobian(const Chain& chain, Workspace& ws, const Eigen::Ref<const VectorX>& q,
                    Jacobian& J);
+// Pose in B of a link frame (index from Chain::frame_index) after forward_kinematics.
+Pose frame_pose(const Chain& chain, const Workspace& ws, int frame);
 // Gravity torque g(q) (RNEA with q̇ = q̈ = 0): the joint torques that hold the chain static.
 // tau must have size dof. No allocation.
 void gravity(const Chain& chain, Workspace& ws, const Eigen::Ref<const VectorX>& q, VectorX& tau);
