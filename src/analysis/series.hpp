@@ -1,0 +1,93 @@
+#pragma once
+// In-memory view of one recorded session, per hand: what the analysis reads out of an MCAP
+// recording (analysis/session_reader) or receives directly from a simulation. Every series is
+// stamped in ns; positions in m; W = console world, F = follower base.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "analysis/tracking.hpp"
+
+namespace openmaster::analysis {
+
+// MasterState stream (operator side), 200 Hz.
+struct MasterSeries {
+  std::vector<int64_t> t_ns;        // MasterState.stamp_ns (sender clock)
+  std::vector<int64_t> publish_ns;  // publication time (sender clock), if recorded; else = t_ns
+  std::vector<uint32_t> seq;
+  std::vector<Eigen::Vector3d> p_W_m;
+  std::vector<Eigen::Quaterniond> q_W;
+  std::vector<double> grasp;     // 0 … 1
+  std::vector<uint8_t> engaged;  // clutch bit
+  std::vector<uint8_t> flags;
+  [[nodiscard]] std::size_t size() const { return t_ns.size(); }
+};
+
+// Target updates (patient side) with the MasterState they came from.
+struct TargetSeries {
+  std::vector<int64_t> t_ns;             // when the target was computed (follower clock)
+  std::vector<int64_t> source_stamp_ns;  // MasterState.stamp_ns it came from
+  std::vector<uint32_t> source_seq;
+  std::vector<uint8_t> hold;  // 1: target invalid, follower holds
+  Trajectory tip_F;           // the target, m, in F (same stamps as t_ns)
+  std::vector<double> roll_rad;
+};
+
+// Follower state (measured).
+struct FollowerSeries {
+  Trajectory tip_F;              // measured instrument tip in F
+  std::vector<double> roll_rad;  // measured instrument roll
+  std::vector<double> rcm_deviation_m;
+  std::vector<uint8_t> adapter_state;  // link::AdapterState
+  std::vector<uint8_t> reason;         // link::HoldReason
+};
+
+// Wrist motors (both axes of one hand), 200 Hz.
+struct WristSeries {
+  std::vector<int64_t> t_ns;
+  std::vector<Eigen::Vector2d> current_a;      // commanded current per axis, A
+  std::vector<Eigen::Vector2d> temperature_c;  // case temperature per axis (measured or model), °C
+  std::vector<Eigen::Vector2d> copper_loss_w;  // per axis, W
+  std::vector<uint8_t> protection;             // 0 normal, 1 derating, 2 cut-off
+};
+
+// Raw pedal transitions.
+struct PedalSeries {
+  std::vector<int64_t> t_ns;
+  std::vector<uint8_t> pressed;
+};
+
+// Segment labels (e.g. the bench motions "line", "circle", "free"), from the operator model's
+// ground truth or from annotations.
+struct Segment {
+  std::string label;
+  int64_t t_begin_ns = 0;
+  int64_t t_end_ns = 0;
+};
+
+struct HandData {
+  std::string side;  // "right" / "left"
+  MasterSeries master;
+  TargetSeries target;
+  FollowerSeries follower;
+  WristSeries wrist;
+  PedalSeries pedal;
+  std::vector<Segment> segments;
+  Trajectory truth_hand_W;  // operator-model hand target (simulation ground truth), if any
+  [[nodiscard]] bool has_master() const { return master.size() > 1; }
+  [[nodiscard]] bool has_follower() const {
+    return follower.tip_F.size() > 1 && target.tip_F.size() > 1;
+  }
+  [[nodiscard]] bool has_wrist() const { return wrist.t_ns.size() > 1; }
+};
+
+struct SessionData {
+  std::vector<HandData> hands;
+  std::vector<std::string> notes;     // what was missing or cut (truncated file, absent channels)
+  double true_follower_lag_s = -1.0;  // simulation ground truth if known (metadata)
+};
+
+}  // namespace openmaster::analysis
