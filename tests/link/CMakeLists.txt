@@ -1,1 +1,1 @@
-openmaster_add_tests(link)
+openmaster_add_tests(link DEPS openmaster_msgs_idl CycloneDDS::ddsc)
