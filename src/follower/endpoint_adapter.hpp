@@ -1,0 +1,119 @@
+#pragma once
+// Endpoint adapter (one per hand): turns decoded MasterState samples into ToolTargets for the
+// RCM controller (paper Eq. 4). Everything follower-specific lives here: frame conversion A,
+// motion scale s, validity checks, clutch anchoring, jaw rate limiting.
+//
+// States (link::AdapterState) and transitions — the tested table:
+//   Disabled --enable()--> Released                 (engaging needs a released sample first)
+//   any      --disable()--> Disabled
+//   Released --valid sample, clutch 1, release seen--> Engaged   (anchors p_m0, p_s0, R_m0, roll_0)
+//   Engaged  --valid sample, clutch 0--> Released
+//   Released/Engaged --stream failure (stale, decode, flags, gap)--> Fault(reason)
+//   Engaged  --motion failure (jump, workspace, insertion depth)--> Fault(reason)
+//   any enabled --follower fault / estop()--> Fault(kFollowerFault / kEStop)
+//   Fault    --valid sample, clutch 0, no fault/estop latched--> Released
+//   Fault    --valid sample, clutch 1--> Fault(kNeedsReengage)
+// kEStop is cleared only by disable(). Outside Engaged the target holds at the measured tip.
+//
+// Eq. 4: p_s = p_s0 + s·A·(p_m − p_m0); roll = roll_0 + roll_sign·twist(R_m0⁻¹·R_m about the tool
+// axis), the twist unwrapped across ±π. While released the target is the measured tip, so a new
+// engagement anchors at the instrument's current pose with no jump.
+// Duplicates and reordered samples (seq not newer than the last accepted) are dropped: the
+// target never moves backwards. Event-driven; no allocation; not thread-safe.
+
+#include <cstdint>
+
+#include "core/se3.hpp"
+#include "follower/follower_config.hpp"
+#include "follower/port.hpp"
+#include "link/messages.hpp"
+
+namespace openmaster::follower {
+
+enum class AdapterEvent : uint8_t {
+  kNone = 0,
+  kAccepted,  // sample accepted, target updated
+  kDropped,   // duplicate or reordered sample, ignored
+  kEngaged,   // this sample engaged (anchors taken)
+  kReleased,  // this sample released the clutch
+  kFaulted,   // a validity failure entered Fault
+};
+
+class EndpointAdapter {
+ public:
+  EndpointAdapter(link::Side side, const AdapterConfig& adapter, const ArmConfig& arm);
+
+  void enable(int64_t now_ns);
+  void disable();
+  void estop();
+  void set_follower_fault(bool fault, int64_t now_ns);
+  // Changes s; refused (false) while engaged or outside [scale_min, scale_max].
+  [[nodiscard]] bool set_scale(double scale);
+
+  // Measured instrument tip p_FI (m) and roll (rad) from the RCM side; call before each event.
+  void set_measured(const core::Vec3& tip_F_m, double roll_rad);
+  AdapterEvent on_master_state(const link::MasterState& sample, int64_t now_ns);
+  AdapterEvent on_decode_error(int64_t now_ns);
+  // Staleness check (call at least at the sample rate).
+  AdapterEvent tick(int64_t now_ns);
+
+  [[nodiscard]] const link::ToolTarget& target() const { return target_; }
+  [[nodiscard]] link::AdapterState state() const { return state_; }
+  [[nodiscard]] link::HoldReason reason() const { return reason_; }
+  [[nodiscard]] double scale() const { return scale_; }
+  [[nodiscard]] uint32_t dropped_samples() const { return dropped_; }
+  [[nodiscard]] uint32_t lost_samples() const { return lost_; }
+  // Fills state, reason, last master seq/stamp, measured tip/roll, target and jaw.
+  void report(link::FollowerState& out) const;
+
+ private:
+  void enter_fault(link::HoldReason reason, int64_t now_ns);
+  void hold_at_measured(int64_t now_ns);
+  [[nodiscard]] link::HoldReason check_stream(const link::MasterState& s) const;
+  void update_jaw(const link::MasterState& s, double dt_s);
+
+  link::Side side_;
+  AdapterConfig cfg_;
+  Port port_;
+  core::Mat3 A_;
+  core::Vec3 tool_axis_T_;
+  core::Vec3 box_min_, box_max_;
+  double scale_;
+
+  link::AdapterState state_ = link::AdapterState::kDisabled;
+  link::HoldReason reason_ = link::HoldReason::kDisabled;
+  bool estop_ = false;
+  bool follower_fault_ = false;
+  bool release_seen_ = false;
+
+  // Stream bookkeeping.
+  bool have_seq_ = false;
+  uint32_t last_seq_ = 0;
+  int64_t last_stamp_ns_ = 0;
+  int64_t last_valid_rx_ns_ = 0;
+  int64_t last_accept_rx_ns_ = 0;
+  core::Vec3 last_p_m_ = core::Vec3::Zero();
+  uint32_t dropped_ = 0;
+  uint32_t lost_ = 0;
+
+  // Measured instrument.
+  core::Vec3 tip_meas_ = core::Vec3::Zero();
+  double roll_meas_ = 0.0;
+
+  // Anchors (Eq. 4).
+  core::Vec3 p_m0_ = core::Vec3::Zero();
+  core::Vec3 p_s0_ = core::Vec3::Zero();
+  core::Quat R_m0_ = core::Quat::Identity();
+  double roll_0_ = 0.0;
+  double twist_last_ = 0.0;
+  double twist_acc_ = 0.0;
+  bool wrist_ok_last_ = false;
+
+  // Jaw ghost.
+  double jaw_ = 0.0;
+  bool jaw_slow_ = true;
+
+  link::ToolTarget target_;
+};
+
+}  // namespace openmaster::follower
