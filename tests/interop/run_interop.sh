@@ -1,0 +1,19 @@
+#!/bin/sh
+# Runs the IDL-only subscriber and the OpenMaster publisher as two processes on loopback, on a
+# per-run DDS domain (ROS_DOMAIN_ID) and topic namespace. Exit status: the subscriber's.
+set -eu
+PUB=$1
+SUB=$2
+COUNT=${3:-50}
+ROS_DOMAIN_ID=$(( ($$ % 200) + 21 ))
+export ROS_DOMAIN_ID
+NS="interop_$$"
+"$SUB" "$NS" "$COUNT" 30 &
+SUB_PID=$!
+if ! "$PUB" "$NS" "$COUNT"; then
+  kill "$SUB_PID" 2>/dev/null || true
+  wait "$SUB_PID" 2>/dev/null || true
+  echo "publisher failed" >&2
+  exit 1
+fi
+wait "$SUB_PID"
