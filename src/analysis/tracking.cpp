@@ -66,7 +66,8 @@ double mean_of(const std::vector<double>& v) {
 }  // namespace
 
 std::vector<double> aligned_errors(const Trajectory& commanded, const Trajectory& measured,
-                                   double delay_s, const TrackingOptions& options) {
+                                   double delay_s, const TrackingOptions& options,
+                                   std::vector<int64_t>* times) {
   std::vector<double> errors;
   errors.reserve(measured.size());
   std::size_t hint = 0;
@@ -79,6 +80,7 @@ std::vector<double> aligned_errors(const Trajectory& commanded, const Trajectory
     if (!sample_at(commanded, static_cast<double>(t) - delay_ns, p, speed, hint)) continue;
     if (speed <= options.min_speed_m_s) continue;
     errors.push_back((measured.p_m[i] - p).norm());
+    if (times != nullptr) times->push_back(t);
   }
   return errors;
 }

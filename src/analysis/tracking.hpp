@@ -49,8 +49,10 @@ struct TrackingResult {
 
 // Evaluates errors for one delay (s): per-sample errors of every measured sample in the window
 // whose aligned commanded speed exceeds the threshold.
+// If `times` is given, it receives the measured-sample time of each error.
 std::vector<double> aligned_errors(const Trajectory& commanded, const Trajectory& measured,
-                                   double delay_s, const TrackingOptions& options);
+                                   double delay_s, const TrackingOptions& options,
+                                   std::vector<int64_t>* times = nullptr);
 
 // Finds the delay minimising the mean aligned error, at sub-sample resolution.
 TrackingResult analyze_tracking(const Trajectory& commanded, const Trajectory& measured,

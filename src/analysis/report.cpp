@@ -1,0 +1,485 @@
+#include "analysis/report.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "analysis/svg.hpp"
+
+namespace openmaster::analysis {
+
+namespace {
+
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+
+Trajectory roll_trajectory(const std::vector<int64_t>& t, const std::vector<double>& roll) {
+  Trajectory tr;
+  const std::size_t n = std::min(t.size(), roll.size());
+  tr.t_ns.reserve(n);
+  tr.p_m.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) tr.push(t[i], Eigen::Vector3d(roll[i], 0, 0));
+  return tr;
+}
+
+// Commanded target restricted to samples that actually command motion (not holding).
+Trajectory engaged_targets(const TargetSeries& tg) {
+  Trajectory tr;
+  for (std::size_t i = 0; i < tg.t_ns.size(); ++i) {
+    if (tg.hold[i] == 0) tr.push(tg.t_ns[i], tg.tip_F.p_m[i]);
+  }
+  return tr;
+}
+
+nlohmann::json stats_json(const ErrorStats& s, double scale) {
+  return {{"count", s.count},
+          {"mean", s.mean * scale},
+          {"median", s.median * scale},
+          {"p95", s.p95 * scale},
+          {"max", s.max * scale}};
+}
+
+nlohmann::json timing_json(const StreamTiming& t) {
+  return {{"samples", t.samples},
+          {"largest_gap_ms", t.largest_gap_s * 1e3},
+          {"gaps_over_20ms", t.gaps_over_20ms},
+          {"expected", t.expected},
+          {"lost", t.lost},
+          {"duplicated", t.duplicated},
+          {"reordered", t.reordered}};
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return percentile_sorted(v, 0.5);
+}
+
+const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"};
+
+}  // namespace
+
+SessionAnalysis analyze_session(const SessionData& data, const AnalysisOptions& options) {
+  SessionAnalysis out;
+  out.notes = data.notes;
+  out.true_follower_lag_s = data.true_follower_lag_s;
+  for (const HandData& hand : data.hands) {
+    HandAnalysis a;
+    a.side = hand.side;
+    a.has_master = hand.has_master();
+    a.has_follower = hand.has_follower();
+    a.has_wrist = hand.has_wrist();
+    if (a.has_follower) {
+      const Trajectory commanded = engaged_targets(hand.target);
+      a.tracking = analyze_tracking(commanded, hand.follower.tip_F, options.tracking);
+      for (const Segment& seg : hand.segments) {
+        TrackingOptions o = options.tracking;
+        o.t_begin_ns = seg.t_begin_ns;
+        o.t_end_ns = seg.t_end_ns;
+        SegmentTracking st;
+        st.label = seg.label;
+        st.result.delay_s = a.tracking.delay_s;
+        st.result.raw = error_stats(aligned_errors(commanded, hand.follower.tip_F, 0.0, o));
+        st.result.aligned =
+            error_stats(aligned_errors(commanded, hand.follower.tip_F, a.tracking.delay_s, o));
+        a.segments.push_back(st);
+      }
+      if (!hand.target.roll_rad.empty() && !hand.follower.roll_rad.empty()) {
+        TrackingOptions ro = options.tracking;
+        ro.min_speed_m_s = options.roll_rate_min_rad_s;
+        a.roll =
+            analyze_tracking(roll_trajectory(hand.target.t_ns, hand.target.roll_rad),
+                             roll_trajectory(hand.follower.tip_F.t_ns, hand.follower.roll_rad), ro);
+      }
+      std::vector<double> rcm = hand.follower.rcm_deviation_m;
+      a.rcm_deviation_m = error_stats(rcm);
+      std::sort(rcm.begin(), rcm.end());
+      a.rcm_deviation_p99_m = percentile_sorted(rcm, 0.99);
+      a.target_timing = stream_timing(hand.target.t_ns, nullptr);
+      a.follower_timing = stream_timing(hand.follower.tip_F.t_ns, nullptr);
+    }
+    if (a.has_master) {
+      a.master_timing = stream_timing(hand.master.t_ns, &hand.master.seq);
+      a.releases = clutch_releases(hand, options.clutch);
+      a.operator_side = operator_metrics(hand, options.operator_side);
+      a.dead_time_s = dead_times_s(hand);
+      a.dead_time = error_stats(a.dead_time_s);
+    }
+    if (a.has_wrist) a.wrist = wrist_summary(hand.wrist);
+    out.hands.push_back(std::move(a));
+  }
+  return out;
+}
+
+ReferenceComparison compare_to_reference(const SessionAnalysis& session,
+                                         const std::vector<SessionAnalysis>& references) {
+  ReferenceComparison cmp;
+  const HandAnalysis* self = nullptr;
+  for (const auto& h : session.hands) {
+    if (h.has_master) {
+      self = &h;
+      break;
+    }
+  }
+  if (self == nullptr) return cmp;
+  struct Def {
+    const char* name;
+    double (*get)(const OperatorMetrics&);
+  };
+  static const Def defs[] = {
+      {"clutch releases per min",
+       [](const OperatorMetrics& m) { return m.clutch_releases_per_min; }},
+      {"hand re-centring per release (mm)",
+       [](const OperatorMetrics& m) { return m.hand_recentring_m * 1e3; }},
+      {"share of time manipulating", [](const OperatorMetrics& m) { return m.manipulating_share; }},
+      {"grip movements per engaged min",
+       [](const OperatorMetrics& m) { return m.grip_movements_per_engaged_min; }},
+      {"handle angular speed (deg/s)",
+       [](const OperatorMetrics& m) { return m.handle_angular_speed_rad_s * kRadToDeg; }},
+  };
+  for (const auto& def : defs) {
+    std::vector<double> values;
+    for (const auto& ref : references) {
+      for (const auto& h : ref.hands) {
+        if (h.has_master) values.push_back(def.get(h.operator_side));
+      }
+    }
+    MetricComparison m;
+    m.name = def.name;
+    m.value = def.get(self->operator_side);
+    m.reference = reference_stats(values);
+    m.z = normalise(m.value, m.reference);
+    cmp.metrics.push_back(m);
+  }
+  for (const auto& ref : references) {
+    ++cmp.recordings;
+    for (const auto& h : ref.hands) {
+      if (!h.has_master) continue;
+      cmp.reference_hand_speed.push_back(h.operator_side.hand_speed_m_s);
+      cmp.reference_tip_speed.push_back(h.operator_side.tip_speed_m_s);
+    }
+  }
+  return cmp;
+}
+
+nlohmann::json to_json(const SessionAnalysis& analysis, const ReferenceComparison* reference) {
+  nlohmann::json doc;
+  doc["notes"] = analysis.notes;
+  if (analysis.true_follower_lag_s >= 0)
+    doc["true_follower_lag_ms"] = analysis.true_follower_lag_s * 1e3;
+  for (const HandAnalysis& a : analysis.hands) {
+    nlohmann::json h;
+    h["has_master"] = a.has_master;
+    h["has_follower"] = a.has_follower;
+    h["has_wrist"] = a.has_wrist;
+    if (a.has_follower) {
+      h["tip_error_mm"] = {{"raw_mean", a.tracking.raw.mean * 1e3},
+                           {"raw_median", a.tracking.raw.median * 1e3},
+                           {"raw_p95", a.tracking.raw.p95 * 1e3},
+                           {"aligned_mean", a.tracking.aligned.mean * 1e3},
+                           {"aligned_median", a.tracking.aligned.median * 1e3},
+                           {"aligned_p95", a.tracking.aligned.p95 * 1e3},
+                           {"samples", a.tracking.aligned.count}};
+      h["delay_ms"] = a.tracking.delay_s * 1e3;
+      nlohmann::json segs = nlohmann::json::object();
+      for (const auto& s : a.segments) {
+        segs[s.label] = {{"raw", stats_json(s.result.raw, 1e3)},
+                         {"aligned", stats_json(s.result.aligned, 1e3)}};
+      }
+      h["segments_mm"] = segs;
+      h["roll_error_deg"] = {{"delay_ms", a.roll.delay_s * 1e3},
+                             {"aligned", stats_json(a.roll.aligned, kRadToDeg)}};
+      h["rcm_deviation_mm"] = {{"mean", a.rcm_deviation_m.mean * 1e3},
+                               {"p99", a.rcm_deviation_p99_m * 1e3},
+                               {"max", a.rcm_deviation_m.max * 1e3}};
+      h["timing"]["target"] = timing_json(a.target_timing);
+      h["timing"]["follower"] = timing_json(a.follower_timing);
+    }
+    if (a.has_master) {
+      std::vector<double> jumps, drift, repos, after, latency;
+      std::size_t excluded = 0;
+      nlohmann::json events = nlohmann::json::array();
+      for (const auto& e : a.releases) {
+        events.push_back({{"t_release_s", static_cast<double>(e.t_release_ns) * 1e-9},
+                          {"t_engage_s", static_cast<double>(e.t_engage_ns) * 1e-9},
+                          {"hand_repositioning_mm", e.hand_repositioning_m * 1e3},
+                          {"instrument_motion_release_mm", e.instrument_motion_release_m * 1e3},
+                          {"reengage_jump_um", e.reengage_jump_m * 1e6},
+                          {"instrument_motion_after_mm", e.instrument_motion_after_m * 1e3},
+                          {"pedal_latency_ms", e.pedal_latency_s * 1e3},
+                          {"excluded", e.excluded},
+                          {"excluded_why", e.excluded_why}});
+        if (e.excluded) {
+          ++excluded;
+          continue;
+        }
+        jumps.push_back(e.reengage_jump_m * 1e6);
+        drift.push_back(e.instrument_motion_release_m * 1e3);
+        repos.push_back(e.hand_repositioning_m * 1e3);
+        after.push_back(e.instrument_motion_after_m * 1e3);
+        if (e.pedal_latency_s >= 0) latency.push_back(e.pedal_latency_s * 1e3);
+      }
+      h["clutch"] = {{"releases", a.releases.size() - excluded},
+                     {"excluded", excluded},
+                     {"reengage_jump_um_median", median(jumps)},
+                     {"release_drift_mm_median", median(drift)},
+                     {"hand_repositioning_mm_median", median(repos)},
+                     {"motion_after_reengage_mm_median", median(after)},
+                     {"pedal_latency_ms_max",
+                      latency.empty() ? 0.0 : *std::max_element(latency.begin(), latency.end())},
+                     {"events", events}};
+      h["timing"]["master_state"] = timing_json(a.master_timing);
+      h["dead_time_ms"] = stats_json(a.dead_time, 1e3);
+      const auto& o = a.operator_side;
+      h["operator"] = {{"console_time_s", o.console_time_s},
+                       {"engaged_time_s", o.engaged_time_s},
+                       {"clutch_releases_per_min", o.clutch_releases_per_min},
+                       {"hand_recentring_mm", o.hand_recentring_m * 1e3},
+                       {"manipulating_share", o.manipulating_share},
+                       {"grip_movements_per_engaged_min", o.grip_movements_per_engaged_min},
+                       {"handle_angular_speed_deg_s", o.handle_angular_speed_rad_s * kRadToDeg}};
+    }
+    if (a.has_wrist) {
+      h["wrist"] = {{"duty", a.wrist.duty},
+                    {"copper_loss_w", a.wrist.copper_loss_w},
+                    {"max_temp_c", a.wrist.max_temp_c},
+                    {"protection_events", a.wrist.protection_events}};
+    }
+    doc[a.side] = h;
+  }
+  if (reference != nullptr) {
+    nlohmann::json r;
+    r["recordings"] = reference->recordings;
+    for (const auto& m : reference->metrics) {
+      r["metrics"].push_back({{"name", m.name},
+                              {"value", m.value},
+                              {"median", m.reference.median},
+                              {"q1", m.reference.q1},
+                              {"q3", m.reference.q3},
+                              {"n", m.reference.n},
+                              {"z_iqr", m.z}});
+    }
+    doc["reference"] = r;
+  }
+  return doc;
+}
+
+std::string render_table(const SessionAnalysis& analysis) {
+  std::string out;
+  for (const HandAnalysis& a : analysis.hands) {
+    out += fmt::format("── {} hand ──\n", a.side);
+    if (a.has_follower) {
+      out += fmt::format(
+          "  tip tracking        delay {:6.1f} ms   raw mean {:5.2f} mm   aligned mean {:5.2f} mm  "
+          "p95 {:5.2f} mm\n",
+          a.tracking.delay_s * 1e3, a.tracking.raw.mean * 1e3, a.tracking.aligned.mean * 1e3,
+          a.tracking.aligned.p95 * 1e3);
+      for (const auto& s : a.segments) {
+        out += fmt::format(
+            "    {:<16}  raw mean {:5.2f} mm   aligned mean {:5.2f} mm  p95 {:5.2f} mm  (n={})\n",
+            s.label, s.result.raw.mean * 1e3, s.result.aligned.mean * 1e3,
+            s.result.aligned.p95 * 1e3, s.result.aligned.count);
+      }
+      out += fmt::format("  RCM deviation       p99 {:.3f} mm   max {:.3f} mm\n",
+                         a.rcm_deviation_p99_m * 1e3, a.rcm_deviation_m.max * 1e3);
+    } else {
+      out += "  (no follower data)\n";
+    }
+    if (a.has_master) {
+      std::vector<double> jumps, drift, repos;
+      std::size_t valid = 0;
+      for (const auto& e : a.releases) {
+        if (e.excluded) continue;
+        ++valid;
+        jumps.push_back(e.reengage_jump_m * 1e6);
+        drift.push_back(e.instrument_motion_release_m * 1e3);
+        repos.push_back(e.hand_repositioning_m * 1e3);
+      }
+      out += fmt::format(
+          "  clutch              {} releases   hand moved {:5.1f} mm   tip drift {:5.3f} mm   "
+          "re-engage jump {:6.2f} um (medians)\n",
+          valid, median(repos), median(drift), median(jumps));
+      out += fmt::format(
+          "  timing              largest gap {:5.1f} ms   gaps>20ms {}   lost {}   dead time p50 "
+          "{:5.2f} ms max {:5.2f} ms\n",
+          a.master_timing.largest_gap_s * 1e3, a.master_timing.gaps_over_20ms, a.master_timing.lost,
+          a.dead_time.median * 1e3, a.dead_time.max * 1e3);
+    }
+    if (a.has_wrist) {
+      out += fmt::format(
+          "  wrist               duty {:4.1f} %   copper loss {:5.3f} W   max temp {:5.1f} °C   "
+          "protection events {}\n",
+          a.wrist.duty * 100, a.wrist.copper_loss_w, a.wrist.max_temp_c, a.wrist.protection_events);
+    }
+  }
+  for (const auto& n : analysis.notes) out += "note: " + n + "\n";
+  return out;
+}
+
+std::string render_html(const SessionAnalysis& analysis, const SessionData& data,
+                        const std::string& title, const ReferenceComparison* reference) {
+  std::string body;
+  auto section = [&](const std::string& heading) {
+    body += "<h2>" + html_escape(heading) + "</h2>\n";
+  };
+  for (const auto& n : analysis.notes) body += "<p class=\"note\">" + html_escape(n) + "</p>\n";
+  for (std::size_t h = 0; h < analysis.hands.size() && h < data.hands.size(); ++h) {
+    const HandAnalysis& a = analysis.hands[h];
+    const HandData& d = data.hands[h];
+    section(a.side + " hand");
+    if (a.has_follower) {
+      // Error over time, raw vs aligned.
+      const Trajectory commanded = engaged_targets(d.target);
+      SvgPlot err("Tip error over time (" + a.side + ")", "time (s)", "error (mm)");
+      TrackingOptions o;
+      o.min_speed_m_s = -1.0;  // every sample, for the trace
+      std::vector<int64_t> t_raw, t_aligned;
+      const auto raw_e = aligned_errors(commanded, d.follower.tip_F, 0.0, o, &t_raw);
+      const auto ali_e =
+          aligned_errors(commanded, d.follower.tip_F, a.tracking.delay_s, o, &t_aligned);
+      const double t0 =
+          d.follower.tip_F.t_ns.empty() ? 0.0 : static_cast<double>(d.follower.tip_F.t_ns.front());
+      auto seconds = [&](const std::vector<int64_t>& ts) {
+        std::vector<double> out;
+        out.reserve(ts.size());
+        for (int64_t v : ts) out.push_back((static_cast<double>(v) - t0) * 1e-9);
+        return out;
+      };
+      auto millimetres = [](std::vector<double> v) {
+        for (double& x : v) x *= 1e3;
+        return v;
+      };
+      err.line(seconds(t_raw), millimetres(raw_e), kColors[1], "raw");
+      err.line(seconds(t_aligned), millimetres(ali_e), kColors[0],
+               fmt::format("aligned ({:.0f} ms)", a.tracking.delay_s * 1e3));
+      body += err.render();
+      // Residual statistics per segment.
+      SvgPlot res("Delay-aligned residuals per motion (" + a.side + ")", "motion", "error (mm)");
+      std::vector<std::string> cats;
+      std::vector<double> mean, p95;
+      for (const auto& s : a.segments) {
+        cats.push_back(s.label);
+        mean.push_back(s.result.aligned.mean * 1e3);
+        p95.push_back(s.result.aligned.p95 * 1e3);
+      }
+      if (cats.empty()) {
+        cats.push_back("session");
+        mean.push_back(a.tracking.aligned.mean * 1e3);
+        p95.push_back(a.tracking.aligned.p95 * 1e3);
+      }
+      res.bars(cats, mean, kColors[0], "mean");
+      res.bars(cats, p95, kColors[3], "p95");
+      body += res.render();
+    } else {
+      body += "<p class=\"note\">No follower channels: tracking sections skipped.</p>\n";
+    }
+    if (a.has_master) {
+      SvgPlot clutch("Clutch re-anchoring (" + a.side + ")", "hand repositioning (mm)",
+                     "instrument motion (mm)");
+      std::vector<double> x, during, after;
+      for (const auto& e : a.releases) {
+        if (e.excluded) continue;
+        x.push_back(e.hand_repositioning_m * 1e3);
+        during.push_back(e.instrument_motion_release_m * 1e3);
+        after.push_back(e.instrument_motion_after_m * 1e3);
+      }
+      clutch.points(x, during, kColors[0], "during release");
+      clutch.points(x, after, kColors[3], "after re-engagement");
+      body += clutch.render();
+      // Dead-time histogram.
+      SvgPlot hist("Master-state publication → target update (" + a.side + ")", "dead time (ms)",
+                   "count");
+      if (!a.dead_time_s.empty()) {
+        const double mx =
+            std::max(1e-3, *std::max_element(a.dead_time_s.begin(), a.dead_time_s.end()));
+        const int bins = 40;
+        std::vector<double> counts(bins, 0.0), centers(bins);
+        for (double v : a.dead_time_s) {
+          const int b = std::min(bins - 1, static_cast<int>(v / mx * bins));
+          counts[static_cast<std::size_t>(std::max(0, b))] += 1;
+        }
+        std::vector<double> xs, ys;
+        for (int b = 0; b < bins; ++b) {
+          const double lo = mx * b / bins * 1e3, hi = mx * (b + 1) / bins * 1e3;
+          xs.insert(xs.end(), {lo, lo, hi, hi});
+          ys.insert(ys.end(), {0.0, counts[static_cast<std::size_t>(b)],
+                               counts[static_cast<std::size_t>(b)], 0.0});
+        }
+        hist.line(xs, ys, kColors[2], "samples");
+      }
+      body += hist.render();
+      // CDFs of hand and tip speed.
+      SvgPlot cdf("Hand and commanded tip speed CDF (" + a.side + ")", "speed (mm/s)", "fraction");
+      cdf.y_range(0, 1);
+      auto add_cdf = [&](std::vector<double> v, const char* color, const std::string& label) {
+        if (v.empty()) return;
+        std::sort(v.begin(), v.end());
+        std::vector<double> xs, ys;
+        const std::size_t step = std::max<std::size_t>(1, v.size() / 400);
+        for (std::size_t i = 0; i < v.size(); i += step) {
+          xs.push_back(v[i] * 1e3);
+          ys.push_back(static_cast<double>(i + 1) / static_cast<double>(v.size()));
+        }
+        cdf.line(xs, ys, color, label);
+      };
+      if (reference != nullptr) {
+        for (const auto& r : reference->reference_hand_speed) add_cdf(r, "#cccccc", "");
+      }
+      add_cdf(a.operator_side.hand_speed_m_s, kColors[0], "hand");
+      add_cdf(a.operator_side.tip_speed_m_s, kColors[4], "commanded tip");
+      body += cdf.render();
+    }
+    if (a.has_wrist) {
+      SvgPlot temp("Wrist motor temperature (" + a.side + ")", "time (s)", "temperature (°C)");
+      std::vector<double> t, t0v, t1v;
+      const double start = static_cast<double>(d.wrist.t_ns.front());
+      for (std::size_t i = 0; i < d.wrist.t_ns.size(); ++i) {
+        t.push_back((static_cast<double>(d.wrist.t_ns[i]) - start) * 1e-9);
+        t0v.push_back(d.wrist.temperature_c[i].x());
+        t1v.push_back(d.wrist.temperature_c[i].y());
+      }
+      temp.line(t, t0v, kColors[0], "q7 axis");
+      temp.line(t, t1v, kColors[3], "q8 axis");
+      temp.hline(48.0, "#d62728", "48 °C protection");
+      body += temp.render();
+      SvgPlot duty("Wrist current-flow duty and copper loss (" + a.side + ")", "", "value");
+      duty.bars({"duty (%)", "copper loss (W×10)"},
+                {a.wrist.duty * 100, a.wrist.copper_loss_w * 10}, kColors[2], "session");
+      body += duty.render();
+    }
+  }
+  if (reference != nullptr && !reference->metrics.empty()) {
+    section("Operator-side metrics against the reference");
+    SvgPlot z("Normalised metrics ((x − median)/IQR, n = " + std::to_string(reference->recordings) +
+                  " recordings)",
+              "metric", "IQR units");
+    std::vector<std::string> cats;
+    std::vector<double> zs;
+    for (std::size_t i = 0; i < reference->metrics.size(); ++i) {
+      cats.push_back(std::to_string(i + 1));
+      zs.push_back(reference->metrics[i].z);
+    }
+    z.bars(cats, zs, kColors[0], "this session");
+    z.hline(-0.5, "#999", "IQR");
+    z.hline(0.5, "#999", "");
+    body += z.render();
+    body += "<ol>";
+    for (const auto& m : reference->metrics) {
+      body += fmt::format(
+          "<li>{}: {:.3g} (reference median {:.3g}, IQR {:.3g}–{:.3g}) → {:+.2f} IQR</li>",
+          html_escape(m.name), m.value, m.reference.median, m.reference.q1, m.reference.q3, m.z);
+    }
+    body += "</ol>\n";
+  }
+  const std::string table = render_table(analysis);
+  return "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" +
+         html_escape(title) +
+         "</title><style>body{font-family:sans-serif;margin:24px;max-width:1400px}"
+         "svg.plot{margin:6px;border:1px solid #ddd}.note{color:#a60}"
+         "pre{background:#f6f6f6;padding:8px}</style></head><body>\n<h1>" +
+         html_escape(title) + "</h1>\n<pre>" + html_escape(table) + "</pre>\n" + body +
+         "</body></html>\n";
+}
+
+}  // namespace openmaster::analysis

@@ -1,0 +1,78 @@
+#pragma once
+// Whole-session analysis: every metric per hand, the summary.json document, a terminal table and a
+// self-contained HTML report with SVG plots.
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "analysis/metrics.hpp"
+#include "analysis/series.hpp"
+#include "analysis/tracking.hpp"
+
+namespace openmaster::analysis {
+
+struct AnalysisOptions {
+  TrackingOptions tracking;
+  ClutchOptions clutch;
+  OperatorOptions operator_side;
+  double roll_rate_min_rad_s = 5.0 * 3.14159265358979323846 / 180.0;  // 5 °/s
+};
+
+struct SegmentTracking {
+  std::string label;
+  TrackingResult result;
+};
+
+struct HandAnalysis {
+  std::string side;
+  bool has_master = false;
+  bool has_follower = false;
+  bool has_wrist = false;
+  TrackingResult tracking;                // whole session, engaged motion
+  std::vector<SegmentTracking> segments;  // per motion segment (delay fixed to the session's)
+  TrackingResult roll;                    // roll error (1-D), rad
+  ErrorStats rcm_deviation_m;
+  double rcm_deviation_p99_m = 0.0;
+  std::vector<ReleaseEvent> releases;
+  StreamTiming master_timing;
+  StreamTiming target_timing;
+  StreamTiming follower_timing;
+  std::vector<double> dead_time_s;
+  ErrorStats dead_time;
+  WristSummary wrist;
+  OperatorMetrics operator_side;
+};
+
+struct SessionAnalysis {
+  std::vector<HandAnalysis> hands;
+  std::vector<std::string> notes;
+  double true_follower_lag_s = -1.0;
+};
+
+SessionAnalysis analyze_session(const SessionData& data, const AnalysisOptions& options = {});
+
+// Operator-side metrics against a reference set (versius.md §3.7).
+struct MetricComparison {
+  std::string name;
+  double value = 0.0;
+  ReferenceStats reference;
+  double z = 0.0;  // (value − median)/IQR
+};
+struct ReferenceComparison {
+  std::size_t recordings = 0;
+  std::vector<MetricComparison> metrics;
+  std::vector<std::vector<double>> reference_hand_speed;  // per reference recording
+  std::vector<std::vector<double>> reference_tip_speed;
+};
+// The five metrics of the first hand with data in `session`, against every hand of each reference.
+ReferenceComparison compare_to_reference(const SessionAnalysis& session,
+                                         const std::vector<SessionAnalysis>& references);
+
+nlohmann::json to_json(const SessionAnalysis& analysis,
+                       const ReferenceComparison* reference = nullptr);
+std::string render_table(const SessionAnalysis& analysis);
+std::string render_html(const SessionAnalysis& analysis, const SessionData& data,
+                        const std::string& title, const ReferenceComparison* reference = nullptr);
+
+}  // namespace openmaster::analysis

@@ -1,0 +1,57 @@
+#pragma once
+// Minimal SVG plotting for self-contained HTML reports: line, scatter, bar and step (CDF) plots
+// with automatic axes. Output is plain SVG text (no scripts), so a report opens offline.
+
+#include <string>
+#include <vector>
+
+namespace openmaster::analysis {
+
+class SvgPlot {
+ public:
+  SvgPlot(std::string title, std::string x_label, std::string y_label, int width = 640,
+          int height = 300);
+
+  void line(const std::vector<double>& x, const std::vector<double>& y, const std::string& color,
+            const std::string& label);
+  void points(const std::vector<double>& x, const std::vector<double>& y, const std::string& color,
+              const std::string& label);
+  // Categorical bars: one group per category, one bar per series.
+  void bars(const std::vector<std::string>& categories, const std::vector<double>& values,
+            const std::string& color, const std::string& label);
+  // Horizontal reference line (e.g. a threshold).
+  void hline(double y, const std::string& color, const std::string& label);
+  // Fixes the y range (otherwise automatic).
+  void y_range(double lo, double hi);
+
+  [[nodiscard]] std::string render() const;
+  [[nodiscard]] bool empty() const { return series_.empty() && bars_.empty(); }
+
+ private:
+  struct Series {
+    std::vector<double> x, y;
+    std::string color, label;
+    bool as_points = false;
+  };
+  struct BarSeries {
+    std::vector<double> values;
+    std::string color, label;
+  };
+  struct HLine {
+    double y;
+    std::string color, label;
+  };
+  std::string title_, x_label_, y_label_;
+  int width_, height_;
+  std::vector<Series> series_;
+  std::vector<std::string> categories_;
+  std::vector<BarSeries> bars_;
+  std::vector<HLine> hlines_;
+  bool fixed_y_ = false;
+  double y_lo_ = 0, y_hi_ = 1;
+};
+
+// Escapes text for HTML/SVG.
+std::string html_escape(const std::string& text);
+
+}  // namespace openmaster::analysis
