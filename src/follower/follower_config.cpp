@@ -67,6 +67,8 @@ void validate(const FollowerConfig& c, const char* source) {
           "adapter.jaw_rate_engage_per_s", "in (0, jaw_rate_per_s]", a.jaw_rate_engage_per_s);
   const RcmConfig& r = c.rcm;
   require(r.dt_s > 0.0 && r.dt_s <= 0.01, source, "rcm.dt_s", "in (0, 0.01] s", r.dt_s);
+  require(r.dead_time_s >= 0.0 && r.dead_time_s <= 0.5, source, "rcm.dead_time_s", "in [0, 0.5] s",
+          r.dead_time_s);
   require(r.tau_s >= 0.0, source, "rcm.tau_s", ">= 0 s", r.tau_s);
   require(r.clik_gain_per_s > 0.0 && r.clik_gain_per_s * r.dt_s < 1.0, source,
           "rcm.clik_gain_per_s", "> 0 with clik_gain_per_s·dt_s < 1", r.clik_gain_per_s);

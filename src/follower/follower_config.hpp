@@ -48,7 +48,11 @@ enum class Response {
 
 struct RcmConfig {
   Response response = Response::kLag;
-  double tau_s = 0.204;            // target lag time constant for kLag, s (--follower-tau)
+  double tau_s = 0.204;  // target lag time constant for kLag, s (--follower-tau)
+  // Pure delay on the target for kLag, s: with it the chain target → tip behaves like
+  // e^(−s·Td)/(tau·s + 1) (follower.md §3.4). Together with the IK's ~1/K (and a stiff servo's
+  // ~10 ms) it reproduces the paper's tip ≈ 230 ms behind the target. Max 0.5 s.
+  double dead_time_s = 0.015;
   double dt_s = 0.001;             // controller period, s (1 kHz)
   double clik_gain_per_s = 100.0;  // K: pose-error feedback gain, 1/s (K·dt < 1)
   double dls_lambda = 0.02;        // damping of the least-squares inverse, m (or rad)
@@ -58,10 +62,14 @@ struct RcmConfig {
   double roll_min_rad = -2.6;         // instrument roll range the controller accepts, rad
   double roll_max_rad = 2.6;          // −
   [[nodiscard]] double effective_tau_s() const { return response == Response::kLag ? tau_s : 0.0; }
+  [[nodiscard]] double effective_dead_time_s() const {
+    return response == Response::kLag ? dead_time_s : 0.0;
+  }
   template <class V>
   void visit(V& v) {
     v.choice("response", response, {{"lag", Response::kLag}, {"fast", Response::kFast}});
     v("tau_s", tau_s);
+    v("dead_time_s", dead_time_s);
     v("dt_s", dt_s);
     v("clik_gain_per_s", clik_gain_per_s);
     v("dls_lambda", dls_lambda);

@@ -21,12 +21,24 @@ RcmController::RcmController(const RcmConfig& rcm, const ArmConfig& arm,
     inv_range2_[i] = 1.0 / (range * range);
   }
   set_tau(tau_s_);
+  set_dead_time(rcm.effective_dead_time_s());
   reset(to_vector(arm.q_home_rad));
 }
 
 void RcmController::set_tau(double tau_s) {
   tau_s_ = tau_s;
   alpha_ = tau_s > 0.0 ? 1.0 - std::exp(-cfg_.dt_s / tau_s) : 1.0;
+}
+
+void RcmController::set_dead_time(double dead_time_s) {
+  const double steps = std::round(std::max(0.0, dead_time_s) / cfg_.dt_s);
+  delay_steps_ = static_cast<int>(std::min<double>(steps, kMaxDelaySteps));
+  fill_delay(p_f_, roll_f_);
+}
+
+void RcmController::fill_delay(const Vec3& p, double roll) {
+  for (Raw& r : delay_) r = Raw{p, roll};
+  delay_head_ = 0;
 }
 
 void RcmController::measure(const Fr3Vector& q, Vec3& tip_F_m, double& roll_rad,
@@ -44,6 +56,7 @@ void RcmController::reset(const Fr3Vector& q_measured_rad) {
   measure(q_c_, p_raw_, roll_raw_, rcm);
   p_f_ = p_raw_;
   roll_f_ = roll_raw_;
+  fill_delay(p_f_, roll_f_);
   hold_latched_ = true;
   target_ = link::ToolTarget{};
   target_.hold = true;
@@ -74,14 +87,21 @@ const RcmOutput& RcmController::step(const FollowerFeedback& measured) {
       roll_raw_ = out_.roll_measured_rad;
       p_f_ = p_raw_;
       roll_f_ = roll_raw_;
+      fill_delay(p_f_, roll_f_);
       hold_latched_ = true;
     }
   } else {
     hold_latched_ = false;
     p_raw_ = Vec3(target_.tip_F_m[0], target_.tip_F_m[1], target_.tip_F_m[2]);
     roll_raw_ = target_.roll_rad;
-    p_f_ += alpha_ * (p_raw_ - p_f_);
-    roll_f_ += alpha_ * (roll_raw_ - roll_f_);
+    // Delay line: write the newest raw target, read the one delay_steps_ periods old.
+    const int n = static_cast<int>(delay_.size());
+    delay_[static_cast<std::size_t>(delay_head_)] = Raw{p_raw_, roll_raw_};
+    const int tail = (delay_head_ - delay_steps_ + n) % n;
+    delay_head_ = (delay_head_ + 1) % n;
+    const Raw& delayed = delay_[static_cast<std::size_t>(tail)];
+    p_f_ += alpha_ * (delayed.p - p_f_);
+    roll_f_ += alpha_ * (delayed.roll - roll_f_);
   }
   out_.holding = hold;
 

@@ -1,8 +1,9 @@
 #pragma once
 // 1 kHz RCM controller for one FR3 holding a straight instrument through a trocar
 // (follower.md §3.2). Each step:
-//   1. target shaping: zero-order hold of the latest ToolTarget, first-order lag
-//      p_f += a (p_raw − p_f), a = 1 − exp(−dt/tau) (Response::kLag) or none (kFast);
+//   1. target shaping: zero-order hold of the latest ToolTarget, then (Response::kLag) a pure
+//      delay of dead_time_s and a first-order lag p_f += a (p_raw − p_f), a = 1 − exp(−dt/tau);
+//      Response::kFast uses neither;
 //   2. port coordinates: tip → shaft axis u through the trocar (cone and depth clamped), roll;
 //   3. desired flange pose: R_FE,d = R_FS R_ESᵀ, p_FE,d = p_f − L u;
 //   4. closed-loop damped-least-squares IK on the commanded joints q_c with null-space joint
@@ -11,6 +12,8 @@
 // While the target holds, the controller latches the measured tip and roll at the hold's start
 // and stays there (filter reset), so it never moves toward a stale or bad target.
 // No allocation in step(); not thread-safe (one controller per arm, called from the 1 kHz loop).
+
+#include <array>
 
 #include "core/se3.hpp"
 #include "follower/follower_config.hpp"
@@ -46,6 +49,10 @@ class RcmController {
   // Time constant of the lag response, s (> 0); tau ≤ 0 switches to the fast response.
   void set_tau(double tau_s);
   [[nodiscard]] double tau_s() const { return tau_s_; }
+  // Pure target delay, s, clamped to [0, kMaxDelaySteps·dt]; 0 removes it.
+  void set_dead_time(double dead_time_s);
+  [[nodiscard]] double dead_time_s() const { return delay_steps_ * cfg_.dt_s; }
+  static constexpr int kMaxDelaySteps = 512;
   // One control period with the measured state (only q is used). Returns the command.
   const RcmOutput& step(const FollowerFeedback& measured);
 
@@ -62,6 +69,15 @@ class RcmController {
   Fr3Vector q_lo_, q_hi_, q_mid_, inv_range2_;
   double tau_s_;
   double alpha_ = 1.0;  // filter coefficient per step
+
+  struct Raw {
+    core::Vec3 p;
+    double roll;
+  };
+  std::array<Raw, kMaxDelaySteps + 1> delay_{};  // ring of raw targets, one per step
+  int delay_steps_ = 0;
+  int delay_head_ = 0;
+  void fill_delay(const core::Vec3& p, double roll);
 
   link::ToolTarget target_;
   bool hold_latched_ = false;
