@@ -16,6 +16,10 @@ Mf4005Motor::Mf4005Motor(Mf4005Config config, CanBus& bus, const core::Clock& cl
 
 void Mf4005Motor::handle(const CanFrame& f) noexcept {
   if (f.error()) return;
+  if (f.id != reply_id() || f.extended()) {
+    ++counters_.foreign;  // before set_filters() took effect, or another node's traffic
+    return;
+  }
   mf4005::Reply r;
   if (!mf4005::decode_reply(f, id(), static_cast<uint32_t>(config_.reply_id_base),
                             config_.status_layout, r)) {

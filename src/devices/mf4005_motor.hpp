@@ -61,6 +61,7 @@ inline constexpr uint32_t kDriveErrorBase = 0x100;  // | error bits
 struct Mf4005Counters {
   uint64_t replies = 0;
   uint64_t malformed = 0;  // frames on our reply ID that did not decode: dropped
+  uint64_t foreign = 0;    // frames with other IDs (ignored)
   uint64_t tx_failed = 0;
   uint64_t clamped = 0;
   uint64_t writes = 0;

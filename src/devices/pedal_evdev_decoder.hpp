@@ -74,8 +74,10 @@ class EvdevDecoder {
     }
     ++counters_.key_events;
     EvdevKeyEvent k;
-    k.event_time_ns = static_cast<int64_t>(ev.input_event_sec) * 1'000'000'000 +
-                      static_cast<int64_t>(ev.input_event_usec) * 1000;
+    // unsigned arithmetic: a corrupt record with a huge time wraps instead of overflowing
+    k.event_time_ns =
+        static_cast<int64_t>(static_cast<uint64_t>(ev.input_event_sec) * 1'000'000'000ULL +
+                             static_cast<uint64_t>(ev.input_event_usec) * 1000ULL);
     k.pressed = ev.value == 1;
     on_key(k);
   }

@@ -1,0 +1,144 @@
+#pragma once
+// Fuzz harnesses for OpenMaster's device decoders. Each run_* function takes arbitrary bytes,
+// drives one decoder with them and checks its invariants (a violation aborts). They are used by
+// the libFuzzer targets in this folder (fuzz/run.sh) and by tests/devices/fuzz_corpus_test.cpp,
+// which replays every file of fuzz/corpus/<target>/ under the normal test build.
+//
+// CAN inputs are a sequence of 11-byte records: id_hi id_lo dlc|flags<<4 d0 … d7
+// (id = 11 bits, dlc = low nibble — values above 8 are deliberately possible, flags = bits 4–6).
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstdlib>
+#include <string_view>
+
+#include "devices/can_bus.hpp"
+#include "devices/grasp_serial_parser.hpp"
+#include "devices/mf4005_protocol.hpp"
+#include "devices/pedal_evdev_decoder.hpp"
+#include "devices/piper_protocol.hpp"
+
+namespace openmaster::fuzz {
+
+inline void check(bool ok) {
+  if (!ok) std::abort();
+}
+
+inline bool next_frame(const uint8_t*& data, std::size_t& n, devices::CanFrame& f) {
+  if (n < 3) return false;
+  f = devices::CanFrame{};
+  f.id = ((static_cast<uint32_t>(data[0]) << 8) | data[1]) & devices::kCanStandardIdMask;
+  f.dlc = static_cast<uint8_t>(data[2] & 0x0F);
+  f.flags = static_cast<uint8_t>((data[2] >> 4) & 0x07);
+  const std::size_t body = n - 3 < 8 ? n - 3 : 8;
+  for (std::size_t i = 0; i < body; ++i) f.data[i] = data[3 + i];
+  data += 3 + body;
+  n -= 3 + body;
+  return true;
+}
+
+inline int run_piper_feedback(const uint8_t* data, std::size_t n) {
+  using namespace devices;
+  piper::FeedbackImage img;
+  CanFrame f;
+  int64_t stamp = 0;
+  while (next_frame(data, n, f)) {
+    f.stamp_ns = ++stamp;
+    int idx = -1;
+    const piper::FrameKind k = piper::decode_feedback(f, img, idx);
+    check(idx >= 0 && idx < kArmJoints);
+    if (k == piper::FrameKind::kJointAngles) check(idx < 3);
+    check(img.firmware_len <= img.firmware_text.size());
+    for (std::size_t j = 0; j < kArmJoints; ++j) {
+      check(std::isfinite(img.angle_rad[j]) && std::abs(img.angle_rad[j]) < 4e4);
+      check(std::abs(img.high[j].speed_rad_s) <= 32.768 &&
+            std::abs(img.high[j].current_a) <= 32.768);
+      check(std::isfinite(img.low[j].bus_voltage_v) && img.low[j].bus_voltage_v >= 0.0);
+    }
+    const auto v =
+        piper::parse_firmware_version(std::string_view(img.firmware_text.data(), img.firmware_len));
+    if (v) check(v->major >= 0 && v->minor >= 0 && v->build >= 0);
+    for (piper::MitBand band : {piper::MitBand::kDefault, piper::MitBand::kV188}) {
+      int joint = -1;
+      piper::MitWire w;
+      if (piper::decode_mit(f, band, joint, w)) {
+        check(joint >= 0 && joint < kArmJoints);
+        check(w.p <= 0xFFFF && w.v <= 0xFFF && w.kp <= 0xFFF && w.kd <= 0xFFF && w.t <= 0xFFF);
+        check(std::abs(piper::mit_wire_torque(w.t, band)) <= 16.0 + 1e-9 ||
+              band != piper::MitBand::kV188);
+      }
+    }
+  }
+  return 0;
+}
+
+inline int run_mf4005_reply(const uint8_t* data, std::size_t n) {
+  using namespace devices;
+  CanFrame f;
+  while (next_frame(data, n, f)) {
+    const auto id = static_cast<uint8_t>((f.id & 0x3F) == 0 ? 1 : (f.id & 0x1F) + 1);
+    for (uint32_t base : {0x140U, 0x180U}) {
+      for (mf4005::StatusLayout layout :
+           {mf4005::StatusLayout::kV236, mf4005::StatusLayout::kV235}) {
+        mf4005::Reply r;
+        if (!mf4005::decode_reply(f, id, base, layout, r)) continue;
+        check(f.id == base + id && f.dlc == 8);
+        check(r.command == f.data[0]);
+        check(std::abs(r.iq_a) <= 32768 * mf4005::kAmpsPerLsb);
+        check(std::abs(r.speed_dps) <= 32768);
+        check(r.temperature_c >= -128 && r.temperature_c <= 127);
+        check(r.multi_turn_centideg >= -(int64_t{1} << 55) &&
+              r.multi_turn_centideg < (int64_t{1} << 55));
+        check(std::isfinite(r.bus_voltage_v));
+      }
+    }
+  }
+  return 0;
+}
+
+inline int run_grasp_line(const uint8_t* data, std::size_t n) {
+  devices::GraspLineFormat fmt;
+  if (n > 0 && (data[0] & 0x80) != 0) fmt.delimiter = ";";  // exercise a second format
+  devices::GraspLineParser p(fmt);
+  std::size_t at = 0;
+  uint64_t samples = 0;
+  while (at < n) {
+    const std::size_t chunk = 1 + (data[at] % 37);  // split reads at arbitrary points
+    const std::size_t len = chunk < n - at ? chunk : n - at;
+    p.feed(reinterpret_cast<const char*>(data + at), len, [&](double a) {
+      check(std::isfinite(a) && a >= fmt.min_deg && a <= fmt.max_deg);
+      ++samples;
+    });
+    at += len;
+  }
+  check(p.counters().samples == samples);
+  check(p.counters().bytes == n);
+  check(p.angle_column() >= 0 && p.angle_column() < 1 + static_cast<int>(n));
+  return 0;
+}
+
+inline int run_evdev(const uint8_t* data, std::size_t n) {
+  devices::EvdevDecoder d(n > 0 ? data[0] : 48);
+  std::size_t at = 0;
+  uint64_t keys = 0;
+  while (at < n) {
+    const std::size_t chunk = 1 + (data[at] % 53);
+    const std::size_t len = chunk < n - at ? chunk : n - at;
+    d.feed(
+        data + at, len,
+        [&](const devices::EvdevKeyEvent& e) {
+          check(e.pressed == true || e.pressed == false);
+          ++keys;
+        },
+        [] {});
+    at += len;
+  }
+  const devices::EvdevCounters& c = d.counters();
+  check(c.key_events == keys);
+  check(c.records == n / devices::EvdevDecoder::kRecordSize);
+  check(c.key_events + c.ignored + c.malformed + c.dropped == c.records);
+  return 0;
+}
+
+}  // namespace openmaster::fuzz
