@@ -1,0 +1,158 @@
+#include "record/session_msgs.hpp"
+
+#include <algorithm>
+#include <cstring>
+
+namespace openmaster::record {
+
+namespace {
+template <std::size_t N>
+void put(CdrWriter& w, const std::array<double, N>& a) noexcept {
+  w.write_array(std::span<const double>(a));
+}
+template <std::size_t N>
+bool get(CdrReader& r, std::array<double, N>& a) noexcept {
+  return r.read_array(std::span<double>(a));
+}
+}  // namespace
+
+void OperatorTruthMsg::set_segment(std::string_view s) noexcept {
+  segment.fill('\0');
+  std::memcpy(segment.data(), s.data(), std::min(s.size(), segment.size() - 1));
+}
+std::string_view OperatorTruthMsg::segment_view() const noexcept {
+  return {segment.data(), strnlen(segment.data(), segment.size())};
+}
+
+void encode(CdrWriter& w, const WristStateMsg& m) noexcept {
+  w.write(m.stamp_ns);
+  w.write(m.side);
+  w.write(m.mode);
+  w.write(m.protection);
+  w.write(m.motion_detected);
+  put(w, m.angle_rad);
+  put(w, m.velocity_rad_s);
+  put(w, m.current_command_a);
+  put(w, m.current_reported_a);
+  put(w, m.temperature_model_c);
+  put(w, m.temperature_reported_c);
+  put(w, m.copper_loss_w);
+  put(w, m.duty);
+}
+bool decode(CdrReader& r, WristStateMsg& m) noexcept {
+  return r.read(m.stamp_ns) && r.read(m.side) && r.read(m.mode) && r.read(m.protection) &&
+         r.read(m.motion_detected) && get(r, m.angle_rad) && get(r, m.velocity_rad_s) &&
+         get(r, m.current_command_a) && get(r, m.current_reported_a) &&
+         get(r, m.temperature_model_c) && get(r, m.temperature_reported_c) &&
+         get(r, m.copper_loss_w) && get(r, m.duty);
+}
+
+void encode(CdrWriter& w, const GraspStateMsg& m) noexcept {
+  w.write(m.stamp_ns);
+  w.write(m.side);
+  w.write(m.ok);
+  w.write(m.raw_deg);
+  w.write(m.unwrapped_deg);
+  w.write(m.grasp);
+}
+bool decode(CdrReader& r, GraspStateMsg& m) noexcept {
+  return r.read(m.stamp_ns) && r.read(m.side) && r.read(m.ok) && r.read(m.raw_deg) &&
+         r.read(m.unwrapped_deg) && r.read(m.grasp);
+}
+
+void encode(CdrWriter& w, const ClutchStateMsg& m) noexcept {
+  w.write(m.stamp_ns);
+  w.write(m.side);
+  w.write(m.pedal_pressed);
+  w.write(m.engaged);
+}
+bool decode(CdrReader& r, ClutchStateMsg& m) noexcept {
+  return r.read(m.stamp_ns) && r.read(m.side) && r.read(m.pedal_pressed) && r.read(m.engaged);
+}
+
+void encode(CdrWriter& w, const TimingMsg& m) noexcept {
+  w.write(m.seq);
+  w.write(m.side);
+  w.write(m.sampled_ns);
+  w.write(m.published_ns);
+  w.write(m.received_ns);
+  w.write(m.target_updated_ns);
+}
+bool decode(CdrReader& r, TimingMsg& m) noexcept {
+  return r.read(m.seq) && r.read(m.side) && r.read(m.sampled_ns) && r.read(m.published_ns) &&
+         r.read(m.received_ns) && r.read(m.target_updated_ns);
+}
+
+void encode(CdrWriter& w, const OperatorTruthMsg& m) noexcept {
+  w.write(m.stamp_ns);
+  w.write(m.side);
+  w.write(m.holding);
+  w.write(m.wants_engaged);
+  put(w, m.hand_position_m);
+  put(w, m.hand_orientation_xyzw);
+  w.write(m.grasp_target);
+  w.write_string(m.segment_view());
+}
+bool decode(CdrReader& r, OperatorTruthMsg& m) noexcept {
+  std::string_view segment;
+  if (!(r.read(m.stamp_ns) && r.read(m.side) && r.read(m.holding) && r.read(m.wants_engaged) &&
+        get(r, m.hand_position_m) && get(r, m.hand_orientation_xyzw) && r.read(m.grasp_target) &&
+        r.read_string(segment))) {
+    return false;
+  }
+  m.set_segment(segment);
+  return true;
+}
+
+void encode(CdrWriter& w, const link::ToolTarget& m) noexcept {
+  w.write(m.stamp_ns);
+  w.write(m.source_stamp_ns);
+  w.write(m.source_seq);
+  w.write(static_cast<uint8_t>(m.side));
+  w.write(m.hold);
+  put(w, m.tip_F_m);
+  w.write(m.roll_rad);
+  w.write(m.jaw);
+}
+bool decode(CdrReader& r, link::ToolTarget& m) noexcept {
+  uint8_t side = 0;
+  if (!(r.read(m.stamp_ns) && r.read(m.source_stamp_ns) && r.read(m.source_seq) && r.read(side) &&
+        r.read(m.hold) && get(r, m.tip_F_m) && r.read(m.roll_rad) && r.read(m.jaw))) {
+    return false;
+  }
+  m.side = side == 0 ? link::Side::kRight : link::Side::kLeft;
+  return true;
+}
+
+void encode(CdrWriter& w, const link::FollowerState& m) noexcept {
+  w.write(m.stamp_ns);
+  w.write(m.last_master_stamp_ns);
+  w.write(m.seq);
+  w.write(m.last_master_seq);
+  w.write(static_cast<uint8_t>(m.side));
+  w.write(static_cast<uint8_t>(m.state));
+  w.write(static_cast<uint8_t>(m.reason));
+  w.write(m.version);
+  w.write(uint32_t{0});  // reserved
+  put(w, m.tip_F_m);
+  put(w, m.target_F_m);
+  w.write(m.roll_rad);
+  w.write(m.jaw);
+  w.write(m.rcm_deviation_m);
+}
+bool decode(CdrReader& r, link::FollowerState& m) noexcept {
+  uint8_t side = 0, state = 0, reason = 0;
+  uint32_t reserved = 0;
+  if (!(r.read(m.stamp_ns) && r.read(m.last_master_stamp_ns) && r.read(m.seq) &&
+        r.read(m.last_master_seq) && r.read(side) && r.read(state) && r.read(reason) &&
+        r.read(m.version) && r.read(reserved) && get(r, m.tip_F_m) && get(r, m.target_F_m) &&
+        r.read(m.roll_rad) && r.read(m.jaw) && r.read(m.rcm_deviation_m))) {
+    return false;
+  }
+  m.side = side == 0 ? link::Side::kRight : link::Side::kLeft;
+  m.state = static_cast<link::AdapterState>(state);
+  m.reason = static_cast<link::HoldReason>(reason);
+  return true;
+}
+
+}  // namespace openmaster::record
