@@ -1,0 +1,213 @@
+// The independent reader: @mcap/core (npm, tests/record/js) reads a recording written by our
+// writer — every schema, channel and message, CRCs checked — and must find exactly what was
+// written. node_modules is installed on first use (`npm ci`, offline cache first).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "mcap_fixture.hpp"
+#include "record/crc32.hpp"
+#include "record/mcap_reader.hpp"
+
+namespace openmaster::record {
+namespace {
+
+const std::filesystem::path kJsDir =
+    std::filesystem::path(OPENMASTER_SOURCE_DIR) / "tests/record/js";
+
+std::string json_string(std::string_view s) {
+  std::string out = "\"";
+  for (const char ch : s) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += ch;
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (c < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out += buf;
+    } else {
+      out += ch;
+    }
+  }
+  return out + "\"";
+}
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string output;
+};
+
+CommandResult run(const std::string& command) {
+  CommandResult r;
+  FILE* p = ::popen((command + " 2>&1").c_str(), "r");
+  if (p == nullptr) return r;
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), static_cast<int>(buf.size()), p) != nullptr) r.output += buf.data();
+  const int status = ::pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+// Returns "" when node and @mcap/core are ready, else why not (skip reason starts with "skip:").
+std::string prepare_node() {
+  if (run("command -v node").exit_code != 0) {
+    return "skip: node is not installed (scripts/install-deps installs nodejs); the independent "
+           "@mcap/core check cannot run";
+  }
+  if (std::filesystem::exists(kJsDir / "node_modules/@mcap/core/package.json") &&
+      std::filesystem::exists(kJsDir / "node_modules/fzstd/package.json")) {
+    return "";
+  }
+  if (run("command -v npm").exit_code != 0)
+    return "npm is not installed: cannot install " + kJsDir.string();
+  const std::string cmd = "cd '" + kJsDir.string() +
+                          "' && flock /tmp/openmaster-record-npm.lock sh -c '[ -f "
+                          "node_modules/@mcap/core/package.json ] "
+                          "&& [ -f node_modules/fzstd/package.json ] || npm ci --offline "
+                          "--no-audit --no-fund || npm ci "
+                          "--no-audit --no-fund'";
+  const CommandResult r = run(cmd);
+  if (r.exit_code != 0) return "npm ci in " + kJsDir.string() + " failed:\n" + r.output;
+  return "";
+}
+
+struct Expected {
+  std::map<uint16_t, uint64_t> counts;
+  std::map<uint16_t, uint32_t> crcs;
+};
+
+std::string expected_json(const McapReader& summary_source, const Expected& e, bool truncated,
+                          uint64_t chunk_count) {
+  std::ostringstream o;
+  o << "{\"profile\":\"ros2\",\"truncated\":" << (truncated ? "true" : "false")
+    << ",\"chunk_count\":" << chunk_count << ",\"schemas\":[";
+  bool first = true;
+  for (const auto& [id, s] : summary_source.schemas()) {
+    o << (first ? "" : ",") << "{\"id\":" << id << ",\"name\":" << json_string(s.name)
+      << ",\"encoding\":" << json_string(s.encoding) << ",\"data\":" << json_string(s.data) << "}";
+    first = false;
+  }
+  o << "],\"channels\":[";
+  first = true;
+  for (const auto& [id, c] : summary_source.channels()) {
+    o << (first ? "" : ",") << "{\"id\":" << id << ",\"topic\":" << json_string(c.topic)
+      << ",\"schema_id\":" << c.schema_id
+      << ",\"message_encoding\":" << json_string(c.message_encoding)
+      << ",\"metadata_keys\":[\"offered_qos_profiles\"]}";
+    first = false;
+  }
+  uint64_t total = 0;
+  o << "],\"channel_counts\":{";
+  first = true;
+  for (const auto& [id, n] : e.counts) {
+    o << (first ? "" : ",") << "\"" << id << "\":" << n;
+    total += n;
+    first = false;
+  }
+  o << "},\"channel_crcs\":{";
+  first = true;
+  for (const auto& [id, c] : e.crcs) {
+    o << (first ? "" : ",") << "\"" << id << "\":" << c;
+    first = false;
+  }
+  o << "},\"message_count\":" << total << "}";
+  return o.str();
+}
+
+// Per channel: count and CRC of the concatenated payloads of the messages `keep` accepts.
+template <typename Keep>
+Expected tally(const test::WrittenSession& s, Keep keep) {
+  Expected e;
+  for (uint16_t id = 1; id <= s.topics.size(); ++id) {
+    e.counts[id] = 0;
+    e.crcs[id] = 0;
+  }
+  for (std::size_t i = 0; i < s.messages.size(); ++i) {
+    if (!keep(i)) continue;
+    const auto& m = s.messages[i];
+    ++e.counts[m.channel_id];
+    e.crcs[m.channel_id] = crc32_update(e.crcs[m.channel_id], m.data);
+  }
+  return e;
+}
+
+class McapCoreReader : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string why = prepare_node();
+    if (why.starts_with("skip:")) GTEST_SKIP() << why;
+    ASSERT_EQ(why, "");
+  }
+  CommandResult node(const std::filesystem::path& mcap, const std::string& expected) {
+    const auto exp_path = test::temp_path("expected").replace_extension(".json");
+    std::ofstream(exp_path) << expected;
+    CommandResult r = run("cd '" + kJsDir.string() + "' && node read_mcap.mjs '" + mcap.string() +
+                          "' '" + exp_path.string() + "'");
+    std::filesystem::remove(exp_path);
+    return r;
+  }
+};
+
+TEST_F(McapCoreReader, ReadsEverySchemaChannelAndMessageWithValidCrcs) {
+  McapWriterOptions o;
+  o.chunk_size_bytes = 32 * 1024;
+  const auto s = test::write_session(test::temp_path("js"), 5.0, o);
+  ASSERT_GT(s.chunks.size(), 5U);
+  McapReader r;
+  ASSERT_TRUE(r.open(s.path).ok());
+  const auto e = tally(s, [](std::size_t) { return true; });
+  const CommandResult out = node(s.path, expected_json(r, e, false, s.chunks.size()));
+  EXPECT_EQ(out.exit_code, 0) << out.output;
+  EXPECT_NE(out.output.find("\"ok\":true"), std::string::npos) << out.output;
+  EXPECT_NE(out.output.find("\"indexed_messages\":" + std::to_string(s.messages.size())),
+            std::string::npos)
+      << out.output;
+
+  // The check can fail: one payload byte changed in the expectation is caught.
+  auto wrong = e;
+  wrong.crcs[3] ^= 1U;
+  const CommandResult bad = node(s.path, expected_json(r, wrong, false, s.chunks.size()));
+  EXPECT_EQ(bad.exit_code, 1) << bad.output;
+  EXPECT_NE(bad.output.find("channel 3: payload CRC"), std::string::npos) << bad.output;
+  std::filesystem::remove(s.path);
+}
+
+TEST_F(McapCoreReader, TruncatedFileYieldsTheCompleteChunks) {
+  McapWriterOptions o;
+  o.chunk_size_bytes = 16 * 1024;
+  const auto s = test::write_session(test::temp_path("js_trunc"), 5.0, o);
+  ASSERT_GT(s.chunks.size(), 6U);
+  McapReader full;
+  ASSERT_TRUE(full.open(s.path).ok());
+  std::vector<uint64_t> chunk_of;
+  (void)full.read_messages([&](const McapMessageView& m) { chunk_of.push_back(m.chunk_offset); });
+  ASSERT_EQ(chunk_of.size(), s.messages.size());
+  const auto& cut_chunk = s.chunks[s.chunks.size() / 2];
+  const uint64_t cut = cut_chunk.chunk_start_offset + cut_chunk.chunk_length / 3;
+
+  std::ifstream in(s.path, std::ios::binary);
+  std::vector<char> bytes(cut);
+  in.read(bytes.data(), static_cast<std::streamsize>(cut));
+  const auto cut_path = test::temp_path("js_cut");
+  std::ofstream(cut_path, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(cut));
+
+  const auto e =
+      tally(s, [&](std::size_t i) { return chunk_of[i] < cut_chunk.chunk_start_offset; });
+  const CommandResult out = node(cut_path, expected_json(full, e, true, 0));
+  EXPECT_EQ(out.exit_code, 0) << out.output;
+  EXPECT_NE(out.output.find("\"ok\":true"), std::string::npos) << out.output;
+  std::filesystem::remove(s.path);
+  std::filesystem::remove(cut_path);
+}
+
+}  // namespace
+}  // namespace openmaster::record
