@@ -1,1 +1,5 @@
-openmaster_add_part(analysis DEPS openmaster::core Eigen3::Eigen nlohmann_json::nlohmann_json fmt::fmt)
+set(analysis_deps openmaster::core Eigen3::Eigen nlohmann_json::nlohmann_json fmt::fmt)
+if(TARGET openmaster_record)
+  list(APPEND analysis_deps openmaster::record)
+endif()
+openmaster_add_part(analysis DEPS ${analysis_deps})
