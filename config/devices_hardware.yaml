@@ -1,0 +1,47 @@
+# OpenMaster console devices, real hardware (one file per console).
+# Bring up the CAN interfaces first (1 Mbit/s, automatic bus-off restart):
+#   sudo ip link set can0 type can bitrate 1000000 restart-ms 100 && sudo ip link set can0 up
+#   (same for can1 … can3; name the USB-CAN adapters with udev rules so they keep their names)
+# Units: ms, N·m, A, deg as in each key's name; IDs as integers (0x140 = 320, 0x180 = 384).
+backend: hardware
+hands:
+  - side: right
+    arm_can: {interface: can0}
+    arm:
+      name: piper_right
+      firmware_override: ""          # empty: read 0x4AF and choose the MIT encoding
+      variant: piper
+      round_to_nearest: true
+      torque_limit_nm: [8.0, 8.0, 8.0, 6.0, 6.0, 6.0]
+      feedback_timeout_ms: 25
+      status_timeout_ms: 50
+      low_speed_timeout_ms: 250
+      collision_level: [-1, -1, -1, -1, -1, -1]   # -1 leave as set on the arm
+      disable_on_deactivate: false
+    wrist_can: {interface: can1}
+    wrist:
+      - {name: wrist_right_q7, motor_id: 2, reply_id_base: 320, sign: 1.0, current_limit_a: 1.5}
+      - {name: wrist_right_q8, motor_id: 4, reply_id_base: 320, sign: 1.0, current_limit_a: 1.5}
+    grasp:
+      name: grasp_right
+      path: /dev/serial/by-id/usb-Seeed_XIAO_nRF52840_Sense-if00
+      format: {delimiter: ",", angle_column: 0, header_angle_name: angle}
+      stale_after_ms: 50
+  - side: left
+    arm_can: {interface: can2}
+    arm:
+      name: piper_left
+      torque_limit_nm: [8.0, 8.0, 8.0, 6.0, 6.0, 6.0]
+    wrist_can: {interface: can3}
+    wrist:
+      - {name: wrist_left_q7, motor_id: 2, reply_id_base: 320}
+      - {name: wrist_left_q8, motor_id: 4, reply_id_base: 320}
+    grasp:
+      name: grasp_left
+      path: /dev/serial/by-id/usb-Seeed_XIAO_nRF52840_Sense-if00-left
+pedal:
+  name: clutch
+  path: /dev/input/by-id/usb-PCsensor_FootSwitch-event-kbd
+  key_code: 48        # evtest shows what your pedal sends
+  debounce_ms: 0      # the leader's clutch logic debounces
+  grab: true
