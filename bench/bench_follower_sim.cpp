@@ -1,0 +1,36 @@
+// Cost of the simulated dual-FR3 follower (MuJoCo 2.2.2, 1 ms step, physical trocars, contacts).
+// Reports the real-time factor (simulated seconds per wall-clock second) of the whole scene with
+// both arms following a moving joint command.
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "sim/follower_world.hpp"
+
+namespace {
+
+void BM_FollowerWorldStep(benchmark::State& state) {
+  openmaster::sim::FollowerWorldConfig cfg;
+  cfg.trocar.enabled = state.range(0) != 0;
+  openmaster::sim::FollowerWorld world(cfg);
+  int64_t k = 0;
+  const auto start = std::chrono::steady_clock::now();
+  for (auto _ : state) {
+    for (int a = 0; a < openmaster::sim::FollowerWorld::kArms; ++a) {
+      openmaster::sim::Fr3Vector q = world.start_q(a);
+      q[6] +=
+          0.2 * std::sin(1e-3 * static_cast<double>(k));  // roll about the shaft: RCM-consistent
+      benchmark::DoNotOptimize(world.robot(a).write(q, openmaster::sim::Fr3Vector::Zero()));
+    }
+    benchmark::DoNotOptimize(world.step(0.001));
+    ++k;
+  }
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  state.counters["real_time_factor"] = wall > 0.0 ? (static_cast<double>(k) * 1e-3) / wall : 0.0;
+  state.counters["sim_steps"] = static_cast<double>(k);
+}
+BENCHMARK(BM_FollowerWorldStep)->Arg(1)->Arg(0)->ArgName("trocar")->Unit(benchmark::kMicrosecond);
+
+}  // namespace
