@@ -81,6 +81,10 @@ class Mf4005Motor final : public WristMotor {
   [[nodiscard]] bool read(WristFeedback& out) noexcept override;
   [[nodiscard]] bool write_current(double current_a) noexcept override;
 
+  // Diagnostics, not RT (blocks up to reply_timeout_ms): one status-1 request (0x9A); false
+  // without a reply. Does not move the motor.
+  bool request_status(mf4005::Reply& out) { return request(mf4005::kCmdReadStatus1, out); }
+  [[nodiscard]] const WristFeedback& last_feedback() const { return feedback_; }
   [[nodiscard]] const Mf4005Config& config() const { return config_; }
   [[nodiscard]] const Mf4005Counters& counters() const { return counters_; }
   [[nodiscard]] double bus_voltage_v() const { return bus_voltage_v_; }
