@@ -24,6 +24,15 @@ Pose joint_motion(const Joint& j, double q) {
 
 }  // namespace
 
+Pose modified_dh(double a, double d, double alpha, double theta_offset) {
+  Pose X = Pose::Identity();
+  X.rotate(Eigen::AngleAxisd(alpha, Vec3::UnitX()));
+  X.translate(Vec3(a, 0.0, 0.0));
+  X.rotate(Eigen::AngleAxisd(theta_offset, Vec3::UnitZ()));
+  X.translate(Vec3(0.0, 0.0, d));
+  return X;
+}
+
 Chain::Chain(std::vector<Joint> joints, Pose X_tip_tool, Vec3 gravity_B, Pose X_B_first)
     : joints_(std::move(joints)),
       X_tip_tool_(X_tip_tool),

@@ -46,6 +46,10 @@ struct Joint {
   Mat3 inertia = Mat3::Zero();  // kg·m², about the COM, joint-frame axes
 };
 
+// Joint origin X_PJ from modified (Craig) DH parameters, joint axis = local z:
+// X_PJ = RotX(alpha) · TransX(a) · RotZ(theta_offset) · TransZ(d). m, rad.
+Pose modified_dh(double a, double d, double alpha, double theta_offset = 0.0);
+
 // A named frame rigidly attached to one body (every URDF link of the chain, after folding).
 struct LinkFrame {
   std::string name;
@@ -54,9 +58,12 @@ struct LinkFrame {
 };
 
 struct ChainOptions {
-  std::string base_link;                   // empty: the URDF root link
-  std::string tip_link;                    // empty: the single leaf reached through moving joints
-  std::vector<std::string> locked_joints;  // treated as fixed at their zero position
+  std::string base_link;  // empty: the URDF root link
+  // Link that carries the tool point; empty: the child link of the last moving joint. Moving
+  // joints beyond the tip are an error (lock them). Links fixed to the last body are folded in.
+  std::string tip_link;
+  // Treated as fixed at their zero position (any joint type), folded into the parent body.
+  std::vector<std::string> locked_joints;
   // Inertials of these links are scaled by mass_scale (e.g. the distal module: 207 g measured vs
   // 203 g in the URDF → 1.0197). Mass and inertia scale together; COM unchanged.
   std::vector<std::string> scaled_links;

@@ -82,6 +82,33 @@ TEST(Chain, PlanarTwoLinkGravityMatchesClosedForm) {
   }
 }
 
+TEST(Chain, ModifiedDhMatchesItsDefinition) {
+  // A 2R planar arm in modified DH (alpha = 0, axes z, link 1 along x): FK in closed form.
+  const double l1 = 0.3, l2 = 0.25;
+  Joint a;
+  a.name = "a";
+  a.lower = -M_PI;
+  a.upper = M_PI;
+  a.X_PJ = modified_dh(0.0, 0.1, 0.0);
+  Joint b = a;
+  b.name = "b";
+  b.X_PJ = modified_dh(l1, 0.0, 0.0);
+  Pose tool = modified_dh(l2, 0.0, 0.0);
+  const Chain chain({a, b}, tool, Vec3(0, 0, -9.81));
+  Workspace ws(chain);
+  VectorX q(2);
+  q << 0.4, -1.1;
+  const Vec3 p = tool_pose(chain, ws, q).translation();
+  EXPECT_NEAR(p.x(), l1 * std::cos(0.4) + l2 * std::cos(0.4 - 1.1), 1e-15);
+  EXPECT_NEAR(p.y(), l1 * std::sin(0.4) + l2 * std::sin(0.4 - 1.1), 1e-15);
+  EXPECT_NEAR(p.z(), 0.1, 1e-15);
+  // alpha turns the next axis about the previous x; theta_offset adds to q; d moves along new z.
+  const Pose X = modified_dh(0.2, 0.05, M_PI / 2, 0.3);
+  EXPECT_LT((X.translation() - Vec3(0.2, -0.05, 0.0)).norm(), 1e-15);
+  EXPECT_LT((X.linear() * Vec3::UnitZ() - Vec3(0, -1, 0)).norm(), 1e-15);
+  EXPECT_LT((X.linear() * Vec3::UnitX() - Vec3(std::cos(0.3), 0, std::sin(0.3))).norm(), 1e-15);
+}
+
 TEST(Chain, PrismaticJointCarriesTheWeightAboveIt) {
   Joint lift;
   lift.name = "lift";
