@@ -60,12 +60,10 @@ ArmControlConfig left_arm_defaults();
 struct WristAxisConfig {
   double sign = -1.0;            // s7 / s8 (hardware-protocols §2.2 item 5), ±1
   double zero_offset_rad = 0.0;  // motor angle at q = 0, rad
-  uint32_t motor_id = 0;         // CAN ID of the drive (informational for the driver), 1
   template <class V>
   void visit(V& v) {
     v("sign", sign);
     v("zero_offset_rad", zero_offset_rad);
-    v("motor_id", motor_id);
   }
 };
 
