@@ -16,7 +16,8 @@ hands:
       feedback_timeout_ms: 25
       status_timeout_ms: 50
       low_speed_timeout_ms: 250
-      collision_level: [-1, -1, -1, -1, -1, -1]   # -1 leave as set on the arm
+      set_collision_level: false     # true: apply collision_level (0 off, 1-8) at activate
+      collision_level: [0, 0, 0, 0, 0, 0]
       disable_on_deactivate: false
     wrist_can: {interface: can1}
     wrist:

@@ -57,9 +57,9 @@ void PiperArm::configure() {
                                   "] must be a finite value ≥ 0, got " + std::to_string(lim));
     }
     const int lvl = config_.collision_level[static_cast<std::size_t>(j)];
-    if (lvl < -1 || lvl > 8) {
+    if (lvl < 0 || lvl > 8) {
       throw std::invalid_argument(at + ": collision_level[" + std::to_string(j) +
-                                  "] must be −1 (leave) or 0…8, got " + std::to_string(lvl));
+                                  "] must be 0 (off) … 8, got " + std::to_string(lvl));
     }
   }
   const std::array<CanFilter, 5> filters{{{0x2A0, 0x7F0, false},
@@ -156,17 +156,12 @@ void PiperArm::activate() {
     throw std::logic_error(at + ": activate() needs state inactive, state is " +
                            device_state_name(state_));
   }
-  bool set_levels = false;
-  std::array<uint8_t, kArmJoints> levels{};
-  for (std::size_t j = 0; j < kArmJoints; ++j) {
-    if (config_.collision_level[j] >= 0) set_levels = true;
-  }
-  if (set_levels) {
-    drain();
+  if (config_.set_collision_level) {
+    std::array<uint8_t, kArmJoints> levels{};
     for (std::size_t j = 0; j < kArmJoints; ++j) {
-      levels[j] = static_cast<uint8_t>(config_.collision_level[j] >= 0 ? config_.collision_level[j]
-                                                                       : image_.collision_level[j]);
+      levels[j] = static_cast<uint8_t>(config_.collision_level[j]);
     }
+    drain();
     set_collision_level(levels);
   }
   activated_ns_ = clock_.now_ns();

@@ -37,8 +37,10 @@ struct PiperConfig {
   int enable_timeout_ms = 1000;       // activate(): wait for all six "driver enabled" bits, ms
   bool send_mode_every_cycle = true;  // 0x151 before every MIT set (vendor demo practice)
   int install_position = 0;           // 0x151 byte 5: 0 leave, 1 upright, 2 left, 3 right
-  // Collision-protection level per joint set at activate(): 0 off, 1–8, −1 = leave unchanged.
-  std::array<int, kArmJoints> collision_level{-1, -1, -1, -1, -1, -1};
+  // Collision-protection level per joint (0 off, 1–8), applied and read back at activate()
+  // when set_collision_level is true; otherwise the arm keeps its own setting.
+  bool set_collision_level = false;
+  std::array<int, kArmJoints> collision_level{0, 0, 0, 0, 0, 0};
   bool disable_on_deactivate = false;  // true: 0x471 disable after the zero-torque frames
                                        // (the arm falls; only for a supported arm)
   template <class V>
@@ -56,6 +58,7 @@ struct PiperConfig {
     v("enable_timeout_ms", enable_timeout_ms);
     v("send_mode_every_cycle", send_mode_every_cycle);
     v("install_position", install_position);
+    v("set_collision_level", set_collision_level);
     v("collision_level", collision_level);
     v("disable_on_deactivate", disable_on_deactivate);
   }

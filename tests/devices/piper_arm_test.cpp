@@ -233,10 +233,15 @@ TEST(PiperArm, EStopAndArmReportedErrors) {
 
 TEST(PiperArm, CollisionLevelIsSetAndConfirmedAtActivate) {
   PiperConfig c;
-  c.collision_level = {3, 3, 3, -1, 2, 0};
+  c.set_collision_level = true;
+  c.collision_level = {3, 3, 3, 1, 2, 0};
   Rig rig("S-V1.8-8", c);
   rig.start();
-  EXPECT_EQ(rig.emu.collision_level(), (std::array<uint8_t, 6>{3, 3, 3, 0, 2, 0}));
+  EXPECT_EQ(rig.emu.collision_level(), (std::array<uint8_t, 6>{3, 3, 3, 1, 2, 0}));
+  PiperConfig bad;
+  bad.collision_level = {9, 0, 0, 0, 0, 0};
+  Rig rig2("S-V1.8-8", bad);
+  EXPECT_THROW(rig2.arm.configure(), std::invalid_argument);
 }
 
 TEST(PiperArm, WrongFirmwareOverrideIsVisibleAsIgnoredFrames) {
