@@ -112,8 +112,10 @@ class RecordLane {
 
 struct RecorderOptions {
   McapWriterOptions writer;
-  int64_t idle_sleep_ns = 1'000'000;          // writer thread sleep when every lane is empty, ns
-  int64_t flush_interval_ns = 1'000'000'000;  // write the open chunk at least this often, ns
+  int64_t idle_sleep_ns = 1'000'000;  // writer thread sleep when every lane is empty, ns
+  // Write the open chunk at least this often (wall clock), ns; 0: only when full (then chunk
+  // boundaries, and so the file bytes, depend only on the messages: deterministic sessions).
+  int64_t flush_interval_ns = 1'000'000'000;
 
   template <class V>
   void visit(V& v) {
@@ -213,7 +215,8 @@ class Recorder {
         std::lock_guard lock(mutex_);
         n = drain_locked();
         const auto now = std::chrono::steady_clock::now();
-        if (now - last_flush >= std::chrono::nanoseconds(options_.flush_interval_ns)) {
+        if (options_.flush_interval_ns > 0 &&
+            now - last_flush >= std::chrono::nanoseconds(options_.flush_interval_ns)) {
           flush_locked();
           last_flush = now;
         }

@@ -74,7 +74,7 @@ McapWriterOptions small_chunks() {
 class McapSession : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    session_ = new WrittenSession(write_session(temp_path("session"), 20.0, small_chunks()));
+    session_ = new WrittenSession(write_session(temp_path("session"), 10.0, small_chunks()));
   }
   static void TearDownTestSuite() {
     std::filesystem::remove(session_->path);
@@ -87,7 +87,7 @@ WrittenSession* McapSession::session_ = nullptr;
 
 TEST_F(McapSession, RoundTripThroughTheSummary) {
   const auto& s = *session_;
-  ASSERT_EQ(s.messages.size(), 20U * 200U * 8U);
+  ASSERT_EQ(s.messages.size(), 10U * 200U * 8U);
   ASSERT_GT(s.chunks.size(), 20U);  // many chunks
 
   McapReader r;

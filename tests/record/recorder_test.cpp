@@ -3,6 +3,7 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <thread>
 
@@ -158,6 +159,61 @@ TEST(Recorder, PeriodicFlushMakesRecentDataDurableBeforeStop) {
   EXPECT_EQ(seen, 100U);
   rec.stop();
   std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace openmaster::record
+
+namespace openmaster::record {
+namespace {
+
+// With one lane and no wall-clock flushes, the same messages give a byte-identical file.
+TEST(Recorder, SameMessagesGiveAByteIdenticalFile) {
+  std::vector<std::vector<char>> files;
+  for (int run = 0; run < 2; ++run) {
+    const auto path = temp_path("recorder_det");
+    RecorderOptions o;
+    o.flush_interval_ns = 0;
+    o.writer.chunk_size_bytes = 8 * 1024;
+    {
+      Recorder rec(path, SchemaCatalogue::standard(), o);
+      const uint16_t a = rec.add_ros2_channel("/a", "sensor_msgs/JointState");
+      const uint16_t b = rec.add_ros2_channel("/b", "sensor_msgs/JointState");
+      RecordLane& lane = rec.add_lane();
+      rec.start();
+      produce(lane, {a, b}, 1000, std::chrono::microseconds(run == 0 ? 0 : 50), nullptr);
+      rec.stop();
+      EXPECT_EQ(rec.stats().dropped(), 0U);
+    }
+    std::ifstream in(path, std::ios::binary);
+    files.emplace_back(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    std::filesystem::remove(path);
+  }
+  ASSERT_GT(files[0].size(), 10000U);
+  EXPECT_TRUE(files[0] == files[1]);
+}
+
+}  // namespace
+}  // namespace openmaster::record
+
+#include "core/config.hpp"
+
+namespace openmaster::record {
+namespace {
+
+TEST(RecorderOptions, LoadStrictlyFromYaml) {
+  RecorderOptions o;
+  core::apply_yaml(o,
+                   "flush_interval_ns: 0\nwriter:\n  chunk_size_bytes: 4096\n  compression: none\n",
+                   "test.yaml");
+  EXPECT_EQ(o.flush_interval_ns, 0);
+  EXPECT_EQ(o.writer.chunk_size_bytes, 4096U);
+  EXPECT_EQ(o.writer.compression, ChunkCompression::kNone);
+  EXPECT_EQ(o.writer.profile, "ros2");
+  EXPECT_THROW(core::apply_yaml(o, "writer:\n  compression: lz5\n", "test.yaml"),
+               core::ConfigError);
+  EXPECT_THROW(core::apply_yaml(o, "chunk_size: 1\n", "test.yaml"), core::ConfigError);
+  EXPECT_NE(core::to_yaml(o).find("zstd_level"), std::string::npos);
 }
 
 }  // namespace
