@@ -1,0 +1,67 @@
+#include "follower/follower_arm.hpp"
+
+namespace openmaster::follower {
+
+namespace {
+const ArmConfig& arm_of(link::Side side, const FollowerConfig& c) {
+  return side == link::Side::kRight ? c.right : c.left;
+}
+}  // namespace
+
+FollowerArm::FollowerArm(link::Side side, const FollowerConfig& config, FollowerRobot& robot)
+    : side_(side),
+      robot_(robot),
+      rcm_(config.rcm, arm_of(side, config), config.instrument),
+      adapter_(side, config.adapter, arm_of(side, config)) {
+  state_.side = side_;
+}
+
+bool FollowerArm::start(int64_t now_ns) {
+  if (!robot_.read(fb_)) return false;
+  rcm_.reset(fb_.q_rad);
+  adapter_.set_measured(rcm_.output().tip_measured_F_m, rcm_.output().roll_measured_rad);
+  adapter_.set_follower_fault(fb_.fault, now_ns);
+  adapter_.enable(now_ns);
+  adapter_.report(state_);
+  state_.stamp_ns = now_ns;
+  state_.rcm_deviation_m = rcm_.output().rcm_deviation_m;
+  started_ = true;
+  return true;
+}
+
+void FollowerArm::stop() {
+  adapter_.disable();
+  rcm_.set_target(adapter_.target());
+}
+
+AdapterEvent FollowerArm::on_master_state(const link::MasterState& sample, int64_t now_ns) {
+  const AdapterEvent ev = adapter_.on_master_state(sample, now_ns);
+  rcm_.set_target(adapter_.target());
+  return ev;
+}
+
+AdapterEvent FollowerArm::on_decode_error(int64_t now_ns) {
+  const AdapterEvent ev = adapter_.on_decode_error(now_ns);
+  rcm_.set_target(adapter_.target());
+  return ev;
+}
+
+bool FollowerArm::step(int64_t now_ns) {
+  if (!started_) return false;
+  bool ok = robot_.read(fb_);
+  adapter_.set_follower_fault(!ok || fb_.fault, now_ns);
+  adapter_.tick(now_ns);
+  rcm_.set_target(adapter_.target());
+  const RcmOutput& out = rcm_.step(fb_);
+  ok = robot_.write(out.q_cmd_rad, out.qd_cmd_rad_s) && ok;
+  if (!ok) adapter_.set_follower_fault(true, now_ns);
+  adapter_.set_measured(out.tip_measured_F_m, out.roll_measured_rad);
+
+  adapter_.report(state_);
+  state_.stamp_ns = now_ns;
+  ++state_.seq;
+  state_.rcm_deviation_m = out.rcm_deviation_m;
+  return ok;
+}
+
+}  // namespace openmaster::follower

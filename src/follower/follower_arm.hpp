@@ -1,0 +1,49 @@
+#pragma once
+// One patient-side arm: EndpointAdapter + RcmController + a FollowerRobot, wired the same way for
+// the simulated and the real FR3. The 200 Hz side calls on_master_state / on_decode_error; the
+// 1 kHz loop calls step(), which reads the robot, checks staleness, runs the RCM step, writes the
+// joint command and feeds the measured tip back to the adapter. No allocation after start();
+// single thread (the caller serialises 200 Hz events into the 1 kHz thread, e.g. via an SPSC ring).
+
+#include <cstdint>
+
+#include "follower/endpoint_adapter.hpp"
+#include "follower/follower_config.hpp"
+#include "follower/follower_robot.hpp"
+#include "follower/rcm_controller.hpp"
+#include "link/messages.hpp"
+
+namespace openmaster::follower {
+
+class FollowerArm {
+ public:
+  // Uses config.right or config.left by side. The robot must outlive the arm.
+  FollowerArm(link::Side side, const FollowerConfig& config, FollowerRobot& robot);
+
+  // Reads the robot, starts the controller at the measured joints and enables the adapter.
+  // Returns false if the robot gives no feedback (the arm stays disabled).
+  [[nodiscard]] bool start(int64_t now_ns);
+  void stop();  // adapter disabled: the follower holds
+
+  AdapterEvent on_master_state(const link::MasterState& sample, int64_t now_ns);
+  AdapterEvent on_decode_error(int64_t now_ns);
+  // One 1 kHz period. Returns false if the robot could not be read or written (the adapter is
+  // then in Fault with kFollowerFault and the last command is held).
+  bool step(int64_t now_ns);
+
+  [[nodiscard]] const link::FollowerState& state() const { return state_; }
+  [[nodiscard]] EndpointAdapter& adapter() { return adapter_; }
+  [[nodiscard]] RcmController& rcm() { return rcm_; }
+  [[nodiscard]] const FollowerFeedback& feedback() const { return fb_; }
+
+ private:
+  link::Side side_;
+  FollowerRobot& robot_;
+  RcmController rcm_;
+  EndpointAdapter adapter_;
+  FollowerFeedback fb_;
+  link::FollowerState state_;
+  bool started_ = false;
+};
+
+}  // namespace openmaster::follower
