@@ -1,6 +1,6 @@
 // Cost of the simulated dual-FR3 follower (MuJoCo 2.2.2, 1 ms step, physical trocars, contacts).
-// Reports the real-time factor (simulated seconds per wall-clock second) of the whole scene with
-// both arms following a moving joint command.
+// Reports the real-time factor (simulated seconds per CPU second, and per wall-clock second) of
+// the whole scene with both arms following a moving joint command.
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -28,7 +28,12 @@ void BM_FollowerWorldStep(benchmark::State& state) {
   }
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  state.counters["real_time_factor"] = wall > 0.0 ? (static_cast<double>(k) * 1e-3) / wall : 0.0;
+  // Simulated seconds per CPU second (the real-time factor on an otherwise idle core) and per
+  // wall-clock second (what this run saw, including any load on the machine).
+  state.counters["real_time_factor"] =
+      benchmark::Counter(static_cast<double>(k) * 1e-3, benchmark::Counter::kIsRate);
+  state.counters["real_time_factor_wall"] =
+      wall > 0.0 ? (static_cast<double>(k) * 1e-3) / wall : 0.0;
   state.counters["sim_steps"] = static_cast<double>(k);
 }
 BENCHMARK(BM_FollowerWorldStep)->Arg(1)->Arg(0)->ArgName("trocar")->Unit(benchmark::kMicrosecond);

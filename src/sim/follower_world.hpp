@@ -213,7 +213,8 @@ class FollowerWorld {
 
   // Teleports one arm to q (velocity 0), re-seating the trocar sleeve on the shaft.
   void set_joint_positions(int arm, const Fr3Vector& q_rad);
-  // Engages (re-seated on the current shaft) or releases the trocar weld of one arm.
+  // Engages or releases the trocar weld of one arm. On engaging, the sleeve is aligned with the
+  // current shaft; the pivot stays where it is, so a shaft that misses it is pulled in.
   void set_trocar_active(int arm, bool active);
 
   // Full simulator position state (MuJoCo qpos), e.g. for determinism checks.
