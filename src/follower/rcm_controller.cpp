@@ -93,7 +93,7 @@ const RcmOutput& RcmController::step(const FollowerFeedback& measured) {
   } else {
     hold_latched_ = false;
     p_raw_ = Vec3(target_.tip_F_m[0], target_.tip_F_m[1], target_.tip_F_m[2]);
-    roll_raw_ = target_.roll_rad;
+    roll_raw_ = std::clamp(target_.roll_rad, cfg_.roll_min_rad, cfg_.roll_max_rad);  // no windup
     // Delay line: write the newest raw target, read the one delay_steps_ periods old.
     const int n = static_cast<int>(delay_.size());
     delay_[static_cast<std::size_t>(delay_head_)] = Raw{p_raw_, roll_raw_};
