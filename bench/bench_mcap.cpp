@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -160,6 +161,27 @@ void BM_RecorderPushJointState(benchmark::State& state) {
   std::filesystem::remove(path);
 }
 BENCHMARK(BM_RecorderPushJointState);
+
+// Producer cost without contention: encode + push one 6-joint JointState, then pop it (so the
+// ring never fills and nothing is dropped).
+void BM_LanePushPopJointState(benchmark::State& state) {
+  auto lane = std::make_unique<RecordLane>();
+  RecordSlot slot;
+  ros::JointState js;
+  js.name = {"j1", "j2", "j3", "j4", "j5", "j6"};
+  js.position.assign(6, 0.1);
+  js.velocity.assign(6, 0.2);
+  js.effort.assign(6, 0.3);
+  int64_t t = 0;
+  for (auto _ : state) {
+    t += 5'000'000;
+    js.header.stamp = ros::Time::from_ns(t);
+    benchmark::DoNotOptimize(lane->push_message(1, 0, t, t, js));
+    benchmark::DoNotOptimize(lane->pop(slot));
+  }
+  state.counters["dropped"] = static_cast<double>(lane->dropped_full());
+}
+BENCHMARK(BM_LanePushPopJointState);
 
 void BM_ReadSession(benchmark::State& state) {
   const int channels = 48;
