@@ -18,16 +18,16 @@
 namespace openmaster::sim {
 
 struct WristMotorConfig {
-  double kt_nm_per_a = 0.0613;               // N·m/A, torque per delivered current
-  double delivered_ratio = 0.631;            // delivered (drive-reported) / commanded current, 1
-  double current_limit_a = 1.5;              // A, per-axis clamp on the commanded current
-  double winding_resistance_ohm = 2.5;       // Ω, copper loss R_w·i²
-  double thermal_capacity_j_per_k = 6.9;     // J/K, case + winding node
-  double thermal_resistance_k_per_w = 27.0;  // K/W, case to ambient
-  double ambient_c = 32.0;                   // °C, air inside the console
-  double initial_c = 37.0;                   // °C, case temperature at start
-  double drive_trip_c = 80.0;                // °C, drive's own over-temperature error (bit 3)
-  double current_lsb_a = 33.0 / 4096.0;      // A, resolution of the reported current
+  double kt_nm_per_a = 0.0613;            // N·m/A, torque per delivered current
+  double delivered_ratio = 0.631;         // delivered (drive-reported) / commanded current, 1
+  double current_limit_a = 1.5;           // A, per-axis clamp on the commanded current
+  double winding_resistance_ohm = 1.5;    // Ω: 1.5 A commanded → 1.34 W (paper: 2.7 W per pair)
+  double thermal_capacity_j_per_k = 6.9;  // J/K, case + winding node
+  double thermal_resistance_k_per_w = 27.0;       // K/W, case to ambient
+  double ambient_c = 32.0;                        // °C, air inside the console
+  double initial_c = 37.0;                        // °C, case temperature at start
+  double drive_trip_c = 80.0;                     // °C, drive's own over-temperature error (bit 3)
+  double current_lsb_a = 33.0 / 4096.0;           // A, resolution of the reported current
   double speed_lsb_rad_s = 0.017453292519943295;  // rad/s (1 dps), reported speed resolution
   double angle_lsb_rad = 1.7453292519943295e-4;   // rad (0.01°), reported multi-turn angle
   template <class V>

@@ -69,7 +69,7 @@ struct RigTruthConfig {
   std::array<double, 2> wrist_viscous_nms = {0.002, 0.001};  // N·m·s/rad
   std::array<double, 2> wrist_armature_kgm2 = {5e-5, 5e-5};  // kg·m², MF4005 rotor
   double wrist_stick_velocity_rad_s = 0.02;                  // rad/s, stick/slip switch
-  std::array<double, 2> wrist_motor_sign = {1.0, 1.0};       // joint torque / motor torque, ±1
+  std::array<double, 2> wrist_motor_sign = {-1.0, -1.0};     // joint = sign · motor (s7, s8), ±1
   template <class V>
   void visit(V& v) {
     v("seed", seed);
