@@ -1,0 +1,598 @@
+// `openmaster link-bench`: the paper's communication test over the DDS link, in two processes on
+// this machine (loopback; the command starts itself again as the echo peer).
+//
+// ping (this process)                               echo (child: link-bench --role echo)
+//   MasterState, 96 B, --rate Hz, --duration s  -->  rt/<ns>/<side>/master_state
+//     stamp_ns = CLOCK_MONOTONIC at publication        event: EndpointAdapter::on_master_state()
+//                                                       right in the receive callback → dead time
+//                                                       scheduled: a 200 Hz loop takes the newest
+//                                                       sample and updates a second adapter
+//   rt/<ns>_echo/<side>/master_state  <------------    the same sample, republished unchanged
+//   RTT = receive time − stamp_ns; loss, duplicates, reordering from seq.
+// Dead time = target update time − stamp_ns (same machine, same CLOCK_MONOTONIC). The target
+// update is the real patient-side code: follower::EndpointAdapter (Eq. 4, validity checks).
+// Then, if /usr/bin/ddsperf exists, `ddsperf pong` + `ddsperf ping <rate>Hz size <payload>` run
+// in the same invocation under the same loopback-only configuration, as the reference RTT.
+
+#include <fmt/core.h>
+#include <fmt/os.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/clock.hpp"
+#include "core/rate_loop.hpp"
+#include "core/spsc_ring.hpp"
+#include "follower/endpoint_adapter.hpp"
+#include "follower/follower_config.hpp"
+#include "link/dds_transport.hpp"
+#include "openmaster/command.hpp"
+
+namespace {
+
+using openmaster::core::SteadyClock;
+using openmaster::link::MasterState;
+using openmaster::link::Side;
+namespace link = openmaster::link;
+
+struct Options {
+  std::string role = "ping";  // ping (default, spawns the echo) or echo
+  double rate_hz = 200.0;
+  double duration_s = 30.0;
+  int payload_bytes = 96;
+  std::string side = "right";
+  int domain_id = -1;
+  std::string topic_namespace;  // default openmaster_bench_<pid>
+  int history_depth = 10;
+  std::string json_path;    // "-" for stdout
+  std::string report_path;  // echo → ping results
+  bool ddsperf = true;
+  double ddsperf_duration_s = 10.0;
+  double scheduled_rate_hz = 200.0;
+};
+
+struct Percentiles {
+  double mean = 0, p50 = 0, p95 = 0, p99 = 0, max = 0;
+  std::size_t count = 0;
+};
+
+Percentiles percentiles(std::vector<double> v) {
+  Percentiles p;
+  p.count = v.size();
+  if (v.empty()) return p;
+  std::sort(v.begin(), v.end());
+  auto at = [&](double q) {
+    const auto idx = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size()))) - 1;
+    return v[std::min(idx, v.size() - 1)];
+  };
+  double sum = 0;
+  for (const double x : v) sum += x;
+  p.mean = sum / static_cast<double>(v.size());
+  p.p50 = at(0.50);
+  p.p95 = at(0.95);
+  p.p99 = at(0.99);
+  p.max = v.back();
+  return p;
+}
+
+int64_t samples_for(const Options& o) {
+  return static_cast<int64_t>(std::llround(o.rate_hz * o.duration_s)) + 1;  // both ends included
+}
+
+// The motion the ping streams: released for the first 0.1 s, then engaged, the tool point
+// circling 2 cm around the origin of W at 0.5 Hz, the handle twisting ±0.3 rad, grasp cycling.
+MasterState bench_sample(uint32_t seq, double rate_hz, Side side) {
+  MasterState s;
+  const double t = seq / rate_hz;
+  const double w = 2.0 * M_PI * 0.5;
+  s.seq = seq;
+  s.side = side;
+  s.clutch = t < 0.1 ? 0 : 1;
+  s.flags = link::master_flags::kAll;
+  s.position_W_m = {0.02 * std::cos(w * t) - 0.02, 0.02 * std::sin(w * t), 0.0};
+  const double a = 0.3 * std::sin(w * t);
+  s.orientation_W_xyzw = {0.0, 0.0, std::sin(a / 2), std::cos(a / 2)};
+  s.wrist_rad = {0.1, -0.1};
+  s.grasp = 0.5 + 0.4 * std::sin(w * t);
+  return s;
+}
+
+openmaster::follower::EndpointAdapter make_adapter(Side side, int64_t now) {
+  const openmaster::follower::ArmConfig arm{};
+  openmaster::follower::EndpointAdapter a(side, openmaster::follower::AdapterConfig{}, arm);
+  a.enable(now);
+  // Instrument 0.15 m through the default trocar.
+  const openmaster::core::Vec3 tip(arm.trocar_F_m[0], arm.trocar_F_m[1], arm.trocar_F_m[2] - 0.15);
+  a.set_measured(tip, 0.0);
+  return a;
+}
+
+link::DdsConfig dds_config(const Options& o, const std::string& ns) {
+  link::DdsConfig c;
+  c.domain_id = o.domain_id;
+  c.topic_namespace = ns;
+  c.history_depth = o.history_depth;
+  return c;
+}
+
+Side parse_side(const std::string& s) {
+  if (s == "right") return Side::kRight;
+  if (s == "left") return Side::kLeft;
+  throw std::invalid_argument("--side: expected right or left, got '" + s + "'");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Echo role
+
+struct EchoResults {
+  int64_t received = 0;  // unique seqs received
+  int64_t duplicates = 0;
+  int64_t reordered = 0;
+  int64_t dropped = 0;  // malformed (subscriber drops)
+  std::vector<double> dead_event_us;
+  std::vector<double> dead_scheduled_us;
+  int64_t superseded = 0;  // samples the scheduled loop never used (a newer one was waiting)
+  int64_t event_accepted = 0, event_faults = 0, sched_accepted = 0, sched_faults = 0;
+};
+
+int run_echo(const Options& o) {
+  const Side side = parse_side(o.side);
+  const int64_t n = samples_for(o);
+  SteadyClock clock;
+  link::DdsParticipant in(dds_config(o, o.topic_namespace));
+  link::DdsParticipant out(dds_config(o, o.topic_namespace + "_echo"));
+  link::MasterStatePublisher echo(out, side);
+
+  EchoResults r;
+  r.dead_event_us.reserve(static_cast<std::size_t>(n));
+  r.dead_scheduled_us.reserve(static_cast<std::size_t>(n));
+  std::vector<uint8_t> seen(static_cast<std::size_t>(n), 0);
+  auto event_adapter = make_adapter(side, clock.now_ns());
+  auto sched_adapter = make_adapter(side, clock.now_ns());
+  openmaster::core::SpscRing<MasterState, 64> mailbox;
+  std::atomic<int64_t> last_rx_ns{0};
+  std::atomic<int64_t> unique{0};
+  int64_t last_seq = -1;
+
+  auto sub = std::make_unique<link::MasterStateSubscriber>(
+      in, side, [&](const MasterState& s, const link::ReceiveInfo& info) {
+        // Event-driven target update, in the receive callback.
+        const auto ev = event_adapter.on_master_state(s, info.receive_ns);
+        const int64_t t_update = clock.now_ns();
+        if (ev == openmaster::follower::AdapterEvent::kFaulted) ++r.event_faults;
+        if (event_adapter.target().source_seq == s.seq) ++r.event_accepted;
+        (void)mailbox.try_push(s);
+        (void)echo.publish(s);
+        if (s.seq < seen.size()) {
+          if (seen[s.seq]++ == 0) {
+            r.dead_event_us.push_back(static_cast<double>(t_update - s.stamp_ns) * 1e-3);
+            unique.fetch_add(1, std::memory_order_relaxed);
+          } else {
+            ++r.duplicates;
+          }
+        }
+        if (static_cast<int64_t>(s.seq) < last_seq) ++r.reordered;
+        last_seq = std::max<int64_t>(last_seq, s.seq);
+        last_rx_ns.store(info.receive_ns, std::memory_order_relaxed);
+      });
+
+  // 200 Hz scheduled receiver: the paper's robot-side node.
+  std::atomic<bool> stop{false};
+  std::thread scheduled([&] {
+    openmaster::core::RateLoop loop(clock, static_cast<int64_t>(1e9 / o.scheduled_rate_hz));
+    loop.start();
+    int64_t last_used = -1;
+    while (!stop.load(std::memory_order_relaxed)) {
+      loop.wait_next();
+      MasterState s;
+      MasterState newest;
+      bool have = false;
+      while (mailbox.try_pop(s)) {
+        if (have) ++r.superseded;
+        newest = s;
+        have = true;
+      }
+      if (!have || static_cast<int64_t>(newest.seq) <= last_used) continue;
+      const auto ev = sched_adapter.on_master_state(newest, clock.now_ns());
+      const int64_t t_update = clock.now_ns();
+      if (ev == openmaster::follower::AdapterEvent::kFaulted) ++r.sched_faults;
+      if (sched_adapter.target().source_seq == newest.seq) ++r.sched_accepted;
+      r.dead_scheduled_us.push_back(static_cast<double>(t_update - newest.stamp_ns) * 1e-3);
+      last_used = newest.seq;
+    }
+  });
+
+  // Runs until every sample arrived, 2 s after the stream went quiet, or a hard timeout.
+  const int64_t t0 = clock.now_ns();
+  const int64_t hard = t0 + static_cast<int64_t>((o.duration_s + 40.0) * 1e9);
+  while (true) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    const int64_t now = clock.now_ns();
+    const int64_t last = last_rx_ns.load(std::memory_order_relaxed);
+    if (unique.load() >= n) break;
+    if (last != 0 && now - last > 2'000'000'000) break;
+    if (now > hard) break;
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));  // let the 200 Hz loop take the last
+  stop = true;
+  scheduled.join();
+  const auto stats = sub->stats();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // echo of the last samples
+  sub.reset();  // no callback runs after this: the results below are ours alone
+  r.received = unique.load();
+  r.dropped = static_cast<int64_t>(stats.dropped);
+
+  std::ofstream f(o.report_path);
+  if (!f) throw std::runtime_error("link-bench echo: cannot write " + o.report_path);
+  const auto de = percentiles(r.dead_event_us);
+  const auto ds = percentiles(r.dead_scheduled_us);
+  f << "received " << r.received << "\nduplicates " << r.duplicates << "\nreordered " << r.reordered
+    << "\ndropped " << r.dropped << "\nsuperseded " << r.superseded << "\nevent_accepted "
+    << r.event_accepted << "\nevent_faults " << r.event_faults << "\nsched_accepted "
+    << r.sched_accepted << "\nsched_faults " << r.sched_faults << "\nevent_count " << de.count
+    << "\nevent_mean " << de.mean << "\nevent_p50 " << de.p50 << "\nevent_p99 " << de.p99
+    << "\nevent_max " << de.max << "\nsched_count " << ds.count << "\nsched_mean " << ds.mean
+    << "\nsched_p50 " << ds.p50 << "\nsched_p99 " << ds.p99 << "\nsched_max " << ds.max << "\n";
+  return 0;
+}
+
+// ---------------------------------------------------------------------------------------------
+// ddsperf reference
+
+struct DdsperfResult {
+  bool ran = false;
+  std::string note;
+  double p50_us = 0, p99_us = 0, mean_us = 0;
+  int64_t count = 0;
+};
+
+pid_t spawn(const std::vector<std::string>& args, const std::string& uri, const char* out_path) {
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("link-bench: fork failed");
+  if (pid == 0) {
+    setenv("CYCLONEDDS_URI", uri.c_str(), 1);
+    if (out_path != nullptr) {
+      if (std::freopen(out_path, "w", stdout) == nullptr) _exit(127);
+      if (std::freopen("/dev/null", "w", stderr) == nullptr) _exit(127);
+    }
+    std::vector<char*> argv;
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+bool wait_child(pid_t pid, double timeout_s, int& status) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (waitpid(pid, &status, WNOHANG) == pid) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, &status, 0);
+  return false;
+}
+
+DdsperfResult run_ddsperf(const Options& o, const link::DdsConfig& cfg, int domain) {
+  DdsperfResult r;
+  const char* exe = "/usr/bin/ddsperf";
+  if (access(exe, X_OK) != 0) {
+    r.note = "ddsperf not installed";
+    return r;
+  }
+  const std::string uri = link::dds_config_xml(cfg);
+  const int secs = std::max(2, static_cast<int>(std::lround(o.ddsperf_duration_s)));
+  const std::string dom = std::to_string(domain);
+  const std::string out = "/tmp/openmaster-link-bench-ddsperf-" + std::to_string(getpid()) + ".txt";
+  const pid_t pong =
+      spawn({exe, "-i", dom, "-D", std::to_string(secs + 3), "pong"}, uri, "/dev/null");
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const std::string rate = fmt::format("{}Hz", static_cast<int>(std::lround(o.rate_hz)));
+  const pid_t ping = spawn({exe, "-i", dom, "-D", std::to_string(secs), "ping", rate, "size",
+                            std::to_string(o.payload_bytes)},
+                           uri, out.c_str());
+  int st = 0;
+  wait_child(ping, secs + 10, st);
+  wait_child(pong, 5, st);
+  // Lines: "... size 96 mean 16.9us min 12.3us 50% 13.4us 90% 16.2us 99% 92.6us max ... cnt 199"
+  std::ifstream f(out);
+  std::string line;
+  std::vector<double> p50s;
+  std::vector<double> p99s;
+  double weighted_mean = 0;
+  while (std::getline(f, line)) {
+    if (line.find(" mean ") == std::string::npos || line.find(" cnt ") == std::string::npos)
+      continue;
+    std::istringstream is(line);
+    std::string tok;
+    std::map<std::string, std::string> kv;
+    std::string prev;
+    while (is >> tok) {
+      kv[prev] = tok;
+      prev = tok;
+    }
+    auto us = [&](const char* k) { return std::strtod(kv[k].c_str(), nullptr); };
+    const int64_t cnt = std::strtoll(kv["cnt"].c_str(), nullptr, 10);
+    if (cnt <= 0) continue;
+    p50s.push_back(us("50%"));
+    p99s.push_back(us("99%"));
+    weighted_mean += us("mean") * static_cast<double>(cnt);
+    r.count += cnt;
+  }
+  std::remove(out.c_str());
+  if (r.count == 0) {
+    r.note = "ddsperf produced no round trips";
+    return r;
+  }
+  r.ran = true;
+  r.p50_us = percentiles(p50s).p50;  // median of the per-second medians
+  r.p99_us = percentiles(p99s).p50;  // median of the per-second p99s
+  r.mean_us = weighted_mean / static_cast<double>(r.count);
+  r.note = fmt::format("ddsperf ping {} size {} / pong, {} s; per-second medians", rate,
+                       o.payload_bytes, secs);
+  return r;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Ping role
+
+std::map<std::string, double> read_report(const std::string& path) {
+  std::map<std::string, double> m;
+  std::ifstream f(path);
+  std::string k;
+  double v = 0;
+  while (f >> k >> v) m[k] = v;
+  return m;
+}
+
+int run_ping(const Options& o, const std::string& self_exe) {
+  if (o.payload_bytes != static_cast<int>(link::kMasterStateWireSize)) {
+    throw std::invalid_argument(fmt::format(
+        "--payload: the link carries MasterState, {} bytes; got {} (other sizes are not "
+        "implemented on the OpenMaster path)",
+        link::kMasterStateWireSize, o.payload_bytes));
+  }
+  if (o.rate_hz <= 0 || o.rate_hz > 10000 || o.duration_s <= 0) {
+    throw std::invalid_argument("--rate must be in (0, 10000] Hz and --duration > 0 s");
+  }
+  const Side side = parse_side(o.side);
+  const int64_t n = samples_for(o);
+  SteadyClock clock;
+  Options oo = o;
+  if (oo.topic_namespace.empty()) oo.topic_namespace = fmt::format("openmaster_bench_{}", getpid());
+  const std::string report = fmt::format("/tmp/openmaster-link-bench-{}.txt", getpid());
+  std::remove(report.c_str());
+
+  link::DdsParticipant tx(dds_config(oo, oo.topic_namespace));
+  link::DdsParticipant rx(dds_config(oo, oo.topic_namespace + "_echo"));
+  const int domain = tx.domain_id();
+  const std::string uri = link::dds_config_xml(dds_config(oo, oo.topic_namespace));
+
+  // The echo peer: this executable again.
+  const pid_t echo_pid = spawn({self_exe,           "link-bench",
+                                "--role",           "echo",
+                                "--rate",           fmt::format("{}", oo.rate_hz),
+                                "--duration",       fmt::format("{}", oo.duration_s),
+                                "--side",           oo.side,
+                                "--domain",         std::to_string(domain),
+                                "--namespace",      oo.topic_namespace,
+                                "--depth",          std::to_string(oo.history_depth),
+                                "--scheduled-rate", fmt::format("{}", oo.scheduled_rate_hz),
+                                "--report",         report},
+                               uri, nullptr);
+
+  link::MasterStatePublisher pub(tx, side);
+  std::vector<uint8_t> seen(static_cast<std::size_t>(n), 0);
+  std::vector<double> rtt_us;
+  rtt_us.reserve(static_cast<std::size_t>(n));
+  int64_t dup = 0, reordered = 0, last_seq = -1;
+  std::atomic<int64_t> echoed{0};
+  auto sub = std::make_unique<link::MasterStateSubscriber>(
+      rx, side, [&](const MasterState& s, const link::ReceiveInfo& info) {
+        if (s.seq >= seen.size()) return;
+        if (seen[s.seq]++ != 0) {
+          ++dup;
+          return;
+        }
+        if (static_cast<int64_t>(s.seq) < last_seq) ++reordered;
+        last_seq = std::max<int64_t>(last_seq, s.seq);
+        rtt_us.push_back(static_cast<double>(info.receive_ns - s.stamp_ns) * 1e-3);
+        echoed.fetch_add(1, std::memory_order_relaxed);
+      });
+
+  constexpr int64_t kMatchTimeout = 30'000'000'000;
+  if (!pub.wait_for_subscribers(1, kMatchTimeout) || !sub->wait_for_publishers(1, kMatchTimeout)) {
+    kill(echo_pid, SIGKILL);
+    int st = 0;
+    waitpid(echo_pid, &st, 0);
+    throw std::runtime_error("link-bench: the echo peer did not match within 30 s");
+  }
+  // Discovery settles in both directions (a reader drops data of writers it does not know yet).
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+
+  fmt::print("link-bench: {} samples of {} B at {} Hz ({} s) on {} (domain {}, loopback)\n", n,
+             link::kMasterStateWireSize, oo.rate_hz, oo.duration_s, pub.topic(), domain);
+  std::fflush(stdout);
+  openmaster::core::RateLoop loop(clock, static_cast<int64_t>(std::llround(1e9 / oo.rate_hz)));
+  loop.start();
+  int64_t sent = 0, write_failures = 0;
+  for (int64_t i = 0; i < n; ++i) {
+    loop.wait_next();
+    MasterState s = bench_sample(static_cast<uint32_t>(i), oo.rate_hz, side);
+    s.stamp_ns = clock.now_ns();
+    if (pub.publish(s)) {
+      ++sent;
+    } else {
+      ++write_failures;
+    }
+  }
+  // Wait for the last echoes (up to 2 s), then stop receiving before reading the results.
+  for (int i = 0; i < 100 && echoed.load() < sent; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  sub.reset();
+  const auto loop_stats = loop.stats();
+
+  int st = 0;
+  const bool echo_done = wait_child(echo_pid, 60, st);
+  const auto rep = read_report(report);
+  std::remove(report.c_str());
+  if (!echo_done || rep.empty())
+    throw std::runtime_error("link-bench: the echo peer gave no report");
+
+  DdsperfResult perf;
+  if (oo.ddsperf) {
+    perf = run_ddsperf(oo, dds_config(oo, oo.topic_namespace), domain);
+  } else {
+    perf.note = "skipped (--no-ddsperf)";
+  }
+
+  const auto rtt = percentiles(rtt_us);
+  const auto get = [&](const char* k) {
+    const auto it = rep.find(k);
+    return it == rep.end() ? 0.0 : it->second;
+  };
+  const auto delivered = static_cast<int64_t>(get("received"));
+  const int64_t lost = sent - delivered;
+
+  fmt::print("\n  {:<34} {}\n", "sent", sent);
+  fmt::print("  {:<34} {} / {}\n", "delivered (ping -> echo)", delivered, sent);
+  fmt::print("  {:<34} {}\n", "lost", lost);
+  fmt::print("  {:<34} {} (echo side) / {} (ping side)\n", "duplicated",
+             static_cast<int64_t>(get("duplicates")), dup);
+  fmt::print("  {:<34} {} (echo side) / {} (ping side)\n", "reordered",
+             static_cast<int64_t>(get("reordered")), reordered);
+  fmt::print("  {:<34} {} / {}\n", "round trips completed", echoed.load(), sent);
+  fmt::print("  {:<34} {}\n", "malformed at echo", static_cast<int64_t>(get("dropped")));
+  fmt::print("  {:<34} {} overruns, jitter mean {:.1f} us, max {:.1f} us\n", "sender 200 Hz loop",
+             loop_stats.overruns, loop_stats.jitter_ns.mean() * 1e-3,
+             loop_stats.jitter_ns.max() * 1e-3);
+  fmt::print("\n  {:<34} {:>9} {:>9} {:>9} {:>9} {:>9}\n", "", "mean", "p50", "p95", "p99", "max");
+  fmt::print("  {:<34} {:>9.1f} {:>9.1f} {:>9.1f} {:>9.1f} {:>9.1f}\n", "RTT (echo), us", rtt.mean,
+             rtt.p50, rtt.p95, rtt.p99, rtt.max);
+  fmt::print("  {:<34} {:>9.1f} {:>9.1f} {:>9} {:>9.1f} {:>9.1f}\n", "dead time event-driven, us",
+             get("event_mean"), get("event_p50"), "", get("event_p99"), get("event_max"));
+  fmt::print("  {:<34} {:>9.1f} {:>9.1f} {:>9} {:>9.1f} {:>9.1f}\n",
+             fmt::format("dead time {} Hz scheduled, us", oo.scheduled_rate_hz), get("sched_mean"),
+             get("sched_p50"), "", get("sched_p99"), get("sched_max"));
+  if (perf.ran) {
+    fmt::print("  {:<34} {:>9.1f} {:>9.1f} {:>9} {:>9.1f} {:>9}\n", "ddsperf RTT, us", perf.mean_us,
+               perf.p50_us, "", perf.p99_us, "");
+    fmt::print("  {:<34} {:.2f}x\n", "RTT p50 / ddsperf p50", rtt.p50 / perf.p50_us);
+  }
+  fmt::print(
+      "\n  target update: follower::EndpointAdapter::on_master_state (event: {} accepted, "
+      "{} faults; scheduled: {} accepted, {} faults, {} samples superseded)\n",
+      static_cast<int64_t>(get("event_accepted")), static_cast<int64_t>(get("event_faults")),
+      static_cast<int64_t>(get("sched_accepted")), static_cast<int64_t>(get("sched_faults")),
+      static_cast<int64_t>(get("superseded")));
+  fmt::print("  ddsperf: {}\n", perf.note);
+
+  if (!oo.json_path.empty()) {
+    std::string j = "{\n";
+    j += fmt::format(
+        "  \"rate_hz\": {}, \"duration_s\": {}, \"payload_bytes\": {}, \"domain\": {},\n"
+        "  \"sent\": {}, \"delivered\": {}, \"lost\": {}, \"duplicated\": {}, \"reordered\": {},\n"
+        "  \"round_trips\": {}, \"write_failures\": {}, \"malformed\": {},\n",
+        oo.rate_hz, oo.duration_s, oo.payload_bytes, domain, sent, delivered, lost,
+        static_cast<int64_t>(get("duplicates")) + dup,
+        static_cast<int64_t>(get("reordered")) + reordered, echoed.load(), write_failures,
+        static_cast<int64_t>(get("dropped")));
+    j += fmt::format(
+        "  \"rtt_us\": {{\"mean\": {:.3f}, \"p50\": {:.3f}, \"p95\": {:.3f}, \"p99\": {:.3f}, "
+        "\"max\": {:.3f}}},\n",
+        rtt.mean, rtt.p50, rtt.p95, rtt.p99, rtt.max);
+    j += fmt::format(
+        "  \"dead_time_us\": {{\"event\": {{\"mean\": {:.3f}, \"p50\": {:.3f}, \"p99\": {:.3f}, "
+        "\"max\": {:.3f}, \"count\": {}}}, \"scheduled\": {{\"rate_hz\": {}, \"mean\": {:.3f}, "
+        "\"p50\": {:.3f}, \"p99\": {:.3f}, \"max\": {:.3f}, \"count\": {}, \"superseded\": "
+        "{}}}}},\n",
+        get("event_mean"), get("event_p50"), get("event_p99"), get("event_max"),
+        static_cast<int64_t>(get("event_count")), oo.scheduled_rate_hz, get("sched_mean"),
+        get("sched_p50"), get("sched_p99"), get("sched_max"),
+        static_cast<int64_t>(get("sched_count")), static_cast<int64_t>(get("superseded")));
+    j += fmt::format(
+        "  \"target_update\": {{\"code\": \"follower::EndpointAdapter::on_master_state\", "
+        "\"event_accepted\": {}, \"event_faults\": {}, \"scheduled_accepted\": {}, "
+        "\"scheduled_faults\": {}}},\n",
+        static_cast<int64_t>(get("event_accepted")), static_cast<int64_t>(get("event_faults")),
+        static_cast<int64_t>(get("sched_accepted")), static_cast<int64_t>(get("sched_faults")));
+    if (perf.ran) {
+      j += fmt::format(
+          "  \"ddsperf_rtt_us\": {{\"p50\": {:.3f}, \"p99\": {:.3f}, \"mean\": {:.3f}, \"count\": "
+          "{}}},\n  \"rtt_p50_over_ddsperf_p50\": {:.3f}\n}}\n",
+          perf.p50_us, perf.p99_us, perf.mean_us, perf.count, rtt.p50 / perf.p50_us);
+    } else {
+      j += fmt::format("  \"ddsperf_rtt_us\": null, \"ddsperf_note\": \"{}\"\n}}\n", perf.note);
+    }
+    if (oo.json_path == "-") {
+      fmt::print("{}", j);
+    } else {
+      std::ofstream f(oo.json_path);
+      if (!f) throw std::runtime_error("link-bench: cannot write --json " + oo.json_path);
+      f << j;
+    }
+  }
+  return lost == 0 && write_failures == 0 ? 0 : 1;
+}
+
+const openmaster::cli::Registration kRegistration{
+    "link-bench",
+    "Communication test over the DDS link: 96-B MasterState at 200 Hz, loss, RTT, dead time",
+    [](CLI::App& sub) {
+      auto o = std::make_shared<Options>();
+      sub.add_option("--role", o->role, "ping (starts the echo peer itself) or echo")
+          ->check(CLI::IsMember({"ping", "echo"}));
+      sub.add_option("--rate", o->rate_hz, "publication rate, Hz")->capture_default_str();
+      sub.add_option("--duration", o->duration_s, "duration, s")->capture_default_str();
+      sub.add_option("--payload", o->payload_bytes, "payload size, bytes (MasterState: 96)")
+          ->capture_default_str();
+      sub.add_option("--side", o->side, "hand: right or left")->capture_default_str();
+      sub.add_option("--domain", o->domain_id, "DDS domain (-1: ROS_DOMAIN_ID, else 0)")
+          ->capture_default_str();
+      sub.add_option("--namespace", o->topic_namespace,
+                     "topic namespace (default openmaster_bench_<pid>)");
+      sub.add_option("--depth", o->history_depth, "keep-last depth, samples")
+          ->capture_default_str();
+      sub.add_option("--scheduled-rate", o->scheduled_rate_hz, "rate of the scheduled receiver, Hz")
+          ->capture_default_str();
+      sub.add_option("--json", o->json_path, "write results as JSON to this file ('-': stdout)");
+      sub.add_option("--report", o->report_path, "(echo role) where to write its results");
+      sub.add_option("--ddsperf-duration", o->ddsperf_duration_s, "ddsperf reference run, s")
+          ->capture_default_str();
+      sub.add_flag("!--no-ddsperf", o->ddsperf, "skip the ddsperf reference run");
+      sub.callback([o] {
+        int code = 0;
+        if (o->role == "echo") {
+          if (o->report_path.empty() || o->topic_namespace.empty()) {
+            throw std::invalid_argument("--role echo needs --report and --namespace");
+          }
+          code = run_echo(*o);
+        } else {
+          std::array<char, 4096> buf{};
+          const ssize_t len = readlink("/proc/self/exe", buf.data(), buf.size() - 1);
+          if (len <= 0) throw std::runtime_error("link-bench: cannot resolve /proc/self/exe");
+          code = run_ping(*o, std::string(buf.data(), static_cast<std::size_t>(len)));
+        }
+        if (code != 0) throw openmaster::cli::ExitCode{code};
+      });
+    }};
+
+}  // namespace
