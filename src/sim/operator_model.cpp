@@ -150,7 +150,8 @@ void OperatorModel::build_procedure(int arm, Plan& p, Rng& rng) {
   const double mean_phase_s = 60.0 / std::max(config_.clutch_rate_per_min, 1e-3);
   while (t < end - 3.0) {
     // Engaged phase: point-to-point moves with wrist rolls.
-    const double phase_end = t + std::max(4.0, -mean_phase_s * std::log(1.0 - rng.uniform()));
+    // Engaged time between releases: mean_phase_s minus the release/re-centre overhead.
+    const double phase_end = t + std::max(2.0, mean_phase_s * rng.uniform(0.5, 1.5) - 2.0);
     while (t < std::min(phase_end, end - 3.0)) {
       core::Vec3 dir(rng.normal(), rng.normal(), 0.5 * rng.normal());
       dir.normalize();

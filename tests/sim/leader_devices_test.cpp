@@ -102,8 +102,8 @@ TEST(SimDevices, GraspSensorIs12BitAt167HzAndCrossesTheSeam) {
       EXPECT_LT(s.angle_deg, 360.0);
       const double counts = s.angle_deg / (360.0 / 4096.0);
       EXPECT_NEAR(counts, std::round(counts), 1e-9);
-      if (k == 999) count_at_1s = s.count;
     }
+    if (k == 999 && console.grasp(kArmRight).read(s)) count_at_1s = s.count;
   }
   EXPECT_NEAR(static_cast<double>(count_at_1s), 167.0, 1.0);
   EXPECT_GE(min_dt, 0.005);

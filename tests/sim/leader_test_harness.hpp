@@ -97,6 +97,18 @@ class ControlledRig {
       arm_[i] = std::make_unique<leader::ArmController>(ac, *models_[i]);
       leader::WristConfig wc;
       wc.mode = options.wrist_mode;
+      if (options.wrist_mode == leader::WristMode::kCurrentOn) {
+        // The paper's earlier current-on implementation: full holding current, no derating,
+        // only the 48 °C cut-off.
+        wc.thermal.derate_start_c = wc.thermal.cutoff_c - 0.1;
+      }
+      // Controller thermal estimate identified on this rig (its defaults describe another unit).
+      const WristMotorConfig& mc = cfg.world.wrist_motor;
+      wc.thermal.winding_resistance_ohm = mc.winding_resistance_ohm;
+      wc.thermal.thermal_resistance_k_per_w = mc.thermal_resistance_k_per_w;
+      wc.thermal.thermal_capacitance_j_per_k = mc.thermal_capacity_j_per_k;
+      wc.thermal.ambient_c = mc.ambient_c;
+      wc.thermal.initial_c = mc.initial_c;
       for (int k = 0; k < kWristAxes; ++k) {
         wrist_[i][static_cast<std::size_t>(k)] =
             std::make_unique<leader::WristAxisController>(wc, k);

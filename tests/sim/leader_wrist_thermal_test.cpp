@@ -48,26 +48,31 @@ TEST(WristMotorModel, LowLossKeepsTheCaseNear36) {
 }
 
 struct HoldResult {
-  double duty = 0;      // share of time with current flowing (truth), both axes of the right arm
-  double loss_w = 0;    // mean copper loss per motor, W
-  double t_max_c = 0;   // max case temperature, °C
-  bool cutoff = false;  // controller protection cut the current
+  double duty = 0;     // share of time with current flowing (truth), both axes of the right arm
+  double loss_w = 0;   // mean copper loss per motor, W
+  double t_max_c = 0;  // max case temperature, °C
+  double reported_max_c = 0;  // max drive-reported temperature (1 °C steps), °C
+  bool cutoff = false;        // controller protection cut the current
 };
 
-HoldResult hold_8_minutes(leader::WristMode mode) {
+HoldResult hold(leader::WristMode mode, double minutes) {
   test::ControlledRig::Options o;
   o.op.script = OperatorScript::kHold;
-  o.op.duration_s = 480.0;
+  o.op.duration_s = 60.0 * minutes;
   o.op.hold_twist_interval_s = 15.0;  // the hand turns the wrist now and then
   o.op.hands = {true, false};
   o.wrist_mode = mode;
   test::ControlledRig rig(o);
   HoldResult r;
   const int64_t chunk = core::s_to_ns(1.0);
-  for (int s = 0; s < 480; ++s) {
+  for (int s = 0; s < static_cast<int>(60.0 * minutes); ++s) {
     rig.scheduler().run_for(chunk);
     for (int k = 0; k < 2; ++k) {
       r.t_max_c = std::max(r.t_max_c, rig.world().wrist_motor(kArmRight, k).temperature_c());
+      devices::WristFeedback fb;
+      if (rig.console().wrist(kArmRight, k).read(fb)) {
+        r.reported_max_c = std::max(r.reported_max_c, fb.temperature_c);
+      }
       r.cutoff = r.cutoff ||
                  rig.wrist(kArmRight, k).status().thermal.state == leader::ThermalState::kCutOff;
     }
@@ -81,17 +86,24 @@ HoldResult hold_8_minutes(leader::WristMode mode) {
 }
 
 TEST(WristHolding, MotionGatedVersusCurrentOnOverEightMinutes) {
-  const HoldResult gated = hold_8_minutes(leader::WristMode::kMotionGated);
-  const HoldResult on = hold_8_minutes(leader::WristMode::kCurrentOn);
+  // Motion-gated over the full 8 min; the current-on comparison needs only until it has crossed
+  // 48 °C (about 70 s), so it runs 3 min to keep the suite fast.
+  const HoldResult gated = hold(leader::WristMode::kMotionGated, 8.0);
+  const HoldResult on = hold(leader::WristMode::kCurrentOn, 3.0);
   std::printf(
-      "8 min holding — motion-gated: duty %.1f %%, loss %.3f W/motor, max %.1f °C; current-on: "
-      "duty %.1f %%, loss %.3f W/motor, max %.1f °C, cut-off %s\n",
+      "holding — motion-gated (8 min): duty %.1f %%, loss %.3f W/motor, max %.1f °C; current-on (3 "
+      "min): "
+      "duty %.1f %%, loss %.3f W/motor, max %.1f °C (reported %.0f °C), cut-off %s\n",
       100 * gated.duty, gated.loss_w, gated.t_max_c, 100 * on.duty, on.loss_w, on.t_max_c,
-      on.cutoff ? "yes" : "no");
+      on.reported_max_c, on.cutoff ? "yes" : "no");
   EXPECT_LE(gated.duty, 0.15);
   EXPECT_GT(gated.duty, 0.0) << "the gate must open while the hand turns the wrist";
   EXPECT_GE(on.loss_w, 5.0 * gated.loss_w);
-  EXPECT_GE(on.t_max_c, 48.0);
+  // Current-on heats up to the 48 °C protection, which cuts the current: the controller's
+  // estimate (same parameters, fed with the drive-reported, quantised current) trips first, at
+  // a case temperature within 1 °C of the threshold.
+  EXPECT_GT(on.t_max_c, 47.0);
+  EXPECT_GE(on.reported_max_c, 47.0);
   EXPECT_TRUE(on.cutoff);
   EXPECT_LT(gated.t_max_c, 40.0);
   EXPECT_FALSE(gated.cutoff);
