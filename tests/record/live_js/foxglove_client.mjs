@@ -1,0 +1,108 @@
+// Independent Foxglove WebSocket client check of the OpenMaster live server: connects with the
+// given subprotocol through @foxglove/ws-protocol's FoxgloveClient (over the `ws` package),
+// subscribes to every advertised channel, decodes each message with a reader built from the
+// channel's advertised ros2msg schema (@foxglove/rosmsg + @foxglove/rosmsg2-serialization),
+// publishes one JSON message on a client channel, and prints a JSON summary on stdout.
+//
+//   node foxglove_client.mjs ws://127.0.0.1:PORT foxglove.sdk.v1 MIN_PER_TOPIC TIMEOUT_MS
+import wsProtocol from "@foxglove/ws-protocol";
+import { parse } from "@foxglove/rosmsg";
+import { MessageReader } from "@foxglove/rosmsg2-serialization";
+import WebSocket from "ws";
+
+const { FoxgloveClient } = wsProtocol;
+
+const [url, subprotocol, minArg, timeoutArg] = process.argv.slice(2);
+const minPerTopic = Number(minArg ?? 50);
+const timeoutMs = Number(timeoutArg ?? 10000);
+
+// The library checks the negotiated name against this constant; both names denote the same
+// protocol, so set it to the one this run offers.
+FoxgloveClient.SUPPORTED_SUBPROTOCOL = subprotocol;
+const ws = new WebSocket(url, [subprotocol]);
+const client = new FoxgloveClient({ ws });
+
+const channels = new Map(); // channel id → {topic, schemaName, reader}
+const subs = new Map(); // subscription id → channel id
+const topics = {}; // topic → {count, first, last, monotonic, lastTime, errors}
+let serverInfo = null;
+const statuses = [];
+
+const plain = (v) =>
+  JSON.parse(
+    JSON.stringify(v, (_k, x) =>
+      typeof x === "bigint" ? Number(x) : ArrayBuffer.isView(x) ? Array.from(x) : x,
+    ),
+  );
+
+function finish(code, error) {
+  const out = {
+    subprotocol: ws.protocol,
+    serverInfo,
+    error: error ?? null,
+    statuses,
+    channels: [...channels.values()].map((c) => ({ id: c.id, topic: c.topic, schemaName: c.schemaName })),
+    topics,
+  };
+  process.stdout.write(JSON.stringify(out) + "\n");
+  try {
+    client.close();
+  } catch {}
+  process.exit(code);
+}
+
+const timer = setTimeout(() => finish(1, "timeout"), timeoutMs);
+
+function done() {
+  if (channels.size === 0) return false;
+  for (const c of channels.values()) {
+    if ((topics[c.topic]?.count ?? 0) < minPerTopic) return false;
+  }
+  return true;
+}
+
+client.on("error", (e) => finish(1, `client error: ${e?.message ?? e}`));
+client.on("serverInfo", (info) => {
+  serverInfo = info;
+  if (info.capabilities?.includes("clientPublish")) {
+    const id = client.advertise({ topic: "/openmaster/control", encoding: "json", schemaName: "" });
+    const msg = { cmd: "engage", side: "right", from: subprotocol };
+    client.sendMessage(id, new TextEncoder().encode(JSON.stringify(msg)));
+  }
+});
+client.on("status", (s) => statuses.push(s));
+client.on("advertise", (list) => {
+  for (const ch of list) {
+    try {
+      if (ch.encoding !== "cdr" || ch.schemaEncoding !== "ros2msg") {
+        throw new Error(`unexpected encoding ${ch.encoding}/${ch.schemaEncoding}`);
+      }
+      const reader = new MessageReader(parse(ch.schema, { ros2: true }));
+      channels.set(ch.id, { id: ch.id, topic: ch.topic, schemaName: ch.schemaName, reader });
+      topics[ch.topic] = { count: 0, first: null, last: null, monotonic: true, lastTime: 0, errors: [] };
+      subs.set(client.subscribe(ch.id), ch.id);
+    } catch (e) {
+      finish(1, `advertise ${ch.topic}: ${e.message}`);
+    }
+  }
+});
+client.on("message", ({ subscriptionId, timestamp, data }) => {
+  const ch = channels.get(subs.get(subscriptionId));
+  if (!ch) return finish(1, `message for unknown subscription ${subscriptionId}`);
+  const t = topics[ch.topic];
+  try {
+    const msg = plain(ch.reader.readMessage(data));
+    const time = Number(timestamp);
+    if (time < t.lastTime) t.monotonic = false;
+    t.lastTime = time;
+    if (t.count === 0) t.first = { time, msg };
+    t.last = { time, msg };
+    t.count += 1;
+  } catch (e) {
+    t.errors.push(String(e.message));
+  }
+  if (done()) {
+    clearTimeout(timer);
+    finish(0);
+  }
+});
