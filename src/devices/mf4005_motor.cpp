@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 namespace openmaster::devices {
@@ -113,13 +114,16 @@ void Mf4005Motor::configure() {
   bus_.set_filters(filters);
   mf4005::Reply r;
   if (!request(mf4005::kCmdReadStatus1, r)) {
-    throw std::runtime_error(at + ": no reply to status request 0x9A on ID 0x" +
-                             std::to_string(reply_id()) + " within " +
-                             std::to_string(config_.reply_timeout_ms) +
+    char id_hex[16];
+    std::snprintf(id_hex, sizeof(id_hex), "0x%X", reply_id());
+    throw std::runtime_error(at + ": no reply to status request 0x9A on ID " + std::string(id_hex) +
+                             " within " + std::to_string(config_.reply_timeout_ms) +
                              " ms (powered? ID? reply_id_base 0x140 vs 0x180?)");
   }
   if (r.error_bits != 0) {
-    throw std::runtime_error(at + ": drive reports error bits 0x" + std::to_string(r.error_bits) +
+    char bits_hex[8];
+    std::snprintf(bits_hex, sizeof(bits_hex), "0x%02X", r.error_bits);
+    throw std::runtime_error(at + ": drive reports error bits " + std::string(bits_hex) +
                              " (clear them with clear_fault() once the cause is gone)");
   }
   if (!request(mf4005::kCmdReadMultiTurn, r) || !request(mf4005::kCmdReadStatus2, r)) {

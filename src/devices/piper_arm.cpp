@@ -186,8 +186,9 @@ void PiperArm::activate() {
     if (enabled_mask == 0x3F) break;
     if (std::chrono::steady_clock::now() >= deadline) {
       throw std::runtime_error(at + ": drives did not report enabled within " +
-                               std::to_string(config_.enable_timeout_ms) + " ms (enabled mask 0x" +
-                               std::to_string(enabled_mask) + " of 0x3F)");
+                               std::to_string(config_.enable_timeout_ms) +
+                               " ms (enabled-joint bitmask " + std::to_string(enabled_mask) +
+                               " of 63)");
     }
   }
   drain();
