@@ -1,0 +1,192 @@
+// `openmaster calibrate <step>`: the per-unit calibration procedures of the operator side
+// (docs/calibration.md). Each step measures through the device interfaces, prints progress and a
+// plain-language summary with the fit quality, and writes the leader config atomically (a
+// temporary file renamed over the target), so an interrupted or aborted step leaves the previous
+// configuration untouched.
+//   openmaster calibrate wrist-current   --config config/leader_right.yaml --devices sim
+//   openmaster calibrate wrist-kt        --config config/leader_right.yaml --out /tmp/r.yaml
+//   openmaster calibrate wrist-breakaway --config config/leader_right.yaml --json
+//   openmaster calibrate arm-gravity | grasp | pedal ...
+// Exit codes: 0 done and written, 1 aborted (nothing written), 2 bad arguments / backend.
+
+#include <fmt/core.h>
+
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "../../tests/calibration/sim_rig.hpp"  // simulated console as a calibration rig
+#include "calibration/arm_gravity.hpp"
+#include "calibration/grasp_pedal.hpp"
+#include "calibration/session.hpp"
+#include "calibration/wrist.hpp"
+#include "core/config.hpp"
+#include "leader/config.hpp"
+#include "openmaster/command.hpp"
+
+namespace {
+
+using namespace openmaster;
+
+struct Options {
+  std::string step;
+  std::string config;
+  std::string out;
+  std::string devices = "sim";
+  std::string side;
+  std::string sim_config;
+  bool json = false;
+  bool quiet = false;
+  // step parameters (defaults: the paper's procedure)
+  std::vector<double> levels_a = {0.30, 0.70, 1.10, 1.50};
+  int axis = 8;
+  double load_g = 4.0;
+  double lever_mm = 50.0;
+  double ramp_a_per_s = 0.25;
+  int repeats = 2;
+  int postures = 0;  // 0: the step's default (13 wrist postures, 8 arm postures)
+  std::string evdev;
+};
+
+std::string run_step(calibration::Session& s, const Options& o, leader::LeaderConfig& out_cfg,
+                     std::string& json) {
+  const std::string& st = o.step;
+  if (st == "wrist-current") {
+    calibration::WristCurrentOptions wo;
+    wo.levels_a = o.levels_a;
+    auto r = calibration::calibrate_wrist_current(s, wo);
+    r.apply(out_cfg);
+    json = r.json();
+    return r.summary();
+  }
+  calibration::BreakawayOptions bo;
+  bo.ramp_a_per_s = o.ramp_a_per_s;
+  if (st == "wrist-kt") {
+    calibration::WristKtOptions ko;
+    ko.axis = o.axis - 7;
+    ko.load_kg = 1e-3 * o.load_g;
+    ko.lever_arm_m = 1e-3 * o.lever_mm;
+    ko.repeats = o.repeats;
+    ko.breakaway = bo;
+    auto r = calibration::calibrate_wrist_kt(s, ko);
+    r.apply(out_cfg);
+    json = r.json();
+    return r.summary();
+  }
+  if (st == "wrist-breakaway") {
+    calibration::WristBreakawayOptions wo;
+    wo.breakaway = bo;
+    if (o.postures > 0) {
+      auto all = calibration::default_wrist_postures();
+      all.resize(std::min<std::size_t>(all.size(), static_cast<std::size_t>(o.postures)));
+      wo.postures = all;
+    }
+    auto r = calibration::calibrate_wrist_breakaway(s, wo);
+    r.apply(out_cfg);
+    json = r.json();
+    return r.summary();
+  }
+  if (st == "arm-gravity") {
+    calibration::ArmGravityOptions ao;
+    if (o.postures > 0) ao.postures = o.postures;
+    auto r = calibration::calibrate_arm_gravity(s, ao);
+    r.apply(out_cfg);
+    json = r.json();
+    return r.summary();
+  }
+  if (st == "grasp") {
+    auto r = calibration::calibrate_grasp(s, {});
+    r.apply(out_cfg);
+    json = r.json();
+    return r.summary();
+  }
+  if (st == "pedal") {
+    calibration::PedalOptions po;
+    po.evdev_path = o.evdev;
+    auto r = calibration::calibrate_pedal(s, po);
+    json = r.json();
+    return r.summary();
+  }
+  throw std::invalid_argument("unknown step " + st);
+}
+
+void run(const Options& o) {
+  leader::LeaderConfig cfg = leader::load_leader_config(o.config);
+  if (!o.side.empty() && o.side != leader::side_name(cfg.side)) {
+    fmt::print(stderr, "calibrate: --side {} but {} is the {} hand's config\n", o.side, o.config,
+               leader::side_name(cfg.side));
+    throw cli::ExitCode{2};
+  }
+  if (o.devices != "sim") {
+    fmt::print(stderr,
+               "calibrate: --devices {} is not wired into this command yet; the steps run on the "
+               "device interfaces and are tested on the simulated console (use --devices sim)\n",
+               o.devices);
+    throw cli::ExitCode{2};
+  }
+  sim::SimConsoleConfig sc = calibration::test::SimRig::default_config();
+  if (!o.sim_config.empty()) core::apply_file(sc, o.sim_config);
+  const int arm = cfg.side == leader::Side::kRight ? sim::kArmRight : sim::kArmLeft;
+  calibration::test::SimRig rig(sc, arm);
+  calibration::Rig r = rig.rig();
+  r.cancel = &calibration::interrupt_flag();
+  if (!o.quiet) r.progress = [](const std::string& line) { fmt::print(stderr, "{}\n", line); };
+  calibration::install_sigint_handler();
+  calibration::Session s(r, cfg, {}, std::string(OPENMASTER_SOURCE_DIR));
+  if (!o.quiet) {
+    fmt::print(stderr, "calibrate {}: {} hand, simulated console (seeded truth {})\n", o.step,
+               leader::side_name(cfg.side), sc.world.truth.seed);
+  }
+  leader::LeaderConfig out_cfg = cfg;
+  std::string json;
+  std::string summary;
+  try {
+    summary = run_step(s, o, out_cfg, json);
+  } catch (const calibration::Aborted& e) {
+    fmt::print(stderr, "{}\nThe configuration was not changed.\n", e.what());
+    throw cli::ExitCode{1};
+  }
+  const std::string out = o.out.empty() ? o.config : o.out;
+  if (o.step != "pedal") calibration::write_leader_config(out, out_cfg);
+  if (o.json) {
+    fmt::print("{}\n", json);
+  } else {
+    fmt::print("{}", summary);
+    if (o.step != "pedal") fmt::print("Written: {}\n", out);
+  }
+}
+
+void setup(CLI::App& app) {
+  auto o = std::make_shared<Options>();
+  app.add_option("step", o->step,
+                 "wrist-current | wrist-kt | wrist-breakaway | arm-gravity | grasp | pedal")
+      ->required()
+      ->check(CLI::IsMember(
+          {"wrist-current", "wrist-kt", "wrist-breakaway", "arm-gravity", "grasp", "pedal"}));
+  app.add_option("--config", o->config,
+                 "leader config YAML of this hand (read; also the default --out)")
+      ->required();
+  app.add_option("--devices", o->devices, "sim | emulated | hardware")
+      ->check(CLI::IsMember({"sim", "emulated", "hardware"}));
+  app.add_option("--side", o->side, "right | left (must match the config)")
+      ->check(CLI::IsMember({"right", "left"}));
+  app.add_option("--out", o->out, "write the calibrated config here (default: --config)");
+  app.add_option("--sim-config", o->sim_config, "simulated console YAML (sim backend)");
+  app.add_flag("--json", o->json, "print the result as JSON");
+  app.add_flag("--quiet", o->quiet, "no progress output");
+  app.add_option("--levels", o->levels_a, "wrist-current: commanded levels, A");
+  app.add_option("--axis", o->axis, "wrist-kt: 7 or 8")->check(CLI::Range(7, 8));
+  app.add_option("--load-g", o->load_g, "wrist-kt: known load, g");
+  app.add_option("--lever-mm", o->lever_mm, "wrist-kt: lever arm of the load, mm");
+  app.add_option("--ramp", o->ramp_a_per_s, "break-away current ramp, A/s");
+  app.add_option("--repeats", o->repeats, "wrist-kt: break-away pairs per condition");
+  app.add_option("--postures", o->postures, "wrist-breakaway / arm-gravity: number of postures");
+  app.add_option("--evdev", o->evdev, "pedal: raw input device to read the key code from");
+  app.callback([o] { run(*o); });
+}
+
+const openmaster::cli::Registration reg{
+    "calibrate",
+    "per-unit calibration steps (wrist current/K_t/break-away, arm gravity, grasp, pedal)", &setup};
+
+}  // namespace
