@@ -1,0 +1,167 @@
+// `openmaster replay SESSION.mcap --ui [ADDR:PORT] [--speed X] [--loop]`: streams a recording
+// with its original timing into the live server, so the live page (and Foxglove) show it.
+
+#include <fmt/core.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <thread>
+
+#include "openmaster/command.hpp"
+#include "record/live_replay.hpp"
+#include "record/live_server.hpp"
+#include "record/mcap_reader.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace openmaster;
+
+struct ReplayArgs {
+  std::string session;
+  std::string ui;
+  bool ui_given = false;
+  double speed = 1.0;
+  bool loop = false;
+  bool allow_remote = false;
+  std::string web;
+  std::string models;
+  double duration_s = 0.0;
+  double linger_s = 0.0;
+};
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int /*sig*/) { g_stop.store(true); }
+
+// The page built by cmake/OpenMasterWeb.cmake sits in <build>/web; the executable in
+// <build>/apps/openmaster.
+fs::path default_web_dir() {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return {};
+  for (const fs::path& candidate :
+       {exe.parent_path().parent_path() / "web", exe.parent_path() / "web"}) {
+    if (fs::is_regular_file(candidate / "index.html", ec)) return candidate;
+  }
+  return {};
+}
+
+int run(const ReplayArgs& args) {
+  if (!args.ui_given) {
+    fmt::print(stderr,
+               "openmaster replay: nothing to do without --ui [ADDR:PORT] (the live view is the "
+               "only replay target)\n");
+    return 2;
+  }
+  record::McapReader reader;
+  const record::McapStatus st = reader.open(args.session);
+  if (!st.ok()) {
+    fmt::print(stderr, "openmaster replay: {}: {}\n", args.session, st.message);
+    return 2;
+  }
+  if (!reader.has_summary()) {
+    fmt::print(stderr, "openmaster replay: {}: no usable summary ({}); using a scan\n",
+               args.session, reader.summary_status().message);
+  }
+
+  record::LiveServerConfig cfg;
+  record::parse_listen_address(args.ui, cfg);
+  cfg.allow_remote = args.allow_remote;
+  cfg.static_dir = args.web.empty() ? default_web_dir().string() : args.web;
+  cfg.models_dir =
+      args.models.empty() ? std::string(OPENMASTER_SOURCE_DIR) + "/models" : args.models;
+  cfg.name = "openmaster replay";
+  if (!cfg.static_dir.empty() && !fs::is_regular_file(fs::path(cfg.static_dir) / "index.html")) {
+    fmt::print(stderr, "openmaster replay: --web {}: no index.html\n", cfg.static_dir);
+    return 2;
+  }
+
+  record::LiveServer server(record::SchemaCatalogue::standard(), cfg);
+  const auto channel_map = record::advertise_recording(reader, server);
+  server.set_client_message_handler([](const record::LiveClientMessage& m) {
+    fmt::print(stderr, "replay: client {} on {} ignored (a recording cannot be controlled)\n",
+               m.client_id, m.topic);
+  });
+  server.start();
+  const std::string host =
+      cfg.address.find(':') != std::string::npos ? "[" + cfg.address + "]" : cfg.address;
+  fmt::print(
+      "openmaster replay: {} ({} channels, {} messages, {:.3f} s) on http://{}:{}/ and "
+      "ws://{}:{}/ (foxglove.sdk.v1, foxglove.websocket.v1){}\n",
+      args.session, channel_map.size(), reader.statistics().message_count,
+      static_cast<double>(reader.statistics().message_end_time -
+                          reader.statistics().message_start_time) *
+          1e-9,
+      host, server.port(), host, server.port(), cfg.static_dir.empty() ? " — no page built" : "");
+  std::fflush(stdout);
+
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  std::thread timer;
+  if (args.duration_s > 0.0) {
+    timer = std::thread([d = args.duration_s] {
+      const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(d);
+      while (!g_stop.load() && std::chrono::steady_clock::now() < end) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+      g_stop.store(true);
+    });
+  }
+  record::LiveReplayOptions opt;
+  opt.speed = args.speed;
+  opt.loop = args.loop;
+  const record::LiveReplayReport rep =
+      record::replay_recording(reader, server, channel_map, opt, g_stop);
+  // Let the last frames reach the clients, then keep serving the page until asked to stop.
+  const auto linger_end =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(args.linger_s);
+  while (!g_stop.load() && std::chrono::steady_clock::now() < linger_end) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  g_stop.store(true);
+  if (timer.joinable()) timer.join();
+  const record::LiveServerStats s = server.stats();
+  server.stop();
+  uint64_t client_drops = 0;
+  for (const auto& c : s.clients) client_drops += c.frames_dropped;
+  fmt::print(
+      "openmaster replay: {} messages published in {} pass(es), {} dropped in the ring, "
+      "{} WebSocket connection(s), {} frames dropped for slow clients{}\n",
+      rep.messages, rep.passes, rep.dropped + s.dropped_producer, s.connections, client_drops,
+      rep.status.ok() ? "" : "; file problem: " + rep.status.message);
+  return rep.status.ok() ? 0 : 1;
+}
+
+const openmaster::cli::Registration kRegistration{
+    "replay", "Stream a recorded session into the live view (browser page, Foxglove)",
+    [](CLI::App& sub) {
+      auto args = std::make_shared<ReplayArgs>();
+      sub.add_option("session", args->session, "Recording (.mcap)")->required();
+      auto* ui = sub.add_option("--ui", args->ui,
+                                "Serve the live view on ADDR:PORT (default 127.0.0.1:8765; port 0 "
+                                "picks a free one)")
+                     ->expected(0, 1);
+      sub.add_option("--speed", args->speed, "Playback rate, x real time")
+          ->check(CLI::PositiveNumber);
+      sub.add_flag("--loop", args->loop, "Repeat the recording until stopped");
+      sub.add_flag("--allow-remote", args->allow_remote,
+                   "Allow a non-loopback --ui address (the page can send console commands)");
+      sub.add_option("--web", args->web, "Directory of the built page (default <build>/web)");
+      sub.add_option("--models", args->models, "Directory served as /models/ (URDFs)");
+      sub.add_option("--duration", args->duration_s, "Stop after this many seconds (0: no limit)");
+      sub.add_option("--linger", args->linger_s,
+                     "After the last message keep serving this many seconds (0: exit)");
+      sub.callback([args, ui] {
+        args->ui_given = ui->count() > 0;
+        if (args->ui_given && args->ui.empty()) args->ui = "127.0.0.1:8765";
+        const int code = run(*args);
+        if (code != 0) throw openmaster::cli::ExitCode{code};
+      });
+    }};
+
+}  // namespace
