@@ -64,6 +64,11 @@ struct Options {
   bool ddsperf = true;
   double ddsperf_duration_s = 10.0;
   double scheduled_rate_hz = 200.0;
+  // Two loops on one machine share CLOCK_MONOTONIC, so at equal rates their phase is frozen and
+  // the scheduled dead time would be one arbitrary constant. Between two machines the clocks
+  // drift and the phase sweeps; this detuning sweeps it here (1000 ppm: a full 5 ms sweep every
+  // 5 s, six sweeps in the paper's 30 s).
+  double scheduled_detune_ppm = 1000.0;
 };
 
 struct Percentiles {
@@ -194,7 +199,9 @@ int run_echo(const Options& o) {
   // 200 Hz scheduled receiver: the paper's robot-side node.
   std::atomic<bool> stop{false};
   std::thread scheduled([&] {
-    openmaster::core::RateLoop loop(clock, static_cast<int64_t>(1e9 / o.scheduled_rate_hz));
+    openmaster::core::RateLoop loop(
+        clock,
+        static_cast<int64_t>(1e9 / o.scheduled_rate_hz * (1.0 + 1e-6 * o.scheduled_detune_ppm)));
     loop.start();
     int64_t last_used = -1;
     while (!stop.load(std::memory_order_relaxed)) {
@@ -386,16 +393,28 @@ int run_ping(const Options& o, const std::string& self_exe) {
   const std::string uri = link::dds_config_xml(dds_config(oo, oo.topic_namespace));
 
   // The echo peer: this executable again.
-  const pid_t echo_pid = spawn({self_exe,           "link-bench",
-                                "--role",           "echo",
-                                "--rate",           fmt::format("{}", oo.rate_hz),
-                                "--duration",       fmt::format("{}", oo.duration_s),
-                                "--side",           oo.side,
-                                "--domain",         std::to_string(domain),
-                                "--namespace",      oo.topic_namespace,
-                                "--depth",          std::to_string(oo.history_depth),
-                                "--scheduled-rate", fmt::format("{}", oo.scheduled_rate_hz),
-                                "--report",         report},
+  const pid_t echo_pid = spawn({self_exe,
+                                "link-bench",
+                                "--role",
+                                "echo",
+                                "--rate",
+                                fmt::format("{}", oo.rate_hz),
+                                "--duration",
+                                fmt::format("{}", oo.duration_s),
+                                "--side",
+                                oo.side,
+                                "--domain",
+                                std::to_string(domain),
+                                "--namespace",
+                                oo.topic_namespace,
+                                "--depth",
+                                std::to_string(oo.history_depth),
+                                "--scheduled-rate",
+                                fmt::format("{}", oo.scheduled_rate_hz),
+                                "--scheduled-detune-ppm",
+                                fmt::format("{}", oo.scheduled_detune_ppm),
+                                "--report",
+                                report},
                                uri, nullptr);
 
   link::MasterStatePublisher pub(tx, side);
@@ -527,7 +546,8 @@ int run_ping(const Options& o, const std::string& self_exe) {
         get("event_mean"), get("event_p50"), get("event_p99"), get("event_max"),
         static_cast<int64_t>(get("event_count")), oo.scheduled_rate_hz, get("sched_mean"),
         get("sched_p50"), get("sched_p99"), get("sched_max"),
-        static_cast<int64_t>(get("sched_count")), static_cast<int64_t>(get("superseded")));
+        static_cast<int64_t>(get("sched_count")), static_cast<int64_t>(get("superseded")),
+        oo.scheduled_detune_ppm);
     j += fmt::format(
         "  \"target_update\": {{\"code\": \"follower::EndpointAdapter::on_master_state\", "
         "\"event_accepted\": {}, \"event_faults\": {}, \"scheduled_accepted\": {}, "
@@ -572,6 +592,9 @@ const openmaster::cli::Registration kRegistration{
       sub.add_option("--depth", o->history_depth, "keep-last depth, samples")
           ->capture_default_str();
       sub.add_option("--scheduled-rate", o->scheduled_rate_hz, "rate of the scheduled receiver, Hz")
+          ->capture_default_str();
+      sub.add_option("--scheduled-detune-ppm", o->scheduled_detune_ppm,
+                     "period detuning of the scheduled receiver (phase sweep), ppm")
           ->capture_default_str();
       sub.add_option("--json", o->json_path, "write results as JSON to this file ('-': stdout)");
       sub.add_option("--report", o->report_path, "(echo role) where to write its results");
