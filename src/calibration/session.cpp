@@ -51,6 +51,8 @@ Session::Session(Rig rig, const leader::LeaderConfig& config, const SafetyLimits
   if (rig_.arm != nullptr) model_ = std::make_unique<leader::ConsoleModel>(config_.model, base_dir);
   t0_ns_ = rig_.now_ns();
   read_all();
+  // An unpowered arm falls: from the start the arm is held where it is.
+  if (rig_.arm != nullptr && arm_fb_.stamp_ns >= 0) hold_arm_here();
 }
 
 Session::~Session() { stop(); }
@@ -70,8 +72,8 @@ void Session::hold_arm(const devices::ArmVector& q_des) {
   if (!within_joint_limits(q_des)) abort("arm hold posture outside the joint limits");
   q_des_ = q_des;
   v_des_.fill(0.0);
-  kp_ = config_.arm.hold_kp_nm_per_rad;
-  kd_ = config_.arm.hold_kd_nm_s_per_rad;
+  kp_ = limits_.hold_kp_nm_per_rad;
+  kd_ = limits_.hold_kd_nm_s_per_rad;
   arm_mode_ = ArmMode::kHold;
 }
 

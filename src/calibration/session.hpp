@@ -80,14 +80,20 @@ struct Rig {
 struct SafetyLimits {
   double wrist_current_limit_a = 1.5;       // |commanded| above → refused, A
   double wrist_velocity_limit_rad_s = 6.0;  // |v| above → abort, rad/s
-  double arm_velocity_limit_rad_s = 1.0;    // |q̇| above → abort, rad/s
+  double arm_velocity_limit_rad_s = 1.5;    // |q̇| above → abort, rad/s
   double joint_limit_margin_rad = 0.05;     // stay this far inside the URDF limits, rad
+  // Position hold of the arm while the wrist, grasp or pedal is calibrated (PD around the
+  // posture + Eq. 1 feed-forward of the loaded config; stiff enough for an uncalibrated S_g).
+  devices::ArmVector hold_kp_nm_per_rad{40, 40, 40, 15, 15, 8};
+  devices::ArmVector hold_kd_nm_s_per_rad{2.0, 2.0, 2.0, 0.5, 0.5, 0.2};
   template <class V>
   void visit(V& v) {
     v("wrist_current_limit_a", wrist_current_limit_a);
     v("wrist_velocity_limit_rad_s", wrist_velocity_limit_rad_s);
     v("arm_velocity_limit_rad_s", arm_velocity_limit_rad_s);
     v("joint_limit_margin_rad", joint_limit_margin_rad);
+    v("hold_kp_nm_per_rad", hold_kp_nm_per_rad);
+    v("hold_kd_nm_s_per_rad", hold_kd_nm_s_per_rad);
   }
 };
 
@@ -95,7 +101,8 @@ struct SafetyLimits {
 // joint limits). All commands go through it so the safety envelope always applies.
 class Session {
  public:
-  // base_dir: where relative model paths are resolved. Throws on a bad rig or model.
+  // base_dir: where relative model paths are resolved. Throws on a bad rig or model. The arm
+  // (if any) is held at its current posture from the start.
   Session(Rig rig, const leader::LeaderConfig& config, const SafetyLimits& limits,
           const std::string& base_dir);
   ~Session();

@@ -169,7 +169,9 @@ TEST(CalibrateArmGravity, RecoversScaleAndBiasPerJoint) {
   for (std::size_t j = 0; j < 6; ++j) {
     std::printf("  J%zu: S_g %.3f (truth %.3f)  tau_b %+.3f (truth %+.3f)  drive scale %.3f\n",
                 j + 1, r.S_g[j], S[j], r.tau_b_nm[j], b[j], sim.world().drive_scale(0)[j]);
-    if (r.scale_identified[j]) EXPECT_NEAR(r.S_g[j], S[j], 0.05 * std::abs(S[j])) << "J" << j + 1;
+    if (r.scale_identified[j]) {
+      EXPECT_NEAR(r.S_g[j], S[j], 0.05 * std::abs(S[j])) << "J" << j + 1;
+    }
     EXPECT_NEAR(r.tau_b_nm[j], r.scale_identified[j] ? b[j] : 0.0, 0.03) << "J" << j + 1;
   }
   EXPECT_FALSE(r.scale_identified[0]);  // J1: vertical axis, no gravity
