@@ -133,7 +133,7 @@ int run(const ReplayArgs& args) {
       "openmaster replay: {} messages published in {} pass(es), {} dropped in the ring, "
       "{} WebSocket connection(s), {} frames dropped for slow clients{}\n",
       rep.messages, rep.passes, rep.dropped + s.dropped_producer, s.connections, client_drops,
-      rep.status.ok() ? "" : "; file problem: " + rep.status.message);
+      rep.status.ok() ? std::string() : "; file problem: " + rep.status.message);
   return rep.status.ok() ? 0 : 1;
 }
 

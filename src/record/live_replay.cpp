@@ -29,8 +29,12 @@ LiveReplayReport replay_recording(const McapReader& reader, LiveServer& server,
   const McapStatistics& st = reader.statistics();
   const uint64_t first = st.message_start_time;
   report.span_ns = st.message_end_time >= first ? st.message_end_time - first : 0;
+  // One sample period of the busiest channel: the gap left between passes when looping, so a
+  // looped periodic recording stays periodic.
+  uint64_t busiest = 0;
+  for (const auto& [id, count] : st.channel_message_counts) busiest = std::max(busiest, count);
   const uint64_t period =
-      st.message_count > 1 ? std::max<uint64_t>(report.span_ns / st.message_count, 1) : 1'000'000;
+      busiest > 1 ? std::max<uint64_t>(report.span_ns / (busiest - 1), 1) : 1'000'000;
   const auto start = Clock::now();
   uint64_t pass_offset = 0;
   int64_t skipped_ns = 0;  // wall time given up after falling behind by more than max_lag_ns

@@ -3,7 +3,7 @@
 // advertised with the file's own schema (name, encoding, text) and message encoding, and each
 // message is published at start + (log_time − first log_time) / speed on the wall clock, with
 // its CDR bytes unchanged. With loop, the file repeats and log times keep increasing (each pass
-// is shifted by the recording's span plus one message period).
+// is shifted by the recording's span plus one sample period of its busiest channel).
 
 #include <atomic>
 #include <cstdint>
