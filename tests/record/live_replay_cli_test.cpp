@@ -1,0 +1,63 @@
+// `openmaster replay SESSION.mcap --ui 127.0.0.1:0` end to end: the CLI serves a recording the
+// test wrote, and the independent Foxglove client (tests/record/live_js) decodes every channel.
+// Needs the `openmaster` executable of this build (skipped when it was not built).
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <regex>
+
+#include "live_fixture_test.hpp"
+
+namespace openmaster::record {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(LiveReplayCli, ServesARecordingToAFoxgloveClient) {
+  const fs::path exe = fs::path(OPENMASTER_BINARY_DIR) / "apps/openmaster";
+  if (!fs::is_regular_file(exe)) GTEST_SKIP() << exe << " not built";
+  const std::string why = live_test::prepare_live_js();
+  if (!why.empty()) GTEST_SKIP() << why;
+  const auto file =
+      fs::temp_directory_path() / ("om_live_cli_" + std::to_string(::getpid()) + ".mcap");
+  live_test::write_session(file);
+
+  // Refuses a non-loopback address without --allow-remote, with the reason.
+  const auto refused = live_test::run_command(exe.string() + " replay '" + file.string() +
+                                              "' --ui 0.0.0.0:0 --duration 1");
+  EXPECT_NE(refused.exit_code, 0);
+  EXPECT_NE(refused.output.find("not a loopback address"), std::string::npos) << refused.output;
+
+  FILE* p = ::popen((exe.string() + " replay '" + file.string() +
+                     "' --ui 127.0.0.1:0 --loop --speed 2 --duration 8 2>&1")
+                        .c_str(),
+                    "r");
+  ASSERT_NE(p, nullptr);
+  std::array<char, 4096> line{};
+  ASSERT_NE(std::fgets(line.data(), static_cast<int>(line.size()), p), nullptr);
+  const std::string first = line.data();
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(first, m, std::regex("ws://127\\.0\\.0\\.1:([0-9]+)/"))) << first;
+  const auto r =
+      live_test::run_command("node '" + (live_test::kLiveJsDir / "foxglove_client.mjs").string() +
+                             "' ws://127.0.0.1:" + m[1].str() + " foxglove.sdk.v1 100 10000");
+  std::string rest;
+  while (std::fgets(line.data(), static_cast<int>(line.size()), p) != nullptr) rest += line.data();
+  const int status = ::pclose(p);
+  fs::remove(file);
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("\"subprotocol\":\"foxglove.sdk.v1\""), std::string::npos) << r.output;
+  for (const char* topic : {"/openmaster/right/leader/measured_js", "/openmaster/left/grasp",
+                            "/openmaster/left/follower_state"}) {
+    EXPECT_NE(r.output.find(std::string("\"") + topic + "\":{\"count\":"), std::string::npos)
+        << topic;
+  }
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << first << rest;
+  EXPECT_NE(rest.find("0 dropped in the ring"), std::string::npos) << rest;
+}
+
+}  // namespace
+}  // namespace openmaster::record
