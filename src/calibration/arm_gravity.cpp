@@ -99,7 +99,10 @@ ArmGravityResult calibrate_arm_gravity(Session& s, const ArmGravityOptions& o) {
     devices::ArmVector start = p;
     for (double& x : start) x -= o.sweep_rad;
     move(start);
+    // Four passes (+ω, −ω, +2ω, −2ω): friction sign and velocity are then independent.
     sweep(+1.0, o.sweep_speed_rad_s);
+    sweep(-1.0, o.sweep_speed_rad_s);
+    sweep(+1.0, 2.0 * o.sweep_speed_rad_s);
     sweep(-1.0, 2.0 * o.sweep_speed_rad_s);
     s.progress(
         fmt::format("  posture {}/{} swept ({} samples)", k, postures.size(), samples.size()));

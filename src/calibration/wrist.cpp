@@ -128,8 +128,15 @@ double breakaway_current(Session& s, int axis, int direction, const BreakawayOpt
     s.step();
     if (std::abs(s.wrist(axis).angle_rad - a0) > o.detect_rad) break;
   }
+  // Rest: a damping current brakes the axis (it slips at Coulomb friction once broken away).
+  const auto n = static_cast<int>(std::ceil(o.rest_s / dt));
+  for (int k = 0; k < n; ++k) {
+    s.set_wrist_current(axis, std::clamp(-o.brake_a_s_per_rad * s.wrist(axis).velocity_rad_s,
+                                         -0.5 * limit, 0.5 * limit));
+    s.step();
+  }
   s.set_wrist_current(axis, 0.0);
-  s.run_for(o.rest_s);
+  s.step();
   return i;
 }
 
@@ -138,13 +145,16 @@ std::array<double, 2> move_wrist_to(Session& s, const std::array<double, 2>& q,
   const auto& axes = s.config().wrist.axes;
   std::array<double, 2> integ{};
   const double dt = s.rig().period_s;
+  std::array<double, 2> ref = s.wrist_q();
   const auto n = static_cast<int>(o.position_timeout_s / dt);
   int settled = 0;
   for (int k = 0; k < n && settled < 10; ++k) {
     const auto qw = s.wrist_q();
     bool ok = true;
     for (std::size_t a = 0; a < 2; ++a) {
-      const double e = q[a] - qw[a];
+      const double step_max = o.position_speed_rad_s * dt;
+      ref[a] += std::clamp(q[a] - ref[a], -step_max, step_max);
+      const double e = ref[a] - qw[a];
       const double v = axes[a].sign * s.wrist(static_cast<int>(a)).velocity_rad_s;
       integ[a] = std::clamp(integ[a] + e * dt, -o.position_max_a / o.position_ki_a_per_rad_s,
                             o.position_max_a / o.position_ki_a_per_rad_s);
@@ -153,11 +163,12 @@ std::array<double, 2> move_wrist_to(Session& s, const std::array<double, 2>& q,
                          o.position_kd_a_s_per_rad * v,
                      -o.position_max_a, o.position_max_a);
       s.set_wrist_current(static_cast<int>(a), axes[a].sign * i_joint);
-      ok = ok && std::abs(e) < o.position_tolerance_rad && std::abs(v) < 0.05;
+      ok = ok && std::abs(q[a] - qw[a]) < o.position_tolerance_rad && std::abs(v) < 0.05;
     }
     settled = ok ? settled + 1 : 0;
     s.step();
   }
+  // Rest at zero current: friction holds the posture (it exceeds gravity).
   s.set_wrist_current(0, 0.0);
   s.set_wrist_current(1, 0.0);
   s.run_for(o.rest_s);

@@ -25,13 +25,15 @@ class SimRig final : public Operator {
     world().set_grasp_lever_deg(arm_, 0.0);
   }
 
-  // Default sim config for calibration tests: wrist stiction within the 1.5 A envelope (the
-  // shipped truth has q7 stiction 0.065 N·m = 1.68 A commanded, above the limit).
+  // Default sim config for calibration tests. The shipped truth has q7 stiction 0.065 N·m:
+  // breaking away against q7's gravity (up to ≈0.026 N·m here) would need ≈2.3 A commanded,
+  // above the 1.5 A limit, so it cannot be characterised inside the safe envelope. This rig uses
+  // stiction that still exceeds gravity at every posture but breaks away below 1.5 A.
   static sim::SimConsoleConfig default_config(uint64_t seed = 1) {
     sim::SimConsoleConfig c;
     c.world.truth.seed = seed;
-    c.world.truth.wrist_stiction_nm = {0.022, 0.014};
-    c.world.truth.wrist_coulomb_nm = {0.016, 0.010};
+    c.world.truth.wrist_stiction_nm = {0.029, 0.014};
+    c.world.truth.wrist_coulomb_nm = {0.020, 0.010};
     return c;
   }
 
