@@ -138,14 +138,23 @@ class ConfigReader {
       try {
         std::size_t used = 0;
         const auto& s = node.Scalar();
-        const long long v = std::stoll(s, &used, 0);
-        if (used != s.size()) throw std::invalid_argument(s);
-        if (v < static_cast<long long>(std::numeric_limits<T>::min()) ||
-            static_cast<unsigned long long>(v) >
-                static_cast<unsigned long long>(std::numeric_limits<T>::max())) {
-          throw std::out_of_range(s);
+        if constexpr (std::is_signed_v<T>) {
+          const long long v = std::stoll(s, &used, 0);
+          if (used != s.size()) throw std::invalid_argument(s);
+          if (v < static_cast<long long>(std::numeric_limits<T>::min()) ||
+              v > static_cast<long long>(std::numeric_limits<T>::max())) {
+            throw std::out_of_range(s);
+          }
+          value = static_cast<T>(v);
+        } else {
+          if (!s.empty() && s.front() == '-') throw std::out_of_range(s);
+          const unsigned long long v = std::stoull(s, &used, 0);
+          if (used != s.size()) throw std::invalid_argument(s);
+          if (v > static_cast<unsigned long long>(std::numeric_limits<T>::max())) {
+            throw std::out_of_range(s);
+          }
+          value = static_cast<T>(v);
         }
-        value = static_cast<T>(v);
       } catch (const std::logic_error&) {
         fail(node, path, "an integer in range");
       }

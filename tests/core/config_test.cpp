@@ -125,6 +125,29 @@ TEST(Config, WrongTypesNameKeyPathAndExpectation) {
   }
 }
 
+TEST(Config, IntegerRangesBySignedness) {
+  struct Ints {
+    int offset = 0;
+    uint8_t level = 0;
+    int64_t big = 0;
+    template <class V>
+    void visit(V& v) {
+      v("offset", offset);
+      v("level", level);
+      v("big", big);
+    }
+  };
+  Ints c;
+  apply_yaml(c, "offset: -1\nlevel: 255\nbig: -9000000000\n", "ints.yaml");
+  EXPECT_EQ(c.offset, -1);
+  EXPECT_EQ(c.level, 255);
+  EXPECT_EQ(c.big, -9000000000LL);
+  for (const char* bad : {"level: 256\n", "level: -1\n", "offset: 3000000000\n"}) {
+    Ints d;
+    EXPECT_THROW(apply_yaml(d, bad, "ints.yaml"), ConfigError) << bad;
+  }
+}
+
 TEST(Config, MissingFileIsNamed) {
   try {
     (void)load_file<Outer>("/nonexistent/openmaster.yaml");

@@ -1,0 +1,54 @@
+#include "openmaster/session_recorder.hpp"
+
+namespace openmaster::app {
+
+namespace ses = record::session;
+
+SessionRecorder::SessionRecorder(const std::filesystem::path& path, const std::string& source_dir,
+                                 const record::StringMap& metadata, bool lossless)
+    : path_(path), lossless_(lossless) {
+  record::SchemaCatalogue catalogue = record::SchemaCatalogue::standard();
+  catalogue.load_directory("openmaster_msgs", std::filesystem::path(source_dir) / "msg" / "msg");
+  record::RecorderOptions options;
+  options.flush_interval_ns = 0;  // size-only chunking: identical input gives identical files
+  recorder_ = std::make_unique<record::Recorder>(path, std::move(catalogue), options);
+  recorder_->add_metadata(ses::kSessionMetadata, metadata);
+  const char* sides[] = {"right", "left"};
+  for (std::size_t h = 0; h < 2; ++h) {
+    auto add = [&](const ses::ChannelSpec& spec) {
+      return recorder_->add_ros2_channel(ses::topic(sides[h], spec), spec.type);
+    };
+    HandChannels& c = channels_[h];
+    c.master = add(ses::kMasterState);
+    c.leader_js = add(ses::kLeaderJoints);
+    c.leader_jf = add(ses::kLeaderTorque);
+    c.wrist = add(ses::kWrist);
+    c.grasp = add(ses::kGrasp);
+    c.clutch = add(ses::kClutch);
+    c.follower_state = add(ses::kFollowerState);
+    c.tool_target = add(ses::kToolTarget);
+    c.follower_js = add(ses::kFollowerJoints);
+    c.timing = add(ses::kTiming);
+    c.truth = add(ses::kTruth);
+  }
+  lanes_[0] = &recorder_->add_lane();
+  lanes_[1] = &recorder_->add_lane();
+  recorder_->start();
+}
+
+SessionRecorder::~SessionRecorder() {
+  try {
+    (void)stop();
+  } catch (...) {  // NOLINT(bugprone-empty-catch): stop() errors were reported by the caller
+  }
+}
+
+record::RecorderStats SessionRecorder::stop() {
+  if (!stopped_) {
+    stopped_ = true;
+    recorder_->stop();
+  }
+  return recorder_->stats();
+}
+
+}  // namespace openmaster::app

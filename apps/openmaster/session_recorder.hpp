@@ -1,0 +1,61 @@
+#pragma once
+// The session recording of the `sim`, `console` and `follower` commands: every channel of
+// record/session_layout.hpp for each hand, written by the record part's Recorder thread. Producers
+// push through lock-free lanes. In lossless mode (headless simulation, where simulated time simply
+// waits) a producer that finds its lane full yields until the writer has made room, so nothing is
+// lost; in real-time mode a full lane drops the message and counts it.
+
+#include <array>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "record/recorder.hpp"
+#include "record/ros_msgs.hpp"
+#include "record/session_layout.hpp"
+#include "record/session_msgs.hpp"
+
+namespace openmaster::app {
+
+struct HandChannels {
+  uint16_t master = 0, leader_js = 0, leader_jf = 0, wrist = 0, grasp = 0, clutch = 0,
+           follower_state = 0, tool_target = 0, follower_js = 0, timing = 0, truth = 0;
+};
+
+class SessionRecorder {
+ public:
+  // Opens `path` and registers every channel for the given hands ("right", "left").
+  SessionRecorder(const std::filesystem::path& path, const std::string& source_dir,
+                  const record::StringMap& metadata, bool lossless);
+  ~SessionRecorder();
+
+  [[nodiscard]] const HandChannels& channels(int hand) const {
+    return channels_[static_cast<std::size_t>(hand)];
+  }
+  // One lane per producer thread.
+  record::RecordLane& lane(int index) { return *lanes_[static_cast<std::size_t>(index)]; }
+
+  template <typename Msg>
+  void push(record::RecordLane& lane, uint16_t channel, uint32_t seq, int64_t log_ns,
+            int64_t publish_ns, const Msg& msg) noexcept {
+    if (lossless_) {
+      while (lane.queued() >= record::RecordLane::Ring::capacity()) std::this_thread::yield();
+    }
+    (void)lane.push_message(channel, seq, log_ns, publish_ns, msg);
+  }
+
+  // Drains every lane, writes the summary and closes the file.
+  record::RecorderStats stop();
+  [[nodiscard]] const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+  bool lossless_;
+  std::unique_ptr<record::Recorder> recorder_;
+  std::array<HandChannels, 2> channels_{};
+  std::array<record::RecordLane*, 2> lanes_{};
+  bool stopped_ = false;
+};
+
+}  // namespace openmaster::app

@@ -1,0 +1,426 @@
+#include "openmaster/sim_session.hpp"
+
+#include <fmt/core.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+#include "core/clock.hpp"
+#include "core/units.hpp"
+#include "follower/follower_arm.hpp"
+#include "leader/console_hand.hpp"
+#include "link/codec.hpp"
+#include "link/inproc.hpp"
+#include "openmaster/session_recorder.hpp"
+#include "record/ros_msgs.hpp"
+#include "record/session_msgs.hpp"
+#include "sim/leader_oracle.hpp"
+#include "sim/scheduler.hpp"
+
+namespace openmaster::app {
+
+namespace {
+
+constexpr int64_t kConsolePeriodNs = 5'000'000;   // 200 Hz
+constexpr int64_t kFollowerPeriodNs = 1'000'000;  // 1 kHz
+
+struct SegmentPlan {
+  std::string label;
+  sim::OperatorConfig config;
+};
+
+std::vector<SegmentPlan> plan_segments(const SimSessionOptions& o, const SimSessionConfig& cfg) {
+  std::vector<SegmentPlan> plan;
+  auto make = [&](const char* label, sim::OperatorScript script, double duration_s, bool first) {
+    SegmentPlan p;
+    p.label = label;
+    p.config = cfg.operator_model;
+    p.config.seed = o.seed * 1000 + plan.size();
+    p.config.script = script;
+    p.config.duration_s = duration_s;
+    if (!first) p.config.pedal_press_at_s = 0.0;  // stays engaged across segment boundaries
+    plan.push_back(p);
+  };
+  switch (o.scenario) {
+    case Scenario::kBench: {
+      const double seg = o.duration_s > 0 ? o.duration_s / 4.0 : cfg.bench_segment_s;
+      make("line", sim::OperatorScript::kLine, seg, true);
+      make("circle", sim::OperatorScript::kCircle, seg, false);
+      make("free", sim::OperatorScript::kFree, seg, false);
+      make("clutch", sim::OperatorScript::kClutchTrials, seg, false);
+      break;
+    }
+    case Scenario::kClutch:
+      make("clutch", sim::OperatorScript::kClutchTrials, o.duration_s > 0 ? o.duration_s : 40.0,
+           true);
+      break;
+    case Scenario::kProcedure:
+      make("procedure", sim::OperatorScript::kProcedure, o.duration_s > 0 ? o.duration_s : 600.0,
+           true);
+      break;
+  }
+  return plan;
+}
+
+// The follower config the adapters and RCM controllers use, with each arm's geometry taken from
+// the simulated platform (trocar, port axis, home posture, instrument length) so that the
+// controller's model and the simulated robot agree.
+follower::FollowerConfig derive_follower_config(follower::FollowerConfig f,
+                                                sim::FollowerWorld& world) {
+  f.instrument.shaft_length_m = world.config().instrument.shaft_length_m;
+  for (int a = 0; a < 2; ++a) {
+    follower::ArmConfig& arm = a == 0 ? f.right : f.left;
+    const sim::FollowerTruth t = world.truth(a);
+    for (int i = 0; i < 3; ++i) arm.trocar_F_m[static_cast<std::size_t>(i)] = t.p_FP[i];
+    // Port frame: z along the shaft (flange → tip, into the body) at the start posture.
+    const Eigen::Vector3d z = t.shaft_axis_F.normalized();
+    Eigen::Vector3d x = Eigen::Vector3d::UnitX() - z.dot(Eigen::Vector3d::UnitX()) * z;
+    if (x.norm() < 1e-6) x = Eigen::Vector3d::UnitY() - z.dot(Eigen::Vector3d::UnitY()) * z;
+    x.normalize();
+    Eigen::Matrix3d R;
+    R.col(0) = x;
+    R.col(1) = z.cross(x);
+    R.col(2) = z;
+    const Eigen::Quaterniond q(R);
+    arm.port_F_xyzw = {q.x(), q.y(), q.z(), q.w()};
+    const auto& q0 = world.start_q(a);
+    for (int i = 0; i < 7; ++i) arm.q_home_rad[static_cast<std::size_t>(i)] = q0[i];
+    arm.depth_max_m = std::min(arm.depth_max_m, f.instrument.shaft_length_m - 0.08);
+    for (int i = 0; i < 3; ++i) {
+      arm.workspace_min_F_m[static_cast<std::size_t>(i)] = t.p_FI[i] - 0.10;
+      arm.workspace_max_F_m[static_cast<std::size_t>(i)] = t.p_FI[i] + 0.10;
+    }
+    // A = R_FS: console world axes are taken parallel to the platform's scene axes.
+    const Eigen::Matrix3d A = world.X_SF(a).linear().transpose();
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) arm.alignment_F_W[static_cast<std::size_t>(3 * r + c)] = A(r, c);
+    }
+  }
+  return f;
+}
+
+record::ros::JointState make_joint_state(const char* prefix, int n) {
+  record::ros::JointState js;
+  for (int i = 0; i < n; ++i) js.name.push_back(fmt::format("{}{}", prefix, i + 1));
+  js.position.assign(static_cast<std::size_t>(n), 0.0);
+  js.velocity.assign(static_cast<std::size_t>(n), 0.0);
+  js.effort.assign(static_cast<std::size_t>(n), 0.0);
+  return js;
+}
+
+}  // namespace
+
+const char* scenario_name(Scenario s) {
+  switch (s) {
+    case Scenario::kBench:
+      return "bench";
+    case Scenario::kClutch:
+      return "clutch";
+    case Scenario::kProcedure:
+      return "procedure";
+  }
+  return "?";
+}
+
+SimSessionResult run_sim_session(const SimSessionOptions& o) {
+  SimSessionConfig cfg = o.config;
+  cfg.console.world.truth.seed = o.seed;
+  if (o.realtime) cfg.console.scheduler.pacing = sim::Pacing::kWallClock;
+  if (o.follower_tau_s == 0.0) {
+    cfg.follower.rcm.response = follower::Response::kFast;
+  } else if (o.follower_tau_s > 0.0) {
+    cfg.follower.rcm.response = follower::Response::kLag;
+    cfg.follower.rcm.tau_s = o.follower_tau_s;
+  }
+
+  // --- Console side: simulated rig + devices, real controllers. ---
+  core::SimClock clock;
+  sim::SimConsole console(cfg.console, clock, o.source_dir);
+  sim::LockstepScheduler scheduler(clock, cfg.console.scheduler);
+  std::array<leader::LeaderConfig, 2> leader_cfg{cfg.right, cfg.left};
+  for (int a = 0; a < 2; ++a) {
+    auto& lc = leader_cfg[static_cast<std::size_t>(a)];
+    const auto& placement = cfg.console.world.arms[static_cast<std::size_t>(a)];
+    lc.placement.base_xyz_m = placement.base_xyz_m;
+    lc.placement.base_rpy_rad = placement.base_rpy_rad;
+    lc.model = cfg.console.world.chain;  // the controller's model is the rig's nominal model
+    if (cfg.calibration == Calibration::kOracle) {
+      const sim::ArmCalibration cal =
+          sim::oracle_arm_calibration(console.world(), a, placement.q0_rad);
+      lc.arm.gravity_scale = cal.gravity_scale;
+      lc.arm.bias_torque_nm = cal.bias_torque_nm;
+    }
+  }
+  sim::ConsoleDevices dev = console.devices();
+  std::vector<std::unique_ptr<leader::ConsoleHand>> hands;
+  for (std::size_t a = 0; a < 2; ++a) {
+    hands.push_back(std::make_unique<leader::ConsoleHand>(
+        leader_cfg[a], o.source_dir,
+        leader::ConsoleHandDevices{
+            dev.arm[a], {dev.wrist[a][0], dev.wrist[a][1]}, dev.grasp[a], dev.pedal[a]}));
+  }
+
+  // --- Follower side: simulated dual-FR3 platform, adapters + RCM controllers. ---
+  sim::FollowerWorld world(cfg.follower_world);
+  const follower::FollowerConfig fcfg = derive_follower_config(cfg.follower, world);
+  follower::validate(fcfg, "follower config (derived from the simulated platform)");
+  std::vector<std::unique_ptr<follower::FollowerArm>> arms;
+  arms.push_back(std::make_unique<follower::FollowerArm>(link::Side::kRight, fcfg, world.robot(0)));
+  arms.push_back(std::make_unique<follower::FollowerArm>(link::Side::kLeft, fcfg, world.robot(1)));
+
+  // --- The link: MasterState bytes only. ---
+  const auto latency_ns = core::s_to_ns(cfg.link_latency_s);
+  std::array<link::InprocChannel, 2> channel{link::InprocChannel(latency_ns),
+                                             link::InprocChannel(latency_ns)};
+
+  // --- Recording. ---
+  std::filesystem::create_directories(o.out_dir);
+  const double lag_s = fcfg.rcm.effective_tau_s() + fcfg.rcm.effective_dead_time_s();
+  SessionRecorder rec(
+      o.out_dir / "session.mcap", o.source_dir,
+      {{"scenario", scenario_name(o.scenario)},
+       {"seed", std::to_string(o.seed)},
+       {"follower_tau_s", fmt::format("{}", fcfg.rcm.effective_tau_s())},
+       {"follower_dead_time_s", fmt::format("{}", fcfg.rcm.effective_dead_time_s())},
+       {"follower_lag_s", fmt::format("{}", lag_s)},
+       {"link_latency_s", fmt::format("{}", cfg.link_latency_s)},
+       {"devices", "sim"},
+       {"transport", "inproc"}},
+      /*lossless=*/!o.realtime);
+  record::RecordLane& console_lane = rec.lane(0);
+  record::RecordLane& follower_lane = rec.lane(1);
+
+  // --- Operator segments. ---
+  const std::vector<SegmentPlan> plan = plan_segments(o, cfg);
+  std::vector<std::unique_ptr<sim::OperatorModel>> ops;
+  std::vector<int64_t> segment_start_ns;
+  int64_t total_ns = 0;
+  for (const auto& p : plan) {
+    ops.push_back(std::make_unique<sim::OperatorModel>(console.world(), p.config));
+    segment_start_ns.push_back(total_ns);
+    total_ns += core::s_to_ns(p.config.duration_s);
+  }
+  std::size_t current = 0;
+  scheduler.add_node("operator", 0, [&](int64_t now) {
+    while (current + 1 < ops.size() && now >= segment_start_ns[current + 1]) {
+      ++current;
+      ops[current]->start(now);
+    }
+    ops[current]->update(now);
+  });
+  console.attach(scheduler);
+  console.activate_all();
+  for (auto& h : hands) h->activate();
+  ops[0]->start(clock.now_ns());
+
+  // Preallocated recording messages.
+  std::array<record::ros::JointState, 2> leader_js{make_joint_state("q", 8),
+                                                   make_joint_state("q", 8)};
+  std::array<record::ros::JointState, 2> leader_jf{make_joint_state("joint", 6),
+                                                   make_joint_state("joint", 6)};
+  std::array<record::ros::JointState, 2> follower_js{make_joint_state("fr3_joint", 7),
+                                                     make_joint_state("fr3_joint", 7)};
+  for (std::size_t a = 0; a < 2; ++a) {
+    leader_js[a].header.frame_id = a == 0 ? "right_base" : "left_base";
+    leader_jf[a].header.frame_id = leader_js[a].header.frame_id;
+    follower_js[a].header.frame_id = a == 0 ? "right_fr3_base" : "left_fr3_base";
+  }
+  std::array<std::array<uint8_t, link::kMasterStateWireSize>, 2> wire{};
+  int64_t missed = 0;
+  std::array<int64_t, 2> last_cycle_ns{-1, -1};  // console, follower
+  core::SteadyClock wall;
+  const int64_t wall_start = wall.now_ns();
+  const int64_t sim_start = clock.now_ns();
+
+  auto check_slot = [&](int which, int64_t now, int64_t period) {
+    int64_t& last = last_cycle_ns[static_cast<std::size_t>(which)];
+    if (last >= 0 && now - last != period) ++missed;
+    last = now;
+    if (o.realtime) {
+      const double rtf = cfg.console.scheduler.real_time_factor;
+      const auto sim_elapsed = static_cast<double>(now - sim_start) / rtf;
+      if (static_cast<double>(wall.now_ns() - wall_start) - sim_elapsed >
+          static_cast<double>(period)) {
+        ++missed;  // the wall clock is more than one period ahead: this cycle is late
+      }
+    }
+  };
+
+  // Console: 200 Hz, both hands.
+  scheduler.add_node("console", kConsolePeriodNs, [&](int64_t now) {
+    check_slot(0, now, kConsolePeriodNs);
+    for (std::size_t a = 0; a < 2; ++a) {
+      leader::ConsoleHand& hand = *hands[a];
+      const leader::MasterSample& sample = hand.cycle(now);
+      link::MasterState ms;
+      leader::to_master_state(sample, ms);
+      link::encode(ms, wire[a]);
+      (void)channel[a].publish(wire[a], now);
+      const HandChannels& ch = rec.channels(static_cast<int>(a));
+      rec.push(console_lane, ch.master, ms.seq, now, now, ms);
+      record::TimingMsg timing;
+      timing.seq = ms.seq;
+      timing.side = static_cast<uint8_t>(a);
+      timing.sampled_ns = ms.stamp_ns;
+      timing.published_ns = now;
+      timing.received_ns = -1;
+      rec.push(console_lane, ch.timing, ms.seq, now, now, timing);
+      // Leader joints and commands.
+      auto& js = leader_js[a];
+      js.header.stamp = record::ros::Time::from_ns(now);
+      const auto& fb = hand.arm_feedback();
+      for (std::size_t j = 0; j < 6; ++j) {
+        js.position[j] = fb.q_rad[j];
+        js.velocity[j] = fb.qd_rad_s[j];
+        js.effort[j] = fb.effort_nm[j];
+      }
+      for (int k = 0; k < 2; ++k) {
+        js.position[6 + static_cast<std::size_t>(k)] =
+            hand.wrist_joint_rad()[static_cast<std::size_t>(k)];
+        js.velocity[6 + static_cast<std::size_t>(k)] = hand.wrist_feedback(k).velocity_rad_s;
+        js.effort[6 + static_cast<std::size_t>(k)] = hand.wrist_status(k).torque_nm;
+      }
+      rec.push(console_lane, ch.leader_js, ms.seq, now, now, js);
+      auto& jf = leader_jf[a];
+      jf.header.stamp = js.header.stamp;
+      for (std::size_t j = 0; j < 6; ++j) jf.effort[j] = hand.arm_command().tau_ff_nm[j];
+      rec.push(console_lane, ch.leader_jf, ms.seq, now, now, jf);
+      // Wrist.
+      record::WristStateMsg w;
+      w.stamp_ns = now;
+      w.side = static_cast<uint8_t>(a);
+      w.mode = hand.config().wrist.mode == leader::WristMode::kCurrentOn ? 1 : 0;
+      for (int k = 0; k < 2; ++k) {
+        const auto i = static_cast<std::size_t>(k);
+        const leader::WristAxisStatus& st = hand.wrist_status(k);
+        const devices::WristFeedback& wf = hand.wrist_feedback(k);
+        w.angle_rad[i] = hand.wrist_joint_rad()[i];
+        w.velocity_rad_s[i] = wf.velocity_rad_s;
+        w.current_command_a[i] = st.command_a;
+        w.current_reported_a[i] = wf.current_a;
+        w.temperature_model_c[i] = st.thermal.estimate_c;
+        w.temperature_reported_c[i] = wf.temperature_c;
+        w.copper_loss_w[i] = st.thermal.copper_loss_w;
+        w.duty[i] = st.thermal.duty;
+        w.protection = std::max(w.protection, static_cast<uint8_t>(st.thermal.state));
+        w.motion_detected = w.motion_detected || st.gate > 0.5;
+      }
+      rec.push(console_lane, ch.wrist, ms.seq, now, now, w);
+      // Grasp and clutch.
+      record::GraspStateMsg g;
+      g.stamp_ns = hand.grasp_sample().stamp_ns;
+      g.side = static_cast<uint8_t>(a);
+      g.ok = hand.grasp_status().ok;
+      g.raw_deg = hand.grasp_sample().angle_deg;
+      g.unwrapped_deg = hand.grasp_status().angle_deg;
+      g.grasp = hand.grasp_status().grasp;
+      rec.push(console_lane, ch.grasp, ms.seq, now, now, g);
+      record::ClutchStateMsg c;
+      c.stamp_ns = now;
+      c.side = static_cast<uint8_t>(a);
+      c.pedal_pressed = hand.clutch_status().raw_pressed;
+      c.engaged = hand.clutch_status().engaged;
+      rec.push(console_lane, ch.clutch, ms.seq, now, now, c);
+      // Operator ground truth.
+      const sim::OperatorTruth& truth = ops[current]->truth(static_cast<int>(a));
+      record::OperatorTruthMsg t;
+      t.stamp_ns = now;
+      t.side = static_cast<uint8_t>(a);
+      t.holding = truth.holding;
+      t.wants_engaged = truth.engaged_intent;
+      const Eigen::Quaterniond q(truth.X_WH.linear());
+      for (int i = 0; i < 3; ++i)
+        t.hand_position_m[static_cast<std::size_t>(i)] = truth.X_WH.translation()[i];
+      t.hand_orientation_xyzw = {q.x(), q.y(), q.z(), q.w()};
+      t.grasp_target = truth.lever_deg;
+      t.set_segment(plan[current].label);
+      rec.push(console_lane, ch.truth, ms.seq, now, now, t);
+    }
+  });
+
+  // Follower: 1 kHz, both arms; the platform steps after the commands are written.
+  int64_t follower_cycles = 0;
+  const auto record_every =
+      std::max<int64_t>(1, std::llround(1000.0 / std::max(1.0, cfg.follower_record_rate_hz)));
+  for (auto& arm : arms) (void)arm->start(clock.now_ns());
+  scheduler.add_node("follower", kFollowerPeriodNs, [&](int64_t now) {
+    check_slot(1, now, kFollowerPeriodNs);
+    for (std::size_t a = 0; a < 2; ++a) {
+      follower::FollowerArm& arm = *arms[a];
+      const HandChannels& ch = rec.channels(static_cast<int>(a));
+      channel[a].deliver(now, [&](std::span<const uint8_t> bytes, int64_t publish_ns) {
+        link::MasterState ms;
+        const link::DecodeStatus st = link::decode(bytes, ms);
+        if (!st.ok()) {
+          (void)arm.on_decode_error(now);
+          return;
+        }
+        const follower::AdapterEvent ev = arm.on_master_state(ms, now);
+        record::TimingMsg timing;
+        timing.seq = ms.seq;
+        timing.side = static_cast<uint8_t>(a);
+        timing.sampled_ns = ms.stamp_ns;
+        timing.published_ns = publish_ns;
+        timing.received_ns = now;
+        timing.target_updated_ns = ev == follower::AdapterEvent::kDropped ? -1 : now;
+        rec.push(follower_lane, ch.timing, ms.seq, now, publish_ns, timing);
+        rec.push(follower_lane, ch.tool_target, ms.seq, now, now, arm.adapter().target());
+      });
+      (void)arm.step(now);
+      if (follower_cycles % record_every == 0) {
+        link::FollowerState fs = arm.state();
+        fs.rcm_deviation_m = world.rcm_deviation_m(static_cast<int>(a));  // the platform's truth
+        rec.push(follower_lane, ch.follower_state, fs.seq, now, now, fs);
+      }
+      if (follower_cycles % 10 == 0) {
+        auto& js = follower_js[a];
+        js.header.stamp = record::ros::Time::from_ns(now);
+        const auto& fb = arm.feedback();
+        for (std::size_t j = 0; j < 7; ++j) {
+          js.position[j] = fb.q_rad[static_cast<int>(j)];
+          js.velocity[j] = fb.qd_rad_s[static_cast<int>(j)];
+          js.effort[j] = 0.0;
+        }
+        rec.push(follower_lane, ch.follower_js, static_cast<uint32_t>(follower_cycles), now, now,
+                 js);
+      }
+    }
+    ++follower_cycles;
+    (void)world.step(world.timestep_s() * std::round(1e-3 / world.timestep_s()));
+  });
+
+  // --- Run. ---
+  const bool tty = o.progress && isatty(STDERR_FILENO) != 0;
+  const int64_t chunk_ns = 5 * core::kNsPerS;
+  for (int64_t done = 0; done < total_ns; done += chunk_ns) {
+    scheduler.run_for(std::min(chunk_ns, total_ns - done));
+    if (tty) {
+      fmt::print(stderr, "\r  simulated {:6.1f} / {:.1f} s  ({})   ",
+                 core::ns_to_s(done + chunk_ns), core::ns_to_s(total_ns), plan[current].label);
+    }
+  }
+  if (tty) fmt::print(stderr, "\n");
+  for (auto& h : hands) h->deactivate();
+  for (auto& arm : arms) arm->stop();
+
+  SimSessionResult r;
+  r.wall_s = static_cast<double>(wall.now_ns() - wall_start) * 1e-9;
+  const record::RecorderStats stats = rec.stop();
+  r.recording = rec.path();
+  r.simulated_s = core::ns_to_s(clock.now_ns() - sim_start);
+  r.realtime_factor = r.wall_s > 0 ? r.simulated_s / r.wall_s : 0.0;
+  r.missed_deadlines = missed;
+  r.recorded = stats.written;
+  r.record_dropped = stats.dropped();
+  for (const auto& c : channel) {
+    r.link_published += c.stats().published;
+    r.link_delivered += c.stats().delivered;
+  }
+  r.follower_lag_s = lag_s;
+  return r;
+}
+
+}  // namespace openmaster::app

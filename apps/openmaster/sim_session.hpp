@@ -1,0 +1,84 @@
+#pragma once
+// A whole simulated bimanual teleoperation session: the simulated console (MuJoCo leader rig,
+// operator model, simulated devices) under the real operator-side controllers, master states
+// crossing a link to two endpoint adapters and RCM controllers driving the simulated dual-FR3
+// follower, everything on one lockstep scheduler and recorded to one MCAP file.
+//
+// The console side and the follower side exchange only MasterState bytes (and nothing else) over
+// link::InprocChannel, exactly the bytes that go over DDS.
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "follower/follower_config.hpp"
+#include "leader/config.hpp"
+#include "sim/follower_world.hpp"
+#include "sim/operator_model.hpp"
+#include "sim/sim_devices.hpp"
+
+namespace openmaster::app {
+
+enum class Scenario { kBench, kClutch, kProcedure };
+enum class Calibration { kOracle, kConfig };
+
+// Everything a session can be told in YAML (`--config FILE`); every section optional.
+struct SimSessionConfig {
+  sim::SimConsoleConfig console;
+  sim::FollowerWorldConfig follower_world;
+  follower::FollowerConfig follower;  // adapter, rcm, instrument.mount_roll; arm geometry is
+                                      // derived from the follower world
+  leader::LeaderConfig right = leader::default_leader_config(leader::Side::kRight);
+  leader::LeaderConfig left = leader::default_leader_config(leader::Side::kLeft);
+  sim::OperatorConfig operator_model;              // base of every scripted segment
+  Calibration calibration = Calibration::kOracle;  // Eq. 1 parameters: of this simulated unit
+                                                   // (oracle) or as given in right/left.arm
+  double link_latency_s = 0.0002;                  // one-way console → follower latency, s
+  double bench_segment_s = 40.0;                   // length of each bench motion, s
+  double follower_record_rate_hz = 500.0;          // follower_state recording rate, Hz
+  template <class V>
+  void visit(V& v) {
+    v("console", console);
+    v("follower_world", follower_world);
+    v("follower", follower);
+    v("right", right);
+    v("left", left);
+    v("operator", operator_model);
+    v.choice("calibration", calibration,
+             {{"oracle", Calibration::kOracle}, {"config", Calibration::kConfig}});
+    v("link_latency_s", link_latency_s);
+    v("bench_segment_s", bench_segment_s);
+    v("follower_record_rate_hz", follower_record_rate_hz);
+  }
+};
+
+struct SimSessionOptions {
+  Scenario scenario = Scenario::kBench;
+  double duration_s = 0.0;  // 0: the scenario's own length
+  uint64_t seed = 1;
+  bool realtime = false;         // pace to wall clock
+  double follower_tau_s = -1.0;  // < 0: from config; 0: fast response
+  std::filesystem::path out_dir;
+  std::string source_dir;
+  SimSessionConfig config;
+  bool progress = true;
+};
+
+struct SimSessionResult {
+  std::filesystem::path recording;
+  double simulated_s = 0.0;
+  double wall_s = 0.0;
+  double realtime_factor = 0.0;
+  int64_t missed_deadlines = 0;  // console 200 Hz and follower 1 kHz cycles that ran off-slot
+  uint64_t recorded = 0;
+  uint64_t record_dropped = 0;
+  uint64_t link_published = 0;
+  uint64_t link_delivered = 0;
+  double follower_lag_s = 0.0;  // configured target response (τ + dead time), s
+};
+
+const char* scenario_name(Scenario s);
+SimSessionResult run_sim_session(const SimSessionOptions& options);
+
+}  // namespace openmaster::app
