@@ -26,6 +26,7 @@ namespace {
 
 struct Sample {
   devices::ArmVector q, tau, v;
+  std::array<double, 2> q_w;
 };
 
 double min_jerk(double x) {
@@ -67,12 +68,17 @@ ArmGravityResult calibrate_arm_gravity(Session& s, const ArmGravityOptions& o) {
                             "(Ctrl-C stops it). Press Enter to start"
                           : "release the handle"});
   const double dt = s.rig().period_s;
+  s.hold_wrist(true);  // the wrist's gravity can exceed its friction in other arm postures
   std::vector<Sample> samples;
   devices::ArmVector q_cmd = s.arm().q_rad;
   devices::ArmVector zero{};
   auto move = [&](const devices::ArmVector& to) {
     const devices::ArmVector from = q_cmd;
-    const auto n = static_cast<int>(std::ceil(o.move_s / dt));
+    // Minimum-jerk peak speed is 1.875·Δ/T: keep it at half the velocity limit.
+    double dmax = 0.0;
+    for (std::size_t j = 0; j < 6; ++j) dmax = std::max(dmax, std::abs(to[j] - from[j]));
+    const double T = std::max(o.move_s, 1.875 * dmax / (0.5 * s.limits().arm_velocity_limit_rad_s));
+    const auto n = static_cast<int>(std::ceil(T / dt));
     for (int i = 1; i <= n; ++i) {
       const double a = min_jerk(static_cast<double>(i) / n);
       for (std::size_t j = 0; j < 6; ++j) q_cmd[j] = from[j] + a * (to[j] - from[j]);
@@ -89,8 +95,9 @@ ArmGravityResult calibrate_arm_gravity(Session& s, const ArmGravityOptions& o) {
       for (std::size_t j = 0; j < 6; ++j) q_cmd[j] += v[j] * dt;
       s.track_arm(q_cmd, v, o.kp_nm_per_rad, o.kd_nm_s_per_rad);
       const devices::ArmVector q_fb = s.arm().q_rad;
+      const auto q_w = s.wrist_q();
       s.step();
-      if (i * dt >= o.settle_s) samples.push_back({q_fb, s.arm_command_nm(), v});
+      if (i * dt >= o.settle_s) samples.push_back({q_fb, s.arm_command_nm(), v, q_w});
     }
   };
   int k = 0;
@@ -110,12 +117,14 @@ ArmGravityResult calibrate_arm_gravity(Session& s, const ArmGravityOptions& o) {
   move(centre);
   s.hold_arm(centre);
   s.run_for(0.2);
+  s.hold_wrist(false);
 
   ArmGravityResult r;
   r.samples = static_cast<int>(samples.size());
   r.postures = static_cast<int>(postures.size());
   std::vector<devices::ArmVector> g(samples.size());
-  for (std::size_t i = 0; i < samples.size(); ++i) g[i] = s.model_gravity(samples[i].q, false);
+  for (std::size_t i = 0; i < samples.size(); ++i)
+    g[i] = s.model_gravity(samples[i].q, samples[i].q_w, false);
   const auto n = static_cast<Eigen::Index>(samples.size());
   for (std::size_t j = 0; j < 6; ++j) {
     double gmin = 1e9, gmax = -1e9;
@@ -158,9 +167,9 @@ ArmGravityResult calibrate_arm_gravity(Session& s, const ArmGravityOptions& o) {
     r.friction_nm[j] = beta[c++];
     r.viscous_nms[j] = beta[c++];
     r.rms_residual_nm[j] = std::sqrt(res.squaredNorm() / static_cast<double>(n));
-    // Host damping B only stabilises: keep the configured value, and add what cancels any
-    // negative (energy-injecting) drive-side viscous term that was measured.
-    r.suggested_B[j] = s.config().arm.damping_nm_s_per_rad[j] + std::max(0.0, -r.viscous_nms[j]);
+    // B is host-side stabilisation, not a property identified by a slow sweep (the viscous
+    // term b mixes drive damping with stick-slip of the sweep): suggest the configured value.
+    r.suggested_B[j] = s.config().arm.damping_nm_s_per_rad[j];
   }
   return r;
 }

@@ -1,8 +1,8 @@
 #pragma once
 // Arm gravity calibration (Eq. 1: τ_m = S_g·g(q) + τ_b − B·q̇). At each of a set of postures the
-// arm is moved slowly through the posture in both directions at two speeds (position tracking with the loaded
-// config's gravity as feed-forward). Per joint j, the commanded torque is regressed on the
-// model gravity of the URDF, a constant, the direction of motion and the velocity:
+// arm is moved slowly through the posture in both directions at two speeds (position tracking with
+// the loaded config's gravity as feed-forward). Per joint j, the commanded torque is regressed on
+// the model gravity of the URDF, a constant, the direction of motion and the velocity:
 //   τ_cmd,j = S_g,j·g_j(q) + τ_b,j + c_j·sign(q̇_j) + b_j·q̇_j
 // so Coulomb friction (c) and viscous drag (b) separate from gravity exactly as the
 // bidirectional break-away does on the wrist. Joints whose model gravity does not vary over the
@@ -21,7 +21,7 @@ namespace openmaster::calibration {
 
 struct ArmGravityOptions {
   int postures = 8;                 // number of postures around the start posture
-  double spread_rad = 0.25;         // posture offsets within ±spread of the start, rad
+  double spread_rad = 0.45;         // posture offsets within ±spread of the start, rad
   double sweep_rad = 0.08;          // ± sweep through each posture, rad
   double sweep_speed_rad_s = 0.08;  // passes at ±this and ±twice this, rad/s
   double move_s = 1.0;              // minimum-jerk move between postures, s

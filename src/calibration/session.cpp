@@ -4,6 +4,7 @@
 #include <fmt/core.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <csignal>
@@ -81,6 +82,12 @@ void Session::hold_arm_here() { hold_arm(arm_fb_.q_rad); }
 
 void Session::release_arm() { arm_mode_ = ArmMode::kOff; }
 
+void Session::hold_wrist(bool on) {
+  wrist_hold_ = on;
+  wrist_ref_ = wrist_q();
+  if (!on) wrist_cmd_ = {0.0, 0.0};
+}
+
 void Session::track_arm(const devices::ArmVector& q_des, const devices::ArmVector& v_des,
                         const devices::ArmVector& kp, const devices::ArmVector& kd) {
   if (rig_.arm == nullptr) abort("arm not available");
@@ -108,11 +115,15 @@ std::array<double, 2> Session::wrist_q() const {
 }
 
 devices::ArmVector Session::model_gravity(const devices::ArmVector& q, bool scaled) {
+  return model_gravity(q, wrist_q(), scaled);
+}
+
+devices::ArmVector Session::model_gravity(const devices::ArmVector& q,
+                                          const std::array<double, 2>& qw, bool scaled) {
   devices::ArmVector g{};
   if (!model_) return g;
   leader::ConsoleVector qc = leader::ConsoleVector::Zero();
   for (int j = 0; j < 6; ++j) qc[j] = q[static_cast<std::size_t>(j)];
-  const auto qw = wrist_q();
   qc[6] = qw[0];
   qc[7] = qw[1];
   if (!model_->gravity(qc, g)) return devices::ArmVector{};
@@ -139,6 +150,14 @@ double Session::time_s() const { return 1e-9 * static_cast<double>(rig_.now_ns()
 
 void Session::step() {
   if (rig_.cancel != nullptr && rig_.cancel->load()) abort("interrupted");
+  if (wrist_hold_) {
+    const auto q = wrist_q();
+    for (std::size_t k = 0; k < 2; ++k) {
+      const double sign = config_.wrist.axes[k].sign;
+      const double i = 3.0 * (wrist_ref_[k] - q[k]) - 0.2 * sign * wrist_fb_[k].velocity_rad_s;
+      wrist_cmd_[k] = sign * std::clamp(i, -1.0, 1.0);
+    }
+  }
   for (std::size_t k = 0; k < 2; ++k) {
     if (rig_.wrist[k] != nullptr && !rig_.wrist[k]->write_current(wrist_cmd_[k])) {
       abort(fmt::format("wrist q{} did not accept a command ({})", k + 7,
@@ -213,6 +232,7 @@ void Session::check() {
 
 void Session::stop() noexcept {
   wrist_cmd_ = {0.0, 0.0};
+  wrist_hold_ = false;
   arm_mode_ = ArmMode::kOff;
   for (auto* w : rig_.wrist) {
     if (w != nullptr) (void)w->write_current(0.0);
@@ -226,7 +246,8 @@ void Session::abort(const std::string& why) {
 }
 
 void Session::ask(const Request& r) {
-  wrist_cmd_ = {0.0, 0.0};  // never hold current while a person handles the console
+  wrist_cmd_ = {0.0, 0.0};
+  wrist_hold_ = false;  // never hold current while a person handles the console
   if (rig_.op == nullptr) abort(fmt::format("step needs an operator for '{}'", r.text));
   progress(">> " + r.text);
   rig_.op->request(r);

@@ -113,6 +113,8 @@ class Session {
   void hold_arm(const devices::ArmVector& q_des);
   void hold_arm_here();
   void release_arm();
+  // Wrist position hold at its current posture (current PD, ≤ 1 A) while the arm moves, or off.
+  void hold_wrist(bool on);
   // Arm trajectory point: PD on (q_des, v_des) + feed-forward. Checks q_des against the limits.
   void track_arm(const devices::ArmVector& q_des, const devices::ArmVector& v_des,
                  const devices::ArmVector& kp, const devices::ArmVector& kd);
@@ -138,6 +140,9 @@ class Session {
   [[nodiscard]] const devices::ArmVector& arm_command_nm() const { return arm_tau_; }
   // Eq. (1) gravity term S_g·g(q) + τ_b of the loaded config at q (wrist from feedback).
   devices::ArmVector model_gravity(const devices::ArmVector& q, bool scaled);
+  // The same at an explicit wrist posture q_w (q7, q8), rad.
+  devices::ArmVector model_gravity(const devices::ArmVector& q, const std::array<double, 2>& q_w,
+                                   bool scaled);
   [[nodiscard]] bool within_joint_limits(const devices::ArmVector& q) const;
   [[nodiscard]] double time_s() const;
   [[nodiscard]] const Rig& rig() const { return rig_; }
@@ -160,6 +165,8 @@ class Session {
   devices::ArmFeedback arm_fb_{};
   enum class ArmMode { kOff, kHold, kTrack } arm_mode_ = ArmMode::kOff;
   devices::ArmVector q_des_{}, v_des_{}, kp_{}, kd_{}, arm_tau_{};
+  bool wrist_hold_ = false;
+  std::array<double, 2> wrist_ref_{};
   int64_t t0_ns_ = 0;
   int64_t ticks_ = 0;
 };

@@ -40,17 +40,17 @@ WristCurrentResult calibrate_wrist_current(Session& s, const WristCurrentOptions
 
 // ---- break-away primitive ------------------------------------------------------------------
 struct BreakawayOptions {
-  double ramp_a_per_s = 0.25;             // current ramp, A/s
-  double detect_rad = 0.0035;             // motion threshold from the start angle (0.2°), rad
-  double rest_s = 0.15;                   // braking rest after detection, s
-  double position_kp_a_per_rad = 3.0;     // positioning loop, A/rad
-  double position_ki_a_per_rad_s = 6.0;   // A/(rad·s)
-  double position_kd_a_s_per_rad = 0.2;   // A·s/rad
-  double position_speed_rad_s = 1.0;      // the positioning reference moves at most this, rad/s
-  double brake_a_s_per_rad = 0.2;  // damping current while resting after detection, A·s/rad
-  double position_max_a = 1.2;            // A
-  double position_tolerance_rad = 0.03;   // rad
-  double position_timeout_s = 3.0;        // s
+  double ramp_a_per_s = 0.25;            // current ramp, A/s
+  double detect_rad = 0.0035;            // motion threshold from the start angle (0.2°), rad
+  double rest_s = 0.15;                  // braking rest after detection, s
+  double position_kp_a_per_rad = 3.0;    // positioning loop, A/rad
+  double position_ki_a_per_rad_s = 6.0;  // A/(rad·s)
+  double position_kd_a_s_per_rad = 0.2;  // A·s/rad
+  double position_speed_rad_s = 1.0;     // the positioning reference moves at most this, rad/s
+  double brake_a_s_per_rad = 0.2;        // damping current while resting after detection, A·s/rad
+  double position_max_a = 1.2;           // A
+  double position_tolerance_rad = 0.03;  // rad
+  double position_timeout_s = 3.0;       // s
 };
 // Ramps axis' current in `direction` (±1) from 0 until motion is detected; returns the current
 // at detection, A (motor sign). Aborts if no motion below the current limit.

@@ -160,7 +160,7 @@ TEST(CalibrateArmGravity, RecoversScaleAndBiasPerJoint) {
   s.hold_arm_here();
   s.run_for(0.5);
   ArmGravityOptions o;
-  o.postures = 6;
+  o.postures = 8;
   const devices::ArmVector centre = s.arm().q_rad;
   const auto r = calibrate_arm_gravity(s, o);
   std::printf("%s", r.summary().c_str());
