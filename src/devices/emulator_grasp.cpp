@@ -109,22 +109,32 @@ bool GraspEmulator::write_raw(const std::string& bytes) {
   return ::write(master_, bytes.data(), bytes.size()) == static_cast<ssize_t>(bytes.size());
 }
 
+bool GraspEmulator::write_sample(double angle_deg, long long t_ms) {
+  std::lock_guard lock(mutex_);
+  if (master_ < 0) return false;
+  if (header_due_) {
+    const char* h = "angle_deg,t_ms\r\n";
+    if (::write(master_, h, std::strlen(h)) > 0) header_due_ = false;
+  }
+  char line[96];
+  const int n = std::snprintf(line, sizeof(line), "%.2f,%lld\r\n", angle_deg, t_ms);
+  if (n <= 0 || ::write(master_, line, static_cast<std::size_t>(n)) != n) return false;
+  lines_.fetch_add(1);
+  return true;
+}
+
 void GraspEmulator::run() {
   const auto period = std::chrono::nanoseconds(static_cast<int64_t>(1e9 / config_.rate_hz));
   auto next = std::chrono::steady_clock::now();
-  char line[96];
   while (!stop_.load()) {
     next += period;
     std::this_thread::sleep_until(next);
-    std::lock_guard lock(mutex_);
-    if (master_ < 0) continue;
-    if (header_due_) {
-      const char* h = "angle_deg,t_ms\r\n";
-      if (::write(master_, h, std::strlen(h)) > 0) header_due_ = false;
+    int64_t plugged_at = 0;
+    {
+      std::lock_guard lock(mutex_);
+      plugged_at = plugged_at_ns_;
     }
-    const long long t_ms = (steady_ns() - plugged_at_ns_) / 1'000'000;
-    const int n = std::snprintf(line, sizeof(line), "%.2f,%lld\r\n", angle_deg_.load(), t_ms);
-    if (n > 0 && ::write(master_, line, static_cast<std::size_t>(n)) == n) lines_.fetch_add(1);
+    (void)write_sample(angle_deg_.load(), (steady_ns() - plugged_at) / 1'000'000);
   }
 }
 

@@ -4,6 +4,7 @@
 // lines at 167 Hz: a header "angle_deg,t_ms" after every (re)plug, then
 // "<angle_deg with 2 decimals>,<ms since plug>\r\n". unplug() closes the master (the reader sees
 // a hang-up / EIO, the symlink disappears); plug() makes a new pty behind the same link.
+// Lockstep use (simulated time): do not start() the thread; call write_sample() per sample.
 
 #include <atomic>
 #include <mutex>
@@ -33,6 +34,9 @@ class GraspEmulator {
   void set_angle_deg(double a) { angle_deg_.store(a); }
   // Writes raw bytes now (garbage injection); false when unplugged or the pty is full.
   bool write_raw(const std::string& bytes);
+  // Writes one sample line now ("<angle_deg>,<t_ms>\r\n", after the header when one is due).
+  // False when unplugged or the pty is full. Does not allocate.
+  bool write_sample(double angle_deg, long long t_ms);
 
   [[nodiscard]] const std::string& link_path() const { return config_.link_path; }
   [[nodiscard]] std::string slave_path() const;

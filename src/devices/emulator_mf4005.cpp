@@ -26,7 +26,8 @@ Mf4005Emulator::~Mf4005Emulator() { endpoint_->set_listener(nullptr); }
 
 CanFrame Mf4005Emulator::common_reply(uint8_t cmd) const {
   const uint32_t rid = static_cast<uint32_t>(config_.reply_id_base + config_.motor_id);
-  const double reported = on_ ? config_.reported_ratio * iq_cmd_a_ : 0.0;
+  const double reported =
+      plant_ != nullptr ? plant_current_a_ : (on_ ? config_.reported_ratio * iq_cmd_a_ : 0.0);
   const double counts = std::ldexp(1.0, config_.encoder_bits);
   double turn = std::fmod(angle_, core::kTwoPi);
   if (turn < 0) turn += core::kTwoPi;
@@ -42,13 +43,14 @@ void Mf4005Emulator::on_frame(const CanFrame& f) noexcept {
     std::lock_guard lock(mutex_);
     if (!f.is_standard_data(8) || silent_) return;
     ++counters_.commands;
+    pull_plant();
     const uint32_t rid = static_cast<uint32_t>(config_.reply_id_base + config_.motor_id);
     const uint8_t cmd = f.data[0];
     switch (cmd) {
       case mf4005::kCmdMotorOff:
         ++counters_.motor_off;
         on_ = false;
-        iq_cmd_a_ = 0.0;
+        set_iq(0.0);
         multi_turn_offset_rad_ = angle_ - std::fmod(angle_, core::kTwoPi);
         reply = mf4005::encode_echo(rid, cmd);
         break;
@@ -58,13 +60,13 @@ void Mf4005Emulator::on_frame(const CanFrame& f) noexcept {
         reply = mf4005::encode_echo(rid, cmd);
         break;
       case mf4005::kCmdMotorStop:
-        iq_cmd_a_ = 0.0;
+        set_iq(0.0);
         reply = mf4005::encode_echo(rid, cmd);
         break;
       case mf4005::kCmdTorque: {
         ++counters_.torque_commands;
         const auto lsb = static_cast<int16_t>(f.data[4] | (f.data[5] << 8));
-        if (on_) iq_cmd_a_ = std::clamp<int>(lsb, -2048, 2048) * mf4005::kAmpsPerLsb;
+        if (on_) set_iq(std::clamp<int>(lsb, -2048, 2048) * mf4005::kAmpsPerLsb);
         reply = common_reply(cmd);
         break;
       }
@@ -89,11 +91,41 @@ void Mf4005Emulator::on_frame(const CanFrame& f) noexcept {
         return;  // not emulated: no reply
     }
   }
-  (void)endpoint_->send(reply);
+  if (endpoint_->send(reply)) {
+    std::lock_guard lock(mutex_);
+    ++counters_.replies;
+  }
+}
+
+void Mf4005Emulator::set_iq(double iq_a) {
+  iq_cmd_a_ = iq_a;
+  if (plant_ != nullptr) plant_->command(iq_a);
+}
+
+void Mf4005Emulator::pull_plant() {
+  if (plant_ == nullptr) return;
+  const Mf4005PlantState s = plant_->state();
+  angle_ = s.angle_rad;
+  speed_ = s.speed_rad_s;
+  plant_current_a_ = on_ ? s.current_a : 0.0;
+  temperature_c_ = s.temperature_c;
+}
+
+void Mf4005Emulator::set_plant(Mf4005Plant* plant) {
+  std::lock_guard lock(mutex_);
+  plant_ = plant;
+  if (plant_ != nullptr) {
+    plant_->command(on_ ? iq_cmd_a_ : 0.0);
+    pull_plant();
+  }
 }
 
 void Mf4005Emulator::step(int64_t now_ns) {
   std::lock_guard lock(mutex_);
+  if (plant_ != nullptr) {  // the external plant advances itself
+    now_ns_ = now_ns;
+    return;
+  }
   while (now_ns_ < now_ns) {
     const int64_t dt_ns = std::min<int64_t>(250'000, now_ns - now_ns_);
     const double dt = static_cast<double>(dt_ns) * 1e-9;
@@ -113,7 +145,7 @@ void Mf4005Emulator::inject_error(uint8_t bits, bool persistent) {
   errors_ |= bits;
   cause_present_ = persistent;
   on_ = false;
-  iq_cmd_a_ = 0.0;
+  set_iq(0.0);
 }
 void Mf4005Emulator::remove_error_cause() {
   std::lock_guard lock(mutex_);

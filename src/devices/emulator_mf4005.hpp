@@ -6,6 +6,10 @@
 // console's units, paper); the rotor sees K_t × reported current. A first-order thermal model
 // drives the temperature. Errors are injectable: the drive switches itself off, reports the bits
 // in 0x9A/0x9B and clears them on 0x9B only when the cause is gone.
+//
+// Plant hook: with set_plant(), the commanded iq goes to an Mf4005Plant (e.g. a MuJoCo rig's
+// motor model) and the replies report the plant's angle, speed, delivered current and
+// temperature; the emulator's own rotor/thermal model is then not integrated.
 
 #include <memory>
 #include <mutex>
@@ -32,12 +36,29 @@ struct Mf4005EmulatorConfig {
   double angle0_rad = 0.25;
 };
 
+// External plant behind an emulated drive, in the drive's own direction (called with the
+// emulator's lock held; must not call back into the emulator).
+struct Mf4005PlantState {
+  double angle_rad = 0.0;       // multi-turn shaft angle, rad
+  double speed_rad_s = 0.0;     // rad/s
+  double current_a = 0.0;       // current the drive reports (delivered), A
+  double temperature_c = 25.0;  // °C
+};
+class Mf4005Plant {
+ public:
+  virtual ~Mf4005Plant() = default;
+  // Commanded iq (A, already clamped to the drive's ±2048 LSB range); 0 when the motor is off.
+  virtual void command(double iq_a) noexcept = 0;
+  [[nodiscard]] virtual Mf4005PlantState state() const noexcept = 0;
+};
+
 struct Mf4005EmulatorCounters {
   uint64_t commands = 0;
   uint64_t torque_commands = 0;
   uint64_t motor_off = 0;
   uint64_t motor_on = 0;
   uint64_t clear_requests = 0;
+  uint64_t replies = 0;  // reply frames sent
 };
 
 class Mf4005Emulator final : public CanListener {
@@ -47,6 +68,8 @@ class Mf4005Emulator final : public CanListener {
 
   void step(int64_t now_ns);
   void on_frame(const CanFrame& frame) noexcept override;
+  // Setup: routes the command to `plant` and takes the reported state from it (nullptr: own).
+  void set_plant(Mf4005Plant* plant);
 
   // Fault injection: error bits appear, the drive turns off; `persistent` = cause still present.
   void inject_error(uint8_t bits, bool persistent = true);
@@ -63,6 +86,8 @@ class Mf4005Emulator final : public CanListener {
 
  private:
   CanFrame common_reply(uint8_t cmd) const;
+  void set_iq(double iq_a);  // mutex_ held
+  void pull_plant();         // mutex_ held
 
   Mf4005EmulatorConfig config_;
   std::unique_ptr<VirtualCanEndpoint> endpoint_;
@@ -77,6 +102,8 @@ class Mf4005Emulator final : public CanListener {
   double tau_ext_ = 0.0;
   uint8_t errors_ = 0;
   bool cause_present_ = false;
+  Mf4005Plant* plant_ = nullptr;
+  double plant_current_a_ = 0.0;
   Mf4005EmulatorCounters counters_{};
 };
 

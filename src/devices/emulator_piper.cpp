@@ -76,6 +76,7 @@ void PiperEmulator::on_frame(const CanFrame& f) noexcept {
         enabled_[d[0] - 1U] = en;
       }
       if (!en) cmd_ = {};
+      sync_plant();
       if (!silent_) emit_low_speed(out);
     } else if (f.id == piper::kIdMotionCtrl2) {
       ++counters_.mode_frames;
@@ -91,6 +92,7 @@ void PiperEmulator::on_frame(const CanFrame& f) noexcept {
         enabled_.fill(false);
         cmd_ = {};
       }
+      sync_plant();
     } else if (f.id == piper::kIdCollisionSet) {
       for (std::size_t j = 0; j < kArmJoints; ++j) collision_[j] = std::min<uint8_t>(d[j], 8);
     } else if (f.id == piper::kIdParamQuery && d[0] == 0x02) {
@@ -117,6 +119,7 @@ void PiperEmulator::on_frame(const CanFrame& f) noexcept {
           c.kd = piper::uint_to_float(w.kd, piper::kKdMin, piper::kKdMax, 12);
           c.tau_ff_nm = s * piper::mit_wire_torque(w.t, codec_.band) * codec_.torque_divisor[j];
           cmd_[j] = c;
+          sync_plant();
         }
       }
     }
@@ -124,7 +127,19 @@ void PiperEmulator::on_frame(const CanFrame& f) noexcept {
   flush(out);
 }
 
+void PiperEmulator::sync_plant() {
+  if (plant_ != nullptr) plant_->apply(cmd_, enabled_, arm_status_ == 1);
+}
+
+void PiperEmulator::set_plant(PiperPlant* plant) {
+  std::lock_guard lock(mutex_);
+  plant_ = plant;
+  sync_plant();
+  if (plant_ != nullptr) plant_->state(q_, qd_, tau_);
+}
+
 void PiperEmulator::integrate(int64_t dt_ns) {
+  if (plant_ != nullptr) return;  // the external plant advances itself
   const double dt = static_cast<double>(dt_ns) * 1e-9;
   for (std::size_t j = 0; j < kArmJoints; ++j) {
     double tau = 0.0;
@@ -145,6 +160,7 @@ void PiperEmulator::integrate(int64_t dt_ns) {
 }
 
 void PiperEmulator::emit_low_speed(Outbox& out) {
+  if (plant_ != nullptr) plant_->state(q_, qd_, tau_);
   for (int j = 0; j < kArmJoints; ++j) {
     const auto k = static_cast<std::size_t>(j);
     piper::LowSpeedFrame l;
@@ -159,6 +175,7 @@ void PiperEmulator::emit_low_speed(Outbox& out) {
 }
 
 void PiperEmulator::emit_feedback(Outbox& out) {
+  if (plant_ != nullptr) plant_->state(q_, qd_, tau_);
   piper::ArmStatusFrame s;
   s.ctrl_mode = ctrl_mode_;
   s.arm_status = arm_status_;

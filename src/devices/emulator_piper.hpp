@@ -36,6 +36,20 @@ struct PiperEmulatorConfig {
   int64_t substep_ns = 500'000;  // plant integration step
 };
 
+// External plant behind the emulated drives (called with the emulator's lock held; the plant
+// must not call back into the emulator).
+class PiperPlant {
+ public:
+  virtual ~PiperPlant() = default;
+  // Drive state after every accepted command / enable / e-stop change: the decoded per-joint MIT
+  // commands (physical units, this firmware's quirks undone), which drives are enabled, e-stop.
+  virtual void apply(const std::array<piper::MitJointCommand, kArmJoints>& command,
+                     const std::array<bool, kArmJoints>& enabled, bool estop) noexcept = 0;
+  // Joint state for the feedback frames: angles (rad), velocities (rad/s) and the torque the
+  // drives report producing (N·m, sent as current = τ / K_t).
+  virtual void state(ArmVector& q_rad, ArmVector& qd_rad_s, ArmVector& tau_nm) const noexcept = 0;
+};
+
 struct PiperEmulatorCounters {
   uint64_t mit_frames = 0;   // accepted MIT frames
   uint64_t mit_ignored = 0;  // MIT frames while not enabled / not in MIT mode / e-stopped
@@ -53,6 +67,9 @@ class PiperEmulator final : public CanListener {
   // Advances the plant to now_ns and sends the feedback frames that fell due.
   void step(int64_t now_ns);
   void on_frame(const CanFrame& frame) noexcept override;
+
+  // Setup: routes the drive state to `plant` and takes feedback from it (nullptr: own plant).
+  void set_plant(PiperPlant* plant);
 
   // Fault injection.
   void set_silent(bool silent);                         // stop all feedback frames
@@ -79,6 +96,7 @@ class PiperEmulator final : public CanListener {
   void emit_feedback(Outbox& out);
   void emit_low_speed(Outbox& out);
   void flush(Outbox& out);
+  void sync_plant();  // mutex_ held
 
   PiperEmulatorConfig config_;
   std::unique_ptr<VirtualCanEndpoint> endpoint_;
@@ -96,6 +114,7 @@ class PiperEmulator final : public CanListener {
   uint8_t ctrl_mode_ = 0, move_mode_ = 0, mit_flag_ = 0;
   uint8_t arm_status_ = 0;
   bool silent_ = false;
+  PiperPlant* plant_ = nullptr;
   PiperEmulatorCounters counters_{};
 };
 

@@ -1,0 +1,361 @@
+// `openmaster console`: the console process — both hands' operator-side cycle (leader::ConsoleHand:
+// arm Eq. 1, wrist law, grasp, clutch, master-state estimate) at 200 Hz on the chosen devices.
+//   openmaster console --devices sim        # simulated devices on the MuJoCo leader rig
+//   openmaster console --devices emulated   # the real drivers against the protocol emulators
+//                                           # (virtual CAN, pty, pipe) backed by the same rig
+// With sim/emulated devices the hands are moved by the seeded operator model. Prints master-state
+// figures at the end; --out DIR records the session (MCAP) through SessionRecorder.
+// Master samples leave through a MasterSink callback (one call per hand per cycle), where the
+// DDS publisher plugs in.
+
+#include <fmt/core.h>
+
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "core/clock.hpp"
+#include "core/config.hpp"
+#include "core/units.hpp"
+#include "leader/config.hpp"
+#include "leader/console_hand.hpp"
+#include "link/messages.hpp"
+#include "openmaster/command.hpp"
+#include "openmaster/session_recorder.hpp"
+#include "record/ros_msgs.hpp"
+#include "record/session_msgs.hpp"
+#include "sim/emulated_rig.hpp"
+#include "sim/leader_oracle.hpp"
+#include "sim/operator_model.hpp"
+#include "sim/scheduler.hpp"
+#include "sim/sim_devices.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace openmaster;
+
+constexpr int64_t kCyclePeriodNs = 5'000'000;  // 200 Hz
+
+enum class ConsoleDevicesKind { kSim, kEmulated };
+enum class ArmCalibrationSource { kOracle, kConfig };
+
+// Everything `--config FILE` may set (every section optional).
+struct ConsoleRunConfig {
+  sim::SimConsoleConfig console;   // rig, scheduler, grasp sensor model
+  devices::DevicesConfig devices;  // drivers (emulated: config/devices_emulated.yaml by default)
+  leader::LeaderConfig right = leader::default_leader_config(leader::Side::kRight);
+  leader::LeaderConfig left = leader::default_leader_config(leader::Side::kLeft);
+  sim::OperatorConfig operator_model;
+  ArmCalibrationSource calibration = ArmCalibrationSource::kOracle;  // Eq. 1 S_g, τ_b
+  std::string piper_firmware = "S-V1.8-8";                           // emulated PiPERs
+  template <class V>
+  void visit(V& v) {
+    v("console", console);
+    v("devices", devices);
+    v("right", right);
+    v("left", left);
+    v("operator", operator_model);
+    v.choice(
+        "calibration", calibration,
+        {{"oracle", ArmCalibrationSource::kOracle}, {"config", ArmCalibrationSource::kConfig}});
+    v("piper_firmware", piper_firmware);
+  }
+};
+
+// Called once per hand per cycle with the new sample (the cycle's thread; must not block).
+using MasterSink =
+    std::function<void(int hand, const leader::MasterSample& sample, int64_t now_ns)>;
+
+struct HandFigures {
+  int64_t samples = 0;
+  int64_t valid = 0, wrist_ok = 0, grasp_ok = 0, arm_ok = 0, engaged = 0;
+  double path_m = 0.0;
+  double est_err_sq = 0.0;  // |p_est − p_true|², m² (simulated rig only)
+  double est_err_max = 0.0;
+  double grasp_min = 1e9, grasp_max = -1e9;
+  uint32_t transitions = 0;
+  std::array<double, 3> last{};
+  bool have_last = false;
+};
+
+struct ConsoleRunOptions {
+  ConsoleDevicesKind devices = ConsoleDevicesKind::kEmulated;
+  double duration_s = 30.0;
+  bool realtime = false;
+  std::string out;
+  ConsoleRunConfig config;
+};
+
+std::array<leader::LeaderConfig, 2> leader_configs(const ConsoleRunConfig& cfg,
+                                                   const sim::LeaderWorld& world) {
+  std::array<leader::LeaderConfig, 2> out{cfg.right, cfg.left};
+  for (int a = 0; a < 2; ++a) {
+    auto& lc = out[static_cast<std::size_t>(a)];
+    const auto& placement = world.config().arms[static_cast<std::size_t>(a)];
+    lc.placement.base_xyz_m = placement.base_xyz_m;
+    lc.placement.base_rpy_rad = placement.base_rpy_rad;
+    lc.model = world.config().chain;  // the controller's model is the rig's nominal model
+    if (cfg.calibration == ArmCalibrationSource::kOracle) {
+      const sim::ArmCalibration cal = sim::oracle_arm_calibration(world, a, placement.q0_rad);
+      lc.arm.gravity_scale = cal.gravity_scale;
+      lc.arm.bias_torque_nm = cal.bias_torque_nm;
+      // Grasp: the rig's AS5600 reads zero_deg at lever open and turns sign·gear per lever degree.
+      const sim::SimGraspConfig& g = cfg.console.grasp;
+      lc.grasp.sign = g.sign;
+      lc.grasp.open_deg = g.sign * g.zero_deg[static_cast<std::size_t>(a)];
+      lc.grasp.closed_deg = lc.grasp.open_deg + g.gear_ratio * cfg.operator_model.lever_travel_deg;
+    }
+  }
+  return out;
+}
+
+record::ros::JointState joint_state(const char* frame) {
+  record::ros::JointState js;
+  for (int i = 0; i < 8; ++i) js.name.push_back(fmt::format("q{}", i + 1));
+  js.position.assign(8, 0.0);
+  js.velocity.assign(8, 0.0);
+  js.effort.assign(8, 0.0);
+  js.header.frame_id = frame;
+  return js;
+}
+
+int run_console(const ConsoleRunOptions& o, const MasterSink& sink) {
+  ConsoleRunConfig cfg = o.config;
+  if (o.realtime) cfg.console.scheduler.pacing = sim::Pacing::kWallClock;
+  const std::string source_dir = OPENMASTER_SOURCE_DIR;
+  core::SimClock clock;
+  std::unique_ptr<sim::SimConsole> sim_console;
+  std::unique_ptr<sim::EmulatedConsole> emu_console;
+  sim::LeaderWorld* world = nullptr;
+  sim::ConsoleDevices dev;
+  if (o.devices == ConsoleDevicesKind::kSim) {
+    cfg.console.devices = sim::DeviceBackend::kSim;
+    sim_console = std::make_unique<sim::SimConsole>(cfg.console, clock, source_dir);
+    world = &sim_console->world();
+    dev = sim_console->devices();
+  } else {
+    sim::EmulatedConsoleConfig ec;
+    ec.console = cfg.console;
+    ec.devices = cfg.devices;
+    ec.devices.backend = devices::DeviceBackend::kEmulated;
+    ec.piper_firmware = cfg.piper_firmware;
+    emu_console = std::make_unique<sim::EmulatedConsole>(ec, clock, source_dir);
+    world = &emu_console->world();
+    dev = emu_console->devices();
+  }
+  sim::LockstepScheduler scheduler(clock, cfg.console.scheduler);
+  sim::OperatorConfig op_cfg = cfg.operator_model;
+  op_cfg.duration_s = std::max(op_cfg.duration_s, o.duration_s);
+  sim::OperatorModel op(*world, op_cfg);
+  op.attach(scheduler);  // operator first: it sets this tick's rig inputs
+  if (sim_console) sim_console->attach(scheduler);
+  if (emu_console) emu_console->attach(scheduler);
+
+  const auto lc = leader_configs(cfg, *world);
+  std::vector<std::unique_ptr<leader::ConsoleHand>> hands;
+  for (std::size_t a = 0; a < 2; ++a) {
+    hands.push_back(std::make_unique<leader::ConsoleHand>(
+        lc[a], source_dir,
+        leader::ConsoleHandDevices{
+            dev.arm[a], {dev.wrist[a][0], dev.wrist[a][1]}, dev.grasp[a], dev.pedal[a]}));
+  }
+  for (auto& h : hands) h->activate();
+  for (std::size_t a = 0; a < 2; ++a) {
+    fmt::print("  {:5s}: arm {}, wrist {} / {}, grasp {}, pedal {}\n", a == 0 ? "right" : "left",
+               dev.arm[a]->name(), dev.wrist[a][0]->name(), dev.wrist[a][1]->name(),
+               dev.grasp[a]->name(), dev.pedal[a]->name());
+  }
+  if (emu_console) {
+    for (int a = 0; a < 2; ++a) {
+      const auto& fw = emu_console->arm(a).firmware();
+      fmt::print("  {:5s}: PiPER firmware S-V{}.{}-{} read over 0x4AF\n", a == 0 ? "right" : "left",
+                 fw.major, fw.minor, fw.build);
+    }
+  }
+
+  std::optional<app::SessionRecorder> rec;
+  if (!o.out.empty()) {
+    fs::create_directories(o.out);
+    rec.emplace(
+        fs::path(o.out) / "session.mcap", source_dir,
+        record::StringMap{{"devices", o.devices == ConsoleDevicesKind::kSim ? "sim" : "emulated"},
+                          {"command", "console"}},
+        /*lossless=*/!o.realtime);
+  }
+  std::array<record::ros::JointState, 2> js{joint_state("right_base"), joint_state("left_base")};
+
+  std::array<HandFigures, 2> fig{};
+  int64_t missed_deadlines = 0;
+  int64_t last_cycle = -1;
+  op.start(clock.now_ns());
+  const int64_t t0 = clock.now_ns();
+  scheduler.add_node("console", kCyclePeriodNs, [&](int64_t now) {
+    if (last_cycle >= 0 && now - last_cycle != kCyclePeriodNs) ++missed_deadlines;
+    last_cycle = now;
+    for (std::size_t a = 0; a < 2; ++a) {
+      leader::ConsoleHand& hand = *hands[a];
+      const leader::MasterSample& s = hand.cycle(now);
+      if (sink) sink(static_cast<int>(a), s, now);
+      HandFigures& f = fig[a];
+      ++f.samples;
+      namespace sf = leader::sample_flags;
+      f.valid += (s.flags & sf::kValid) != 0;
+      f.wrist_ok += (s.flags & sf::kWristOk) != 0;
+      f.grasp_ok += (s.flags & sf::kGraspOk) != 0;
+      f.arm_ok += (s.flags & sf::kArmOk) != 0;
+      f.engaged += s.clutch != 0;
+      if (f.have_last) {
+        double d2 = 0.0;
+        for (std::size_t i = 0; i < 3; ++i) {
+          const double d = s.position_W_m[i] - f.last[i];
+          d2 += d * d;
+        }
+        f.path_m += std::sqrt(d2);
+      }
+      f.last = s.position_W_m;
+      f.have_last = true;
+      const core::Vec3 truth = world->X_WT(static_cast<int>(a)).translation();
+      const double err = (hand.X_WT().translation() - truth).norm();
+      f.est_err_sq += err * err;
+      f.est_err_max = std::max(f.est_err_max, err);
+      f.grasp_min = std::min(f.grasp_min, s.grasp);
+      f.grasp_max = std::max(f.grasp_max, s.grasp);
+      f.transitions = hand.clutch_status().transitions;
+      if (rec) {
+        link::MasterState ms;
+        leader::to_master_state(s, ms);
+        const app::HandChannels& ch = rec->channels(static_cast<int>(a));
+        record::RecordLane& lane = rec->lane(0);
+        rec->push(lane, ch.master, ms.seq, now, now, ms);
+        auto& j = js[a];
+        j.header.stamp = record::ros::Time::from_ns(now);
+        const auto& fb = hand.arm_feedback();
+        for (std::size_t i = 0; i < 6; ++i) {
+          j.position[i] = fb.q_rad[i];
+          j.velocity[i] = fb.qd_rad_s[i];
+          j.effort[i] = hand.arm_command().tau_ff_nm[i];
+        }
+        for (std::size_t k = 0; k < 2; ++k) {
+          j.position[6 + k] = hand.wrist_joint_rad()[k];
+          j.velocity[6 + k] = hand.wrist_feedback(static_cast<int>(k)).velocity_rad_s;
+          j.effort[6 + k] = hand.wrist_status(static_cast<int>(k)).torque_nm;
+        }
+        rec->push(lane, ch.leader_js, ms.seq, now, now, j);
+        record::GraspStateMsg g;
+        g.stamp_ns = hand.grasp_sample().stamp_ns;
+        g.side = static_cast<uint8_t>(a);
+        g.ok = hand.grasp_status().ok;
+        g.raw_deg = hand.grasp_sample().angle_deg;
+        g.unwrapped_deg = hand.grasp_status().angle_deg;
+        g.grasp = hand.grasp_status().grasp;
+        rec->push(lane, ch.grasp, ms.seq, now, now, g);
+        record::ClutchStateMsg c;
+        c.stamp_ns = now;
+        c.side = static_cast<uint8_t>(a);
+        c.pedal_pressed = hand.clutch_status().raw_pressed;
+        c.engaged = hand.clutch_status().engaged;
+        rec->push(lane, ch.clutch, ms.seq, now, now, c);
+      }
+    }
+    if (emu_console) emu_console->account_cycle();
+  });
+
+  core::SteadyClock wall;
+  const int64_t wall0 = wall.now_ns();
+  scheduler.run_for(core::s_to_ns(o.duration_s));
+  const double wall_s = static_cast<double>(wall.now_ns() - wall0) * 1e-9;
+  for (auto& h : hands) h->deactivate();
+  const double sim_s = core::ns_to_s(clock.now_ns() - t0);
+
+  fmt::print(
+      "\nconsole: {:.1f} s simulated in {:.1f} s wall ({:.1f}x real time), {} devices, "
+      "missed deadlines {}\n",
+      sim_s, wall_s, wall_s > 0 ? sim_s / wall_s : 0.0,
+      o.devices == ConsoleDevicesKind::kSim ? "sim" : "emulated", missed_deadlines);
+  fmt::print(
+      "{:5s}  {:>7s}  {:>6s}  {:>6s}  {:>6s}  {:>6s}  {:>7s}  {:>7s}  {:>9s}  {:>9s}  {:>11s}\n",
+      "hand", "samples", "valid", "arm", "wrist", "grasp", "engaged", "clutch", "path m",
+      "est RMS mm", "grasp range");
+  for (std::size_t a = 0; a < 2; ++a) {
+    const HandFigures& f = fig[a];
+    const double n = static_cast<double>(std::max<int64_t>(1, f.samples));
+    fmt::print(
+        "{:5s}  {:7d}  {:5.1f}%  {:5.1f}%  {:5.1f}%  {:5.1f}%  {:6.1f}%  {:7d}  {:9.3f}  "
+        "{:10.3f}  {:.2f}…{:.2f}\n",
+        a == 0 ? "right" : "left", f.samples, 100.0 * f.valid / n, 100.0 * f.arm_ok / n,
+        100.0 * f.wrist_ok / n, 100.0 * f.grasp_ok / n, 100.0 * f.engaged / n, f.transitions,
+        f.path_m, std::sqrt(f.est_err_sq / n) * 1e3, f.grasp_min, f.grasp_max);
+  }
+  bool ok = missed_deadlines == 0;
+  if (emu_console) {
+    const sim::EmulatedLinkStats& s = emu_console->link_stats();
+    fmt::print(
+        "link   PiPER frames {} sent / {} decoded, MF4005 replies {} / {}, grasp lines {} / "
+        "{} parsed ({} garbage), pedal edges {}, short cycles {}, missed {}\n",
+        s.arm_frames_sent, s.arm_frames_decoded, s.wrist_replies_sent, s.wrist_replies_decoded,
+        s.grasp_lines, s.grasp_samples, s.grasp_garbage, s.pedal_edges,
+        s.arm_short_cycles + s.wrist_short_cycles, s.missed());
+    ok = ok && s.missed() == 0;
+  }
+  if (rec) {
+    const record::RecorderStats st = rec->stop();
+    fmt::print("record {} messages written, {} dropped: {}\n", st.written, st.dropped(),
+               rec->path().string());
+    ok = ok && st.dropped() == 0;
+  }
+  return ok ? 0 : 1;
+}
+
+void setup(CLI::App& app) {
+  struct Args {
+    std::string devices = "emulated";
+    std::string config;
+    double duration_s = 30.0;
+    std::string out;
+    bool realtime = false;
+    bool dump_config = false;
+  };
+  auto args = std::make_shared<Args>();
+  app.add_option("--devices", args->devices,
+                 "sim: simulated devices; emulated: real drivers against the protocol emulators")
+      ->check(CLI::IsMember({"sim", "emulated"}))
+      ->capture_default_str();
+  app.add_option("--config", args->config, "YAML overrides (see --dump-config)");
+  app.add_option("--duration", args->duration_s, "simulated seconds")->capture_default_str();
+  app.add_option("--out", args->out, "record the session to DIR/session.mcap");
+  app.add_flag("--realtime", args->realtime, "pace to wall clock (default: as fast as possible)");
+  app.add_flag("--dump-config", args->dump_config, "print the effective configuration and exit");
+  app.callback([args] {
+    ConsoleRunOptions o;
+    o.devices = args->devices == "sim" ? ConsoleDevicesKind::kSim : ConsoleDevicesKind::kEmulated;
+    o.duration_s = args->duration_s;
+    o.out = args->out;
+    o.realtime = args->realtime;
+    core::apply_file(o.config.devices,
+                     std::string(OPENMASTER_SOURCE_DIR) + "/config/devices_emulated.yaml");
+    o.config.operator_model.script = sim::OperatorScript::kProcedure;
+    if (!args->config.empty()) core::apply_file(o.config, args->config);
+    if (args->dump_config) {
+      fmt::print("{}", core::to_yaml(o.config));
+      return;
+    }
+    if (!(o.duration_s > 0.0)) {
+      fmt::print(stderr, "openmaster console: --duration must be > 0 s, got {}\n", o.duration_s);
+      throw cli::ExitCode{2};
+    }
+    fmt::print("OpenMaster console: {} devices, {:.1f} s simulated, seeded operator model\n",
+               args->devices, o.duration_s);
+    const int code = run_console(o, MasterSink{});
+    if (code != 0) throw cli::ExitCode{code};
+  });
+}
+
+const openmaster::cli::Registration reg{
+    "console", "run both hands' 200 Hz console cycle on simulated or emulated devices", &setup};
+
+}  // namespace
