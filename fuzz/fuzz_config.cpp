@@ -1,0 +1,6 @@
+// libFuzzer target: see harness_config.hpp and run_data.sh.
+#include "harness_config.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  return openmaster::fuzz::run_config(data, size);
+}
