@@ -7,7 +7,7 @@
 
 #include <array>
 #include <cstdio>
-#include <regex>
+#include <string>
 
 #include "live_fixture_test.hpp"
 
@@ -39,11 +39,15 @@ TEST(LiveReplayCli, ServesARecordingToAFoxgloveClient) {
   std::array<char, 4096> line{};
   ASSERT_NE(std::fgets(line.data(), static_cast<int>(line.size()), p), nullptr);
   const std::string first = line.data();
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(first, m, std::regex("ws://127\\.0\\.0\\.1:([0-9]+)/"))) << first;
+  const std::string ws_prefix = "ws://127.0.0.1:";
+  const auto at = first.find(ws_prefix);
+  ASSERT_NE(at, std::string::npos) << first;
+  const auto from = at + ws_prefix.size();
+  const std::string port = first.substr(from, first.find('/', from) - from);
+  ASSERT_FALSE(port.empty()) << first;
   const auto r =
       live_test::run_command("node '" + (live_test::kLiveJsDir / "foxglove_client.mjs").string() +
-                             "' ws://127.0.0.1:" + m[1].str() + " foxglove.sdk.v1 100 10000");
+                             "' ws://127.0.0.1:" + port + " foxglove.sdk.v1 100 10000");
   std::string rest;
   while (std::fgets(line.data(), static_cast<int>(line.size()), p) != nullptr) rest += line.data();
   const int status = ::pclose(p);
