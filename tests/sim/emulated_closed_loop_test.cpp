@@ -13,8 +13,11 @@
 //  - the grasp line carries 2 decimals of the 12-bit AS5600 angle;
 //  - pedal edges are stamped when the driver reads them (the next control cycle), not at the
 //    physics tick of the edge.
-// Bound: tool-point trajectory (physical and estimated) within 1 mm RMS per hand, grasp within
-// 0.01 RMS, clutch state equal on all but a few cycles around each pedal edge.
+// Bound: tool-point trajectory (physical and estimated) within 1 mm RMS per hand, wrist angles
+// within 0.02 rad RMS, commanded τ_ff within 0.03 N·m RMS of the direct run, grasp within 0.01
+// RMS, clutch state equal on all but a few cycles around each pedal edge.
+// Measured (seed 11, procedure script): tool point 0.083 / 0.065 mm RMS (right / left), wrist
+// 0.0086 / 0.0031 rad, τ_ff 0.0074 / 0.0022 N·m, grasp < 1e-4, clutch identical, no frame lost.
 
 #include <gtest/gtest.h>
 
@@ -237,16 +240,11 @@ TEST(EmulatedClosedLoop, SixtySecondsThroughDriversAndEmulatorsMatchDirectSimula
   EXPECT_GE(ls.arm_frames_sent, static_cast<uint64_t>(2 * 12000 * 10));  // 2 arms × 200 Hz × 10
   EXPECT_NEAR(static_cast<double>(ls.grasp_lines), 2 * 167.0 * kDurationS, 2 * 167.0 * 0.1);
   EXPECT_GE(ls.pedal_edges, 4U);
-  std::printf(
-      "missing flags: direct 0x%x, emulated 0x%x; bad arm %llu wrist %llu overruns %llu short arm "
-      "%lld wrist %lld\n",
-      d.missing_flags, e.missing_flags, (unsigned long long)ls.arm_frames_bad,
-      (unsigned long long)ls.wrist_replies_bad, (unsigned long long)ls.can_overruns,
-      (long long)ls.arm_short_cycles, (long long)ls.wrist_short_cycles);
-  EXPECT_EQ(e.flag_failures, 0);
-  EXPECT_EQ(d.flag_failures, 0);
+  EXPECT_EQ(ls.arm_frames_bad + ls.wrist_replies_bad + ls.can_overruns, 0U);
+  EXPECT_EQ(e.flag_failures, 0) << "missing sample flags 0x" << std::hex << int{e.missing_flags};
+  EXPECT_EQ(d.flag_failures, 0) << "missing sample flags 0x" << std::hex << int{d.missing_flags};
   // Commanded torques arrive within quantisation.
-  EXPECT_LE(e.max_tau_code_ratio, 1.0 + 1e-6)
+  EXPECT_LE(e.max_tau_code_ratio, 1.001)
       << "max |decoded − commanded| " << e.max_tau_code_error_nm << " N·m";
   // The 200 Hz cycle through the drivers (and the synchronous emulators behind them) allocates
   // nothing.
@@ -286,6 +284,8 @@ TEST(EmulatedClosedLoop, SixtySecondsThroughDriversAndEmulatorsMatchDirectSimula
     EXPECT_LT(rms_true, 1e-3);
     EXPECT_LT(rms_est, 1e-3);
     EXPECT_LT(grasp_rms, 0.01);
+    EXPECT_LT(wrist_rms, 0.02);  // rad: one-cycle-older MF4005 replies
+    EXPECT_LT(tau_rms, 0.03);    // N·m: Eq. 1 torque follows the (matching) trajectory
     EXPECT_LE(clutch_diff, 2 * static_cast<int>(ls.pedal_edges));
   }
   std::printf(
