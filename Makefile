@@ -10,7 +10,7 @@ RELEASE_DIR := build/release
 TEST_DIR := build/test
 DEMO_ARGS ?=
 
-.PHONY: all deps release test-build demo test bench clean format
+.PHONY: all deps release release-all test-build demo test bench clean format
 
 all: release
 
@@ -20,6 +20,9 @@ deps:
 release: deps
 	@$(CMAKE) -S . -B $(RELEASE_DIR) -G Ninja -DCMAKE_BUILD_TYPE=Release \
 	  -DOPENMASTER_BUILD_TESTS=OFF -DOPENMASTER_BUILD_BENCH=ON >/dev/null
+	@$(CMAKE) --build $(RELEASE_DIR) -j $(JOBS) --target openmaster
+
+release-all: release
 	@$(CMAKE) --build $(RELEASE_DIR) -j $(JOBS)
 
 test-build: deps
@@ -35,7 +38,7 @@ test: test-build
 	@ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  ctest --test-dir $(TEST_DIR) --output-on-failure -j $(JOBS)
 
-bench: release
+bench: release-all
 	@scripts/bench $(RELEASE_DIR)
 
 format:
