@@ -261,13 +261,8 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
       (void)channel[a].publish(wire[a], now);
       const HandChannels& ch = rec.channels(static_cast<int>(a));
       rec.push(console_lane, ch.master, ms.seq, now, now, ms);
-      record::TimingMsg timing;
-      timing.seq = ms.seq;
-      timing.side = static_cast<uint8_t>(a);
-      timing.sampled_ns = ms.stamp_ns;
-      timing.published_ns = now;
-      timing.received_ns = -1;
-      rec.push(console_lane, ch.timing, ms.seq, now, now, timing);
+      // The publication time is the MCAP publish_time of master_state; the follower side writes
+      // the timing record (one writer per channel keeps the recording deterministic).
       // Leader joints and commands.
       auto& js = leader_js[a];
       js.header.stamp = record::ros::Time::from_ns(now);

@@ -1,0 +1,158 @@
+// `openmaster sim` end to end: the summary has the documented fields with sane values, the same
+// seed gives bit-identical recorded payloads, and `analyze` of the recording agrees with the
+// configured follower lag.
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int exit_code = -1;
+  std::string output;
+};
+
+Result run(const std::string& command) {
+  Result r;
+  FILE* p = popen((command + " 2>&1").c_str(), "r");
+  if (p == nullptr) return r;
+  std::array<char, 4096> buf{};
+  while (fgets(buf.data(), buf.size(), p) != nullptr) r.output += buf.data();
+  const int status = pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+nlohmann::json load(const fs::path& p) {
+  std::ifstream in(p);
+  return nlohmann::json::parse(in);
+}
+
+// Digest lines of `openmaster inspect` (topic, count, payload CRC per channel).
+std::string digests(const fs::path& mcap) {
+  const Result r = run(std::string(OPENMASTER_EXE) + " inspect '" + mcap.string() + "'");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  std::string out;
+  std::size_t pos = 0;
+  while (pos < r.output.size()) {
+    const std::size_t end = r.output.find('\n', pos);
+    const std::string line = r.output.substr(pos, end - pos);
+    if (line.find("/openmaster/") != std::string::npos) out += line + "\n";
+    if (end == std::string::npos) break;
+    pos = end + 1;
+  }
+  return out;
+}
+
+class SimCommand : public ::testing::Test {
+ protected:
+  static fs::path dir(const std::string& name) {
+    const fs::path d = fs::temp_directory_path() / ("openmaster_simtest_" + name);
+    fs::remove_all(d);
+    return d;
+  }
+  static Result sim(const std::string& args, const fs::path& out) {
+    return run(std::string(OPENMASTER_EXE) + " sim " + args + " --out '" + out.string() + "'");
+  }
+};
+
+TEST_F(SimCommand, BenchSummaryHasTheDocumentedFieldsAndPaperLikeFigures) {
+  const fs::path out = dir("bench");
+  const Result r = sim("--scenario bench --duration 24 --seed 3", out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json s = load(out / "summary.json");
+  EXPECT_EQ(s["scenario"], "bench");
+  EXPECT_EQ(s["seed"], 3);
+  EXPECT_GT(s["realtime_factor"].get<double>(), 0.0);
+  EXPECT_EQ(s["recording"]["dropped"], 0);
+  EXPECT_EQ(s["recording"]["messages"], s["recording"]["read_back"]);
+  EXPECT_EQ(s["link"]["published"], s["link"]["delivered"]);
+  for (const char* side : {"right", "left"}) {
+    const auto& h = s[side];
+    ASSERT_TRUE(h.contains("tip_error_mm")) << side;
+    // The follower's configured response is τ = 204 ms + 15 ms dead time; the fitted delay of
+    // the whole chain (adapter, RCM, servo) lands near the paper's 230 ms.
+    EXPECT_GT(h["delay_ms"].get<double>(), 200.0) << side;
+    EXPECT_LT(h["delay_ms"].get<double>(), 260.0) << side;
+    EXPECT_GT(h["tip_error_mm"]["raw_mean"].get<double>(),
+              h["tip_error_mm"]["aligned_mean"].get<double>());
+    EXPECT_LT(h["tip_error_mm"]["aligned_mean"].get<double>(), 1.0) << side;
+    EXPECT_LT(h["rcm_deviation_mm"]["p99"].get<double>(), 0.5) << side;
+    EXPECT_TRUE(h["clutch"].contains("releases"));
+    EXPECT_TRUE(h["clutch"].contains("reengage_jump_um_median"));
+    EXPECT_TRUE(h["clutch"].contains("release_drift_mm_median"));
+    EXPECT_TRUE(h["wrist"].contains("duty"));
+    EXPECT_TRUE(h["wrist"].contains("copper_loss_w"));
+    EXPECT_TRUE(h["wrist"].contains("max_temp_c"));
+    EXPECT_EQ(h["missed_deadlines"], 0);
+    EXPECT_EQ(h["timing"]["master_state"]["lost"], 0);
+    EXPECT_EQ(h["timing"]["master_state"]["gaps_over_20ms"], 0);
+  }
+  EXPECT_TRUE(fs::exists(out / "report.html"));
+}
+
+TEST_F(SimCommand, SameSeedGivesBitIdenticalRecordedPayloads) {
+  const fs::path a = dir("det_a"), b = dir("det_b"), c = dir("det_c");
+  ASSERT_EQ(sim("--scenario clutch --duration 6 --seed 11", a).exit_code, 0);
+  ASSERT_EQ(sim("--scenario clutch --duration 6 --seed 11", b).exit_code, 0);
+  ASSERT_EQ(sim("--scenario clutch --duration 6 --seed 12", c).exit_code, 0);
+  const std::string da = digests(a / "session.mcap");
+  EXPECT_NE(da.find("/openmaster/right/master_state"), std::string::npos) << da;
+  EXPECT_EQ(da, digests(b / "session.mcap"));
+  EXPECT_NE(da, digests(c / "session.mcap"));
+}
+
+TEST_F(SimCommand, AnalyzeFindsTheFollowersTrueLagForTwoLags) {
+  // The follower's response is set to a near-pure delay D (τ = 5 ms plus dead time D). The chain's
+  // own lag (IK, servo, 1-kHz sampling) is measured once with D = 0; the delay the analysis finds
+  // for D = 100 ms and D = 200 ms must then be that plus D, within ±5 ms.
+  auto delay_for = [&](double dead_time_s, const std::string& name) {
+    const fs::path out = dir(name);
+    const fs::path cfg = fs::temp_directory_path() / ("openmaster_simtest_" + name + ".yaml");
+    std::ofstream(cfg)
+        << "follower:\n  rcm:\n    response: lag\n    tau_s: 0.005\n    dead_time_s: "
+        << dead_time_s << "\n";
+    const Result s =
+        sim("--scenario bench --duration 12 --seed 4 --config '" + cfg.string() + "'", out);
+    EXPECT_EQ(s.exit_code, 0) << s.output;
+    const fs::path an = out / "analysis";
+    const Result r = run(std::string(OPENMASTER_EXE) + " analyze '" +
+                         (out / "session.mcap").string() + "' --out '" + an.string() + "' --quiet");
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    return load(an / "summary.json")["right"]["delay_ms"].get<double>();
+  };
+  const double intrinsic = delay_for(0.0, "lag0");
+  EXPECT_GT(intrinsic, 0.0);
+  EXPECT_LT(intrinsic, 40.0);
+  EXPECT_NEAR(delay_for(0.100, "lag100"), intrinsic + 100.0, 5.0);
+  EXPECT_NEAR(delay_for(0.200, "lag200"), intrinsic + 200.0, 5.0);
+}
+
+TEST_F(SimCommand, BadArgumentsAreClearErrors) {
+  const Result r = sim("--scenario surgery", dir("bad"));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("expected bench, clutch or procedure"), std::string::npos) << r.output;
+  const fs::path cfg = fs::temp_directory_path() / "openmaster_simtest_bad.yaml";
+  std::ofstream(cfg) << "follower:\n  adapter:\n    scale: fast\n";
+  const Result r2 = sim("--config '" + cfg.string() + "'", dir("bad2"));
+  EXPECT_NE(r2.exit_code, 0);
+  EXPECT_NE(r2.output.find("follower.adapter.scale"), std::string::npos) << r2.output;
+}
+
+TEST(AnalyzeCommand, NonMcapInputIsAClearError) {
+  const fs::path bad = fs::temp_directory_path() / "openmaster_not_a_recording.mcap";
+  std::ofstream(bad) << "hello\n";
+  const Result r = run(std::string(OPENMASTER_EXE) + " analyze '" + bad.string() + "'");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find(bad.string()), std::string::npos) << r.output;
+}
+
+}  // namespace
