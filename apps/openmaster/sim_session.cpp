@@ -152,6 +152,11 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
           sim::oracle_arm_calibration(console.world(), a, placement.q0_rad);
       lc.arm.gravity_scale = cal.gravity_scale;
       lc.arm.bias_torque_nm = cal.bias_torque_nm;
+      // Grasp: the rig's AS5600 reads zero_deg at lever open and turns sign·gear per lever degree.
+      const sim::SimGraspConfig& g = cfg.console.grasp;
+      lc.grasp.sign = g.sign;
+      lc.grasp.open_deg = g.sign * g.zero_deg[static_cast<std::size_t>(a)];
+      lc.grasp.closed_deg = lc.grasp.open_deg + g.gear_ratio * cfg.operator_model.lever_travel_deg;
     }
   }
   sim::ConsoleDevices dev = console.devices();
