@@ -125,18 +125,19 @@ TEST(Config, WrongTypesNameKeyPathAndExpectation) {
   }
 }
 
+struct Ints {
+  int offset = 0;
+  uint8_t level = 0;
+  int64_t big = 0;
+  template <class V>
+  void visit(V& v) {
+    v("offset", offset);
+    v("level", level);
+    v("big", big);
+  }
+};
+
 TEST(Config, IntegerRangesBySignedness) {
-  struct Ints {
-    int offset = 0;
-    uint8_t level = 0;
-    int64_t big = 0;
-    template <class V>
-    void visit(V& v) {
-      v("offset", offset);
-      v("level", level);
-      v("big", big);
-    }
-  };
   Ints c;
   apply_yaml(c, "offset: -1\nlevel: 255\nbig: -9000000000\n", "ints.yaml");
   EXPECT_EQ(c.offset, -1);
