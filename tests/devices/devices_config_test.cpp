@@ -11,7 +11,8 @@ namespace {
 
 TEST(DevicesConfig, EveryShippedFileLoadsStrictly) {
   int files = 0;
-  for (const auto& e : std::filesystem::directory_iterator(std::string(OPENMASTER_SOURCE_DIR) + "/config")) {
+  for (const auto& e :
+       std::filesystem::directory_iterator(std::string(OPENMASTER_SOURCE_DIR) + "/config")) {
     const std::string name = e.path().filename().string();
     if (name.rfind("devices_", 0) != 0 || e.path().extension() != ".yaml") continue;
     SCOPED_TRACE(name);
