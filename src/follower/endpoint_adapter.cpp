@@ -55,6 +55,7 @@ void EndpointAdapter::enable(int64_t now_ns) {
   reason_ = HoldReason::kReleased;
   release_seen_ = false;
   have_seq_ = false;
+  run_len_ = 0;
   last_valid_rx_ns_ = now_ns;
   last_accept_rx_ns_ = now_ns;
   if (follower_fault_) {
@@ -155,7 +156,21 @@ AdapterEvent EndpointAdapter::on_master_state(const link::MasterState& s, int64_
     d = static_cast<int32_t>(s.seq - last_seq_);
     if (d <= 0) {
       ++dropped_;
-      return AdapterEvent::kDropped;
+      run_len_ = run_len_ > 0 && s.seq == run_last_ + 1 ? run_len_ + 1 : 1;
+      run_last_ = s.seq;
+      if (run_len_ < kResyncSamples) return AdapterEvent::kDropped;
+      // A restarted publisher: adopt its sequence. Never follow across the restart.
+      ++resyncs_;
+      run_len_ = 0;
+      d = 1;
+      if (state_ == AdapterState::kEngaged) {
+        have_seq_ = true;
+        last_seq_ = s.seq;
+        enter_fault(HoldReason::kSequenceGap, now_ns);
+        return AdapterEvent::kFaulted;
+      }
+    } else {
+      run_len_ = 0;
     }
   }
   have_seq_ = true;

@@ -19,7 +19,13 @@
 // axis), the twist unwrapped across ±π. While released the target is the measured tip, so a new
 // engagement anchors at the instrument's current pose with no jump.
 // Duplicates and reordered samples (seq not newer than the last accepted) are dropped: the
-// target never moves backwards. Event-driven; no allocation; not thread-safe.
+// target never moves backwards.
+// Publisher restart (or a corrupted seq that decoded and jumped ahead): samples then look old and
+// are dropped. When kResyncSamples of them arrive as one unbroken run (seq +1 each), the adapter
+// adopts that sequence as a new stream: an engaged hand enters Fault(kSequenceGap) first, so the
+// target holds and the operator must release and re-engage (the new anchor is the held tip: no
+// jump). Isolated duplicates or reordered samples never form such a run and are only dropped.
+// Event-driven; no allocation; not thread-safe.
 
 #include <cstdint>
 
@@ -63,6 +69,12 @@ class EndpointAdapter {
   [[nodiscard]] double scale() const { return scale_; }
   [[nodiscard]] uint32_t dropped_samples() const { return dropped_; }
   [[nodiscard]] uint32_t lost_samples() const { return lost_; }
+  // New streams adopted after a run of old-looking samples (publisher restarts).
+  [[nodiscard]] uint32_t resyncs() const { return resyncs_; }
+
+  // Unbroken run of samples behind the accepted sequence that is taken as a restarted publisher
+  // (10 samples = 50 ms at 200 Hz).
+  static constexpr uint32_t kResyncSamples = 10;
   // Fills state, reason, last master seq/stamp, measured tip/roll, target and jaw.
   void report(link::FollowerState& out) const;
 
@@ -95,6 +107,9 @@ class EndpointAdapter {
   core::Vec3 last_p_m_ = core::Vec3::Zero();
   uint32_t dropped_ = 0;
   uint32_t lost_ = 0;
+  uint32_t resyncs_ = 0;
+  uint32_t run_len_ = 0;   // length of the current run of old-looking consecutive samples
+  uint32_t run_last_ = 0;  // seq of its last sample
 
   // Measured instrument.
   core::Vec3 tip_meas_ = core::Vec3::Zero();

@@ -9,7 +9,9 @@
 //   corrupted payload → rejected with a reason (counted), hold, re-engagement needed; a corrupted
 //                       payload that still decodes never moves the target more than s·max_jump
 //   bursts            → ≤ max_lost_samples lost: keep following; more: hold
-//   publisher restart → hold (seq reset is dropped as old); disable()+enable() recovers
+//   publisher restart → hold (stale, then the reset seq looks old and is dropped) until an
+//                       unbroken run of kResyncSamples restarted samples is adopted as a new
+//                       stream; then re-engagement is required (no jump), no disable/enable
 //   clock step        → no effect on following (staleness uses the receiver's clock)
 #include <gtest/gtest.h>
 
@@ -76,21 +78,6 @@ class Rig {
         adapter_.reason() == HoldReason::kNeedsReengage && now_ >= release_until_ns) {
       release_until_ns = now_ + 30 * kMs;
     }
-    // Session-level recovery (not in the adapter today, see docs/safety.md): a hand that is stale
-    // while samples keep arriving and being dropped as old has a locked-out sequence; disable
-    // and enable it, which accepts the current sequence (re-engagement still required).
-    if (reenable_on_lockout && adapter_.state() == AdapterState::kFault &&
-        adapter_.reason() == HoldReason::kStale) {
-      if (adapter_.dropped_samples() - dropped_at_stale_ >= 20) {
-        adapter_.disable();
-        adapter_.enable(now_);
-        have_target_seq_ = false;
-        ++lockouts;
-        release_until_ns = now_ + 30 * kMs;
-      }
-    } else {
-      dropped_at_stale_ = adapter_.dropped_samples();
-    }
     plant();
   }
 
@@ -132,6 +119,11 @@ class Rig {
     const bool hold_before = adapter_.target().hold;
     const AdapterEvent ev = adapter_.on_master_state(s, now_);
     if (ev == AdapterEvent::kDropped) ++dropped;
+    if (adapter_.resyncs() != resyncs_seen_) {
+      // A new stream was adopted: "never backwards" restarts from its first sample.
+      resyncs_seen_ = adapter_.resyncs();
+      have_target_seq_ = false;
+    }
     if (before != AdapterState::kFault && adapter_.state() == AdapterState::kFault) on_fault();
     if (ev == AdapterEvent::kEngaged) {
       ++engagements;
@@ -185,8 +177,6 @@ class Rig {
   }
 
   EndpointAdapter& adapter() { return adapter_; }
-  // After disable()/enable() the adapter accepts a new sequence.
-  void forget_sequence() { have_target_seq_ = false; }
   link::FaultStage& stage() { return stage_; }
   [[nodiscard]] int64_t now() const { return now_; }
   [[nodiscard]] int64_t t0() const { return t0_; }
@@ -204,8 +194,6 @@ class Rig {
   double max_target_step_m = 0.0;
   double max_fault_drift_m = 0.0;
   int64_t max_recovery_ns = 0;
-  bool reenable_on_lockout = false;
-  int lockouts = 0;  // longest fault → next engagement (from the first fault)
   // Time the adapter has been waiting to re-engage (0 when engaged).
   [[nodiscard]] int64_t unrecovered_ns() const {
     return fault_pending_since_ < 0 ? 0 : now_ - fault_pending_since_;
@@ -213,7 +201,7 @@ class Rig {
 
  private:
   int64_t fault_pending_since_ = -1;
-  uint32_t dropped_at_stale_ = 0;
+  uint32_t resyncs_seen_ = 0;
   AdapterConfig cfg_;
   ArmConfig arm_;
   EndpointAdapter adapter_;
@@ -343,31 +331,75 @@ TEST(FaultResponse, RandomLossAtOnePercentKeepsFollowingAndHoldsOnlyOnLongGaps) 
   EXPECT_LT(rig.max_eq4_error_m, 1e-12);
 }
 
-TEST(FaultResponse, RestartedPublisherHoldsUntilTheAdapterIsReEnabled) {
+TEST(FaultResponse, RestartedPublisherHoldsThenResynchronisesAndNeedsReengagement) {
   Rig rig(link::parse_fault_spec("restart=2s+100ms"));
   rig.auto_reengage = false;
   rig.check_eq4 = false;
-  rig.run(3'000 * kMs);
-  // The restarted publisher counts from 0: its samples look old and are dropped; the adapter
-  // holds (stale) and stays held.
+  rig.run(2'090 * kMs);
+  // During the 100 ms silence the hand goes stale and holds.
   EXPECT_EQ(rig.adapter().state(), AdapterState::kFault);
   EXPECT_EQ(rig.adapter().reason(), HoldReason::kStale);
-  EXPECT_GT(rig.dropped, 150);
+  ASSERT_EQ(rig.fault_at_ns.size(), 1U);
+  EXPECT_LE(rig.fault_at_ns[0] - (rig.t0() + 2'000 * kMs), 21 * kMs);
+  // The restarted publisher counts from 0: its first kResyncSamples − 1 samples look old and are
+  // dropped; the next one completes an unbroken run and the new stream is adopted.
+  rig.run(200 * kMs);
+  EXPECT_EQ(rig.adapter().resyncs(), 1U);
+  EXPECT_EQ(rig.dropped, static_cast<int>(EndpointAdapter::kResyncSamples) - 1);
+  // The operator still holds the clutch: the hand stays held, asking for re-engagement.
+  EXPECT_EQ(rig.adapter().state(), AdapterState::kFault);
+  EXPECT_EQ(rig.adapter().reason(), HoldReason::kNeedsReengage);
   EXPECT_EQ(rig.max_fault_drift_m, 0.0);
-  // Recovery without restarting the process: the session disables and enables the hand.
-  rig.adapter().disable();
-  rig.adapter().enable(rig.now());
-  rig.forget_sequence();
+  EXPECT_LT(rig.adapter().target().source_seq, 100U);  // from the restarted stream
+  // Release and press again: engaged on the new stream, anchored at the held tip.
   rig.release_until_ns = rig.now() + 30 * kMs;
   rig.run(200 * kMs);
   EXPECT_EQ(rig.adapter().state(), AdapterState::kEngaged);
+  EXPECT_EQ(rig.engagements, 2);
   EXPECT_LT(rig.max_engage_jump_m, kOneSampleFollower_m);
 }
 
-TEST(FaultResponse, ACorruptedSequenceNumberThatDecodesLocksTheStreamOutButHolds) {
-  // Known gap (docs/safety.md): the wire format has no checksum; a flip in a high seq bit
-  // decodes fine and makes every later genuine sample look old. The adapter then holds (stale)
-  // — safe — but recovers only through disable()+enable().
+TEST(FaultResponse, RestartWithoutSilenceWhileEngagedFaultsBeforeFollowingTheNewStream) {
+  // A publisher that restarts faster than the stale window: the engaged hand must not follow
+  // the new stream across the restart (its anchors belong to the old one).
+  Rig rig(link::FaultConfig{});
+  rig.auto_reengage = false;
+  rig.check_eq4 = false;
+  rig.run(1'000 * kMs);
+  ASSERT_EQ(rig.adapter().state(), AdapterState::kEngaged);
+  const Vec3 tip_at_restart = rig.tip();
+  for (uint32_t k = 0; k < EndpointAdapter::kResyncSamples; ++k) {
+    link::MasterState s;
+    s.stamp_ns = rig.now();
+    s.seq = k;  // counts from 0 again
+    s.clutch = 1;
+    s.flags = link::master_flags::kAll;
+    const Vec3 p = master_at(3000 + 40 * k);  // somewhere else entirely
+    s.position_W_m = {p.x(), p.y(), p.z()};
+    rig.inject(s);
+    EXPECT_EQ(rig.tip(), tip_at_restart) << "sample " << k;
+  }
+  EXPECT_EQ(rig.adapter().resyncs(), 1U);
+  EXPECT_EQ(rig.adapter().state(), AdapterState::kFault);
+  EXPECT_EQ(rig.adapter().reason(), HoldReason::kSequenceGap);
+  EXPECT_TRUE(rig.adapter().target().hold);
+}
+
+TEST(FaultResponse, DuplicatesAndReordersNeverFormAResyncRun) {
+  // Old samples delivered again, even many of them, never make a run of kResyncSamples
+  // consecutive seqs unless they are replayed in order: only dropped, the stream is kept.
+  Rig rig(link::parse_fault_spec("dup=0.2,reorder=0.2,delay=1ms,jitter=3ms,seed=11"));
+  rig.check_eq4 = false;
+  rig.run(10'000 * kMs);
+  EXPECT_GT(rig.dropped, 200);
+  EXPECT_EQ(rig.adapter().resyncs(), 0U);
+  EXPECT_EQ(rig.adapter().state(), AdapterState::kEngaged);
+}
+
+TEST(FaultResponse, ACorruptedSequenceNumberThatDecodesHoldsThenResynchronises) {
+  // The wire format has no checksum (docs/safety.md): a flip in a high seq bit decodes fine and
+  // makes every later genuine sample look old. The adapter holds (stale), then adopts the
+  // genuine stream after an unbroken run and asks for re-engagement.
   Rig rig(link::FaultConfig{});
   rig.auto_reengage = false;
   rig.check_eq4 = false;
@@ -382,13 +414,10 @@ TEST(FaultResponse, ACorruptedSequenceNumberThatDecodesLocksTheStreamOutButHolds
   bad.position_W_m = {p.x(), p.y(), p.z()};
   rig.inject(bad);
   rig.run(500 * kMs);
+  EXPECT_EQ(rig.adapter().resyncs(), 1U);
   EXPECT_EQ(rig.adapter().state(), AdapterState::kFault);
-  EXPECT_EQ(rig.adapter().reason(), HoldReason::kStale);
-  EXPECT_GT(rig.dropped, 90);
+  EXPECT_EQ(rig.adapter().reason(), HoldReason::kNeedsReengage);
   EXPECT_EQ(rig.max_fault_drift_m, 0.0);
-  rig.adapter().disable();
-  rig.adapter().enable(rig.now());
-  rig.forget_sequence();
   rig.release_until_ns = rig.now() + 30 * kMs;
   rig.run(200 * kMs);
   EXPECT_EQ(rig.adapter().state(), AdapterState::kEngaged);
@@ -409,10 +438,9 @@ TEST(FaultResponse, AllFaultsTogetherStaySafe) {
       "loss=0.01,burst=5@3s,delay=2ms,jitter=1ms,dup=0.01,reorder=0.01,corrupt=0.005,"
       "stop=7s+500ms/10s,clock_step=6s:+50ms,seed=3"));
   rig.check_eq4 = false;
-  rig.reenable_on_lockout = true;
   rig.run(30'000 * kMs);
-  std::printf("all faults: %d faults, %d sequence lockouts re-enabled, max recovery %.0f ms\n",
-              rig.faults, rig.lockouts, static_cast<double>(rig.max_recovery_ns) / 1e6);
+  std::printf("all faults: %d faults, %u stream resyncs, max recovery %.0f ms\n", rig.faults,
+              rig.adapter().resyncs(), static_cast<double>(rig.max_recovery_ns) / 1e6);
   EXPECT_GT(rig.faults, 5);
   EXPECT_EQ(rig.max_fault_drift_m, 0.0);
   const AdapterConfig ac;
