@@ -5,6 +5,7 @@
 
 #include <array>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -15,6 +16,8 @@
 #include <stdexcept>
 #include <thread>
 #include <utility>
+
+#include <unistd.h>
 
 #include "crtk_msgs/msg/OperatingState.h"
 #include "geometry_msgs/msg/PoseStamped.h"
@@ -132,6 +135,9 @@ DropReason drop_reason_of(DecodeError e) {
 // RAII for a dds_qos_t with the ROS 2 default profile.
 struct Qos {
   dds_qos_t* q;
+  Qos(int depth, const std::string& partition) : Qos(depth) {
+    if (!partition.empty()) dds_qset_partition1(q, partition.c_str());
+  }
   explicit Qos(int depth) : q(dds_create_qos()) {
     dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
     dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
@@ -195,6 +201,52 @@ struct Counters {
   }
 };
 
+// A readable file, else std::invalid_argument naming the key and the path.
+void check_file(const std::string& path, const char* key) {
+  if (path.empty()) {
+    throw std::invalid_argument(std::string("DdsConfig.security.") + key +
+                                ": required when security is enabled");
+  }
+  check_xml_text(path, key);
+  if (access(path.c_str(), R_OK) != 0) {
+    throw std::invalid_argument(std::string("DdsConfig.security.") + key + ": '" + path +
+                                "': " + std::strerror(errno));
+  }
+}
+
+std::string security_xml(const DdsSecurityConfig& s) {
+  check_file(s.identity_ca, "identity_ca");
+  check_file(s.identity_certificate, "identity_certificate");
+  check_file(s.private_key, "private_key");
+  check_file(s.permissions_ca, "permissions_ca");
+  check_file(s.governance, "governance");
+  check_file(s.permissions, "permissions");
+  const std::string auth = s.plugin_dir + "/libdds_security_auth.so";
+  const std::string ac = s.plugin_dir + "/libdds_security_ac.so";
+  const std::string crypto = s.plugin_dir + "/libdds_security_crypto.so";
+  check_file(auth, "plugin_dir");
+  check_file(ac, "plugin_dir");
+  check_file(crypto, "plugin_dir");
+  auto file = [](const std::string& p) { return "file:" + p; };
+  std::string x = "<Security><Authentication>";
+  x += "<Library path=\"" + auth +
+       "\" initFunction=\"init_authentication\" finalizeFunction=\"finalize_authentication\"/>";
+  x += "<IdentityCA>" + file(s.identity_ca) + "</IdentityCA>";
+  x += "<IdentityCertificate>" + file(s.identity_certificate) + "</IdentityCertificate>";
+  x += "<PrivateKey>" + file(s.private_key) + "</PrivateKey>";
+  x += "</Authentication><AccessControl>";
+  x += "<Library path=\"" + ac +
+       "\" initFunction=\"init_access_control\" finalizeFunction=\"finalize_access_control\"/>";
+  x += "<PermissionsCA>" + file(s.permissions_ca) + "</PermissionsCA>";
+  x += "<Governance>" + file(s.governance) + "</Governance>";
+  x += "<Permissions>" + file(s.permissions) + "</Permissions>";
+  x += "</AccessControl><Cryptographic>";
+  x += "<Library path=\"" + crypto +
+       "\" initFunction=\"init_crypto\" finalizeFunction=\"finalize_crypto\"/>";
+  x += "</Cryptographic></Security>";
+  return x;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -220,7 +272,24 @@ std::string dds_config_xml(const DdsConfig& config) {
     for (const auto& p : config.peers) xml += "<Peer address=\"" + p + "\"/>";
     xml += "</Peers>";
   }
-  xml += "</Discovery>" + config.extra_xml + "</Domain></CycloneDDS>";
+  xml += "</Discovery>";
+  if (config.realtime_priority < 0 || config.realtime_priority > 99) {
+    throw std::invalid_argument("DdsConfig.realtime_priority: expected 0..99, got " +
+                                std::to_string(config.realtime_priority));
+  }
+  if (config.realtime_priority > 0) {
+    // One receive thread ("recv", which the Threads section can name) instead of the per-socket
+    // recvUC/recvMC pair, so that the thread running the handlers gets the priority.
+    xml += "<Internal><MultipleReceiveThreads>false</MultipleReceiveThreads></Internal><Threads>";
+    for (const char* t : {"recv", "dq.user", "dq.builtins", "tev", "xmit.user"}) {
+      xml += std::string("<Thread name=\"") + t +
+             "\"><Scheduling><Class>realtime</Class><Priority>" +
+             std::to_string(config.realtime_priority) + "</Priority></Scheduling></Thread>";
+    }
+    xml += "</Threads>";
+  }
+  if (config.security.enabled) xml += security_xml(config.security);
+  xml += config.extra_xml + "</Domain></CycloneDDS>";
   return xml;
 }
 
@@ -327,7 +396,7 @@ struct DdsParticipant::Impl {
     return t;
   }
   dds_entity_t writer(const dds_topic_descriptor_t* desc, const std::string& name) const {
-    const Qos qos(config.history_depth);
+    const Qos qos(config.history_depth, config.partition);
     const dds_entity_t w = dds_create_writer(participant, topic(desc, name), qos.q, nullptr);
     if (w < 0)
       throw std::runtime_error(dds_error("dds_create_writer", w) + " (topic " + name + ")");
@@ -335,7 +404,7 @@ struct DdsParticipant::Impl {
   }
   dds_entity_t reader(const dds_topic_descriptor_t* desc, const std::string& name,
                       const dds_listener_t* listener) const {
-    const Qos qos(config.history_depth);
+    const Qos qos(config.history_depth, config.partition);
     const dds_entity_t r = dds_create_reader(participant, topic(desc, name), qos.q, listener);
     if (r < 0)
       throw std::runtime_error(dds_error("dds_create_reader", r) + " (topic " + name + ")");
@@ -398,6 +467,13 @@ bool MasterStatePublisher::publish(const MasterState& s) noexcept {
   std::memcpy(m.orientation, s.orientation_W_xyzw.data(), sizeof(m.orientation));
   std::memcpy(m.wrist, s.wrist_rad.data(), sizeof(m.wrist));
   m.grasp = s.grasp;
+  return dds_write(impl_->writer, &m) == DDS_RETCODE_OK;
+}
+
+bool MasterStatePublisher::publish_wire(std::span<const uint8_t> wire) noexcept {
+  if (wire.size() != kMasterStateWireSize) return false;
+  openmaster_msgs_msg_dds__MasterState_ m{};
+  std::memcpy(&m, wire.data(), sizeof(m));  // the C struct is the wire layout (static_asserts)
   return dds_write(impl_->writer, &m) == DDS_RETCODE_OK;
 }
 

@@ -23,6 +23,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -31,6 +32,36 @@
 #include "link/messages.hpp"
 
 namespace openmaster::link {
+
+// DDS Security (OMG DDS Security 1.1 builtin plugins: PKI-DH authentication, permissions access
+// control, AES-GCM crypto), as shipped with Debian's CycloneDDS 0.10.2 under
+// /usr/lib/x86_64-linux-gnu/libddsc0debian/. Every file is a local path (PEM certificates and
+// key; governance and permissions as S/MIME documents signed by the permissions CA). With
+// `enabled`, every participant of the domain authenticates, and only peers with a certificate
+// from identity_ca and permissions from permissions_ca are admitted; what the governance
+// protects (discovery, liveliness, data) is encrypted/signed on the wire.
+struct DdsSecurityConfig {
+  bool enabled = false;
+  std::string identity_ca;           // identity CA certificate (PEM)
+  std::string identity_certificate;  // this participant's certificate, signed by identity_ca
+  std::string private_key;           // its private key (PEM, unencrypted)
+  std::string permissions_ca;        // permissions CA certificate (PEM)
+  std::string governance;            // signed governance document (.p7s)
+  std::string permissions;           // signed permissions document (.p7s)
+  std::string plugin_dir = "/usr/lib/x86_64-linux-gnu/libddsc0debian";  // libdds_security_*.so
+
+  template <class V>
+  void visit(V& v) {
+    v("enabled", enabled);
+    v("identity_ca", identity_ca);
+    v("identity_certificate", identity_certificate);
+    v("private_key", private_key);
+    v("permissions_ca", permissions_ca);
+    v("governance", governance);
+    v("permissions", permissions);
+    v("plugin_dir", plugin_dir);
+  }
+};
 
 struct DdsConfig {
   // DDS domain; -1: take ROS_DOMAIN_ID from the environment, 0 when it is unset. Range 0..232.
@@ -45,14 +76,25 @@ struct DdsConfig {
   // Highest participant index tried on this host (participant index "auto"); bounds how many
   // participants of one domain can run on one machine.
   int max_auto_participant_index = 32;
+  // DDS partition of every writer and reader; "" is the default partition (what ROS 2 nodes
+  // use). Endpoints in different partitions never match, even on the same domain and topic.
+  std::string partition;
   // ROS namespace of every topic: rt/<topic_namespace>/<side>/...
   std::string topic_namespace = "openmaster";
   // KEEP_LAST depth of writers and readers (ROS 2 default profile: 10), samples.
   int history_depth = 10;
   // header.frame_id of the CRTK view (the console world frame W).
   std::string world_frame_id = "console_world";
+  // SCHED_FIFO priority (1..99) of CycloneDDS's receive, delivery and timed-event threads;
+  // 0 keeps them in the normal time-sharing class. On a loaded machine a time-sharing receive
+  // thread waits behind other work before it runs the event-driven handler: a real-time
+  // deployment gives the link's threads a real-time priority (needs CAP_SYS_NICE or an rtprio
+  // limit; otherwise CycloneDDS reports the failure when the participant is created).
+  int realtime_priority = 0;
   // Raw XML appended inside <Domain> of the generated configuration (expert overrides).
   std::string extra_xml;
+  // DDS Security (off by default).
+  DdsSecurityConfig security;
 
   template <class V>
   void visit(V& v) {
@@ -61,15 +103,20 @@ struct DdsConfig {
     v("peers", peers);
     v("allow_multicast", allow_multicast);
     v("max_auto_participant_index", max_auto_participant_index);
+    v("partition", partition);
     v("topic_namespace", topic_namespace);
     v("history_depth", history_depth);
     v("world_frame_id", world_frame_id);
+    v("realtime_priority", realtime_priority);
     v("extra_xml", extra_xml);
+    v("security", security);
   }
 };
 
 // The CycloneDDS XML configuration a participant is created with (the same text could be given
-// through CYCLONEDDS_URI). Throws std::invalid_argument on values that cannot go into XML.
+// through CYCLONEDDS_URI). Throws std::invalid_argument on values that cannot go into XML, and,
+// with security enabled, naming the first security file (or plugin) that is missing or
+// unreadable — checked before anything is created.
 [[nodiscard]] std::string dds_config_xml(const DdsConfig& config);
 
 // Domain id of `config` after applying ROS_DOMAIN_ID; throws std::invalid_argument (naming the
@@ -159,6 +206,10 @@ class MasterStatePublisher {
   // DDS refused the write. Never blocks longer than the reliable max-blocking time
   // (keep-last history does not block on slow readers).
   [[nodiscard]] bool publish(const MasterState& state) noexcept;
+  // Sends 96 wire bytes (DESIGN.md §4) as they are, unchecked: the sample's XCDR1 body is these
+  // bytes. For fault injection (link::FaultStage output, possibly corrupted). False if `wire` is
+  // not 96 bytes or DDS refused the write.
+  [[nodiscard]] bool publish_wire(std::span<const uint8_t> wire) noexcept;
   [[nodiscard]] int matched_subscribers() const;
   // Waits (setup time, polls every 5 ms) until at least `count` readers match.
   [[nodiscard]] bool wait_for_subscribers(int count, int64_t timeout_ns) const;

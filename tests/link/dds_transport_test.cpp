@@ -227,6 +227,39 @@ class DdsLoopbackTest : public ::testing::Test {
   DdsParticipant sub_participant_{config_};
 };
 
+TEST(DdsConfinementTest, OtherPartitionsAndOtherDomainsSeeNothing) {
+  // Security basics: traffic stays within the configured domain and partition.
+  DdsConfig base = test_config();
+  DdsConfig a = base, b = base, other_domain = base;
+  a.partition = "theatre_a";
+  b.partition = "theatre_b";
+  other_domain.domain_id = base.domain_id + 1;
+  DdsParticipant pa(a), pa2(a), pb(b), pd(other_domain), p_default(base);
+  MasterStatePublisher pub(pa, Side::kRight);
+  Collector<MasterState> same, other_part, other_dom, default_part;
+  MasterStateSubscriber s_same(pa2, Side::kRight,
+                               [&](const MasterState& s, const ReceiveInfo&) { same.add(s); });
+  MasterStateSubscriber s_part(
+      pb, Side::kRight, [&](const MasterState& s, const ReceiveInfo&) { other_part.add(s); });
+  MasterStateSubscriber s_dom(pd, Side::kRight,
+                              [&](const MasterState& s, const ReceiveInfo&) { other_dom.add(s); });
+  MasterStateSubscriber s_def(
+      p_default, Side::kRight,
+      [&](const MasterState& s, const ReceiveInfo&) { default_part.add(s); });
+  ASSERT_TRUE(s_same.wait_for_publishers(1, 5 * kSecond));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  for (uint32_t k = 0; k < 20; ++k) ASSERT_TRUE(pub.publish(valid_state(k, Side::kRight)));
+  ASSERT_TRUE(same.wait_for(20, 5 * kSecond));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  EXPECT_EQ(pub.matched_subscribers(), 1);
+  EXPECT_EQ(s_part.matched_publishers(), 0);
+  EXPECT_EQ(s_dom.matched_publishers(), 0);
+  EXPECT_EQ(s_def.matched_publishers(), 0);
+  EXPECT_EQ(other_part.items().size(), 0U);
+  EXPECT_EQ(other_dom.items().size(), 0U);
+  EXPECT_EQ(default_part.items().size(), 0U);
+}
+
 TEST_F(DdsLoopbackTest, EveryMasterStateIsDeliveredBitExactInOrder) {
   Collector<MasterState> got;
   MasterStateSubscriber sub(sub_participant_, Side::kLeft,
