@@ -280,8 +280,15 @@ void OperatorModel::update(int64_t now_ns) noexcept {
                                world_.X_WT(a).translation());
       continue;
     }
-    const Pose X_WH = target(a, t);
-    const Pose X_WH_prev = target(a, t - h);
+    const HandsOnInput& in = hands_on_[i];
+    Pose X_WH = target(a, t);
+    Pose X_WH_prev = target(a, t - h);
+    for (Pose* X : {&X_WH, &X_WH_prev}) {
+      X->translation() += in.offset_W_m;
+      if (in.roll_rad != 0.0) {
+        X->linear() = X->linear() * Eigen::AngleAxisd(in.roll_rad, core::Vec3::UnitX());
+      }
+    }
     const core::Vec3 v_H = (X_WH.translation() - X_WH_prev.translation()) / h;
     const core::Vec3 w_H = core::log_so3(X_WH.linear() * X_WH_prev.linear().transpose()) / h;
     const Pose X_WT = world_.X_WT(a);
@@ -289,8 +296,8 @@ void OperatorModel::update(int64_t now_ns) noexcept {
     tr.X_WH = X_WH;
     tr.v_WH = v_H;
     tr.holding = config_.let_go_at_s < 0.0 || t < config_.let_go_at_s;
-    tr.engaged_intent = pedal(a, t);
-    tr.lever_deg = tr.holding ? lever(a, t) : 0.0;
+    tr.engaged_intent = in.pedal < 0 ? pedal(a, t) : in.pedal > 0;
+    tr.lever_deg = !tr.holding ? 0.0 : in.lever_deg < 0.0 ? lever(a, t) : in.lever_deg;
     core::Vec3 f = core::Vec3::Zero(), tau = core::Vec3::Zero();
     if (tr.holding) {
       f = k.k_lin_n_per_m * (X_WH.translation() - X_WT.translation()) +

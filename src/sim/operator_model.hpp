@@ -136,6 +136,17 @@ struct OperatorConfig {
   }
 };
 
+// Hands-on input on top of the script, per arm (the live page's drag, keys and gamepad): the
+// hand target becomes X_WH = [p_script + offset_W_m, R_script · Rx(roll_rad)], so the handle is
+// moved by the same spring–damper grip as a scripted hand (forces on the simulated handle, the
+// controllers see what they would see with a person). Defaults leave the script unchanged.
+struct HandsOnInput {
+  core::Vec3 offset_W_m = core::Vec3::Zero();  // added to the scripted hand position, W, m
+  double roll_rad = 0.0;  // extra twist about the hand's x axis (the q7 direction), rad
+  int pedal = -1;         // −1 scripted pedal; 0 released; 1 pressed
+  double lever_deg = -1;  // < 0 scripted lever; else lever angle, deg (0 = open)
+};
+
 // Ground truth of one hand at the last update().
 struct OperatorTruth {
   Pose X_WH = Pose::Identity();              // hand target pose in W
@@ -171,6 +182,13 @@ class OperatorModel {
     return truth_[static_cast<std::size_t>(arm)];
   }
   [[nodiscard]] const std::vector<RecentrePlan>& recentres() const { return recentres_; }
+  // Hands-on input for one arm, applied from the next update() on (same thread as update()).
+  void set_hands_on(int arm, const HandsOnInput& input) noexcept {
+    hands_on_[static_cast<std::size_t>(arm)] = input;
+  }
+  [[nodiscard]] const HandsOnInput& hands_on(int arm) const {
+    return hands_on_[static_cast<std::size_t>(arm)];
+  }
   // Hand target at script time t_s (pure function of the plan; for analysis and tests).
   [[nodiscard]] Pose target(int arm, double t_s) const;
   [[nodiscard]] double duration_s() const { return config_.duration_s; }
@@ -216,6 +234,7 @@ class OperatorModel {
   std::array<Plan, kRigArms> plans_;
   std::array<Pose, kRigArms> X_WT0_;
   std::array<OperatorTruth, kRigArms> truth_;
+  std::array<HandsOnInput, kRigArms> hands_on_{};
   std::vector<RecentrePlan> recentres_;
   int64_t start_ns_ = 0;
   bool started_ = false;

@@ -154,6 +154,33 @@ TEST(OperatorModel, LettingGoRemovesTheHandWrench) {
   EXPECT_EQ(rig.op().truth(kArmRight).lever_deg, 0.0);
 }
 
+TEST(OperatorModel, HandsOnOffsetMovesTheHandleAndOverridesPedalAndLever) {
+  test::ControlledRig::Options o;
+  o.op.script = OperatorScript::kHold;
+  o.op.duration_s = 10.0;
+  test::ControlledRig rig(o);
+  rig.scheduler().run_for(1'000'000'000);  // settle 1 s
+  const core::Vec3 p0 = rig.world().X_WT(kArmRight).translation();
+  const core::Vec3 pl0 = rig.world().X_WT(kArmLeft).translation();
+  HandsOnInput in;
+  in.offset_W_m = core::Vec3(0.03, -0.02, 0.01);
+  in.pedal = 0;
+  in.lever_deg = 10.0;
+  rig.op().set_hands_on(kArmRight, in);
+  rig.scheduler().run_for(3'000'000'000);
+  const core::Vec3 moved = rig.world().X_WT(kArmRight).translation() - p0;
+  const double left_moved_mm = 1e3 * (rig.world().X_WT(kArmLeft).translation() - pl0).norm();
+  std::printf("hands-on offset 30/-20/10 mm: handle moved %.1f/%.1f/%.1f mm (left %.2f mm)\n",
+              1e3 * moved.x(), 1e3 * moved.y(), 1e3 * moved.z(), left_moved_mm);
+  EXPECT_LT(1e3 * (moved - in.offset_W_m).norm(), 3.0);
+  EXPECT_LT(left_moved_mm, 1.0);
+  const OperatorTruth& t = rig.op().truth(kArmRight);
+  EXPECT_LT((t.X_WH.translation() - (p0 + in.offset_W_m)).norm(), 2e-3);
+  EXPECT_FALSE(t.engaged_intent);  // the hold script presses the pedal; overridden
+  EXPECT_TRUE(rig.op().truth(kArmLeft).engaged_intent);
+  EXPECT_DOUBLE_EQ(t.lever_deg, 10.0);
+}
+
 TEST(OperatorModel, RejectsInconsistentConfig) {
   LeaderWorld world(LeaderWorldConfig{}, OPENMASTER_SOURCE_DIR);
   OperatorConfig c;
