@@ -54,6 +54,7 @@ foreach(part IN LISTS OPENMASTER_ALL_PARTS)
 endforeach()
 
 add_subdirectory(apps)
+include(cmake/OpenMasterWeb.cmake)  # the live page, served by `openmaster ... --ui`
 
 if(OPENMASTER_BUILD_TESTS)
   add_subdirectory(tests)

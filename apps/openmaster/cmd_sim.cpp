@@ -3,15 +3,20 @@
 
 #include <fmt/core.h>
 
+#include <atomic>
 #include <chrono>
+#include <csignal>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 
 #include "analysis/report.hpp"
 #include "analysis/session_reader.hpp"
 #include "core/config.hpp"
+#include "link/fault_stage.hpp"
 #include "openmaster/command.hpp"
+#include "openmaster/live_ui.hpp"
 #include "openmaster/sim_session.hpp"
 
 namespace {
@@ -28,7 +33,12 @@ struct SimArgs {
   std::string config;
   double follower_tau_s = -1.0;
   bool dump_config = false;
+  std::string inject;
+  app::LiveUiOptions ui;
 };
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_sim_signal(int /*sig*/) { g_stop.store(true); }
 
 std::string timestamp_dir() {
   const std::time_t t = std::time(nullptr);
@@ -47,8 +57,11 @@ int run(const SimArgs& args) {
     o.scenario = app::Scenario::kClutch;
   } else if (args.scenario == "procedure") {
     o.scenario = app::Scenario::kProcedure;
+  } else if (args.scenario == "hands-on") {
+    o.scenario = app::Scenario::kHandsOn;
   } else {
-    fmt::print(stderr, "openmaster sim: --scenario {}: expected bench, clutch or procedure\n",
+    fmt::print(stderr,
+               "openmaster sim: --scenario {}: expected bench, clutch, procedure or hands-on\n",
                args.scenario);
     return 2;
   }
@@ -58,15 +71,45 @@ int run(const SimArgs& args) {
   o.follower_tau_s = args.follower_tau_s;
   o.source_dir = OPENMASTER_SOURCE_DIR;
   if (!args.config.empty()) core::apply_file(o.config, args.config);
+  if (!args.inject.empty()) {
+    try {
+      o.config.link_fault = link::parse_fault_spec(args.inject);
+    } catch (const std::invalid_argument& e) {
+      fmt::print(stderr, "openmaster sim: --inject {}: {}\n", args.inject, e.what());
+      return 2;
+    }
+  }
   if (args.dump_config) {
     fmt::print("{}", core::to_yaml(o.config));
     return 0;
   }
   o.out_dir = args.out.empty() ? fs::path("runs") / timestamp_dir() : fs::path(args.out);
 
-  fmt::print("OpenMaster simulated session: scenario {}, seed {}, {}\n", args.scenario, args.seed,
-             args.realtime ? "paced to wall clock" : "headless");
+  std::unique_ptr<app::LiveUi> live;
+  if (args.ui.enabled) {
+    try {
+      live = std::make_unique<app::LiveUi>(args.ui, o.source_dir, "openmaster sim");
+    } catch (const std::invalid_argument& e) {
+      fmt::print(stderr, "openmaster sim: {}\n", e.what());
+      return 2;
+    }
+    o.live = live.get();
+    o.stop = &g_stop;
+    std::signal(SIGINT, on_sim_signal);
+    std::signal(SIGTERM, on_sim_signal);
+  }
+  fmt::print("OpenMaster simulated session: scenario {}, seed {}, {}{}\n", args.scenario, args.seed,
+             args.realtime || live ? "paced to wall clock" : "headless",
+             o.config.link_fault.any() ? ", link faults " + link::to_fault_spec(o.config.link_fault)
+                                       : std::string());
   const app::SimSessionResult r = app::run_sim_session(o);
+  record::LiveServerStats live_stats;
+  app::LiveUiStats page_stats;
+  if (live) {
+    live_stats = live->server().stats();
+    page_stats = live->stats();
+    live->stop();
+  }
 
   analysis::SessionFileInfo info;
   const analysis::SessionData data = analysis::read_session(r.recording, &info);
@@ -83,7 +126,55 @@ int run(const SimArgs& args) {
                       {"dropped", r.record_dropped},
                       {"read_back", info.messages}};
   doc["link"] = {{"published", r.link_published}, {"delivered", r.link_delivered}};
+  const link::FaultStats& lf = r.link_faults;
+  doc["link"]["inject"] = link::to_fault_spec(o.config.link_fault);
+  doc["link"]["fault"] = {{"pushed", lf.pushed},
+                          {"delivered", lf.delivered},
+                          {"in_flight", r.link_fault_in_flight},
+                          {"lost", lf.lost()},
+                          {"lost_random", lf.lost_random},
+                          {"lost_burst", lf.lost_burst},
+                          {"lost_stopped", lf.lost_stopped},
+                          {"lost_overflow", lf.lost_overflow},
+                          {"duplicated", lf.duplicated},
+                          {"reordered", lf.reordered},
+                          {"corrupted", lf.corrupted()},
+                          {"restarts", lf.restarts},
+                          {"clock_steps", lf.clock_steps}};
   doc["follower_lag_ms"] = r.follower_lag_s * 1e3;
+  for (std::size_t a = 0; a < 2; ++a) {
+    doc["adapter"][a == 0 ? "right" : "left"] = {{"alignment_F_W", r.alignment_F_W[a]},
+                                                 {"scale", r.scale[a]}};
+  }
+  if (live) {
+    nlohmann::json clients = nlohmann::json::array();
+    uint64_t client_drops = 0;
+    for (const auto& c : live_stats.clients) {
+      client_drops += c.frames_dropped;
+      clients.push_back({{"id", c.client_id},
+                         {"subprotocol", c.subprotocol},
+                         {"frames_sent", c.frames_sent},
+                         {"frames_dropped", c.frames_dropped},
+                         {"subscriptions", c.subscriptions}});
+    }
+    nlohmann::json hands;
+    for (std::size_t a = 0; a < 2; ++a) {
+      const app::LiveHandStats& h = r.live[a];
+      hands[a == 0 ? "right" : "left"] = {
+          {"engage", h.engage}, {"release", h.release}, {"disable", h.disable},
+          {"estop", h.estop},   {"scale", h.scale},     {"scale_refused", h.scale_refused},
+          {"hand", h.hand}};
+    }
+    doc["live"] = {{"url", live->url()},
+                   {"published", live_stats.published},
+                   {"dropped_producer", live_stats.dropped_producer},
+                   {"connections", live_stats.connections},
+                   {"clients_at_end", clients},
+                   {"client_frames_dropped", client_drops},
+                   {"page_commands", page_stats.commands},
+                   {"page_refused", page_stats.refused},
+                   {"commands", hands}};
+  }
   for (const char* side : {"right", "left"}) {
     if (doc.contains(side)) doc[side]["missed_deadlines"] = r.missed_deadlines;
   }
@@ -99,6 +190,22 @@ int run(const SimArgs& args) {
       "outputs   {}/summary.json, report.html\n",
       r.simulated_s, r.wall_s, r.realtime_factor, r.missed_deadlines, r.recorded, r.record_dropped,
       info.messages, r.recording.string(), r.link_published, r.link_delivered, o.out_dir.string());
+  if (live) {
+    fmt::print(
+        "live      {} messages streamed, {} dropped in the ring, {} connection(s), {} page "
+        "commands ({} refused), {} frames dropped for slow clients\n",
+        live_stats.published, live_stats.dropped_producer, live_stats.connections,
+        page_stats.commands, page_stats.refused,
+        doc["live"]["client_frames_dropped"].get<uint64_t>());
+  }
+  if (o.config.link_fault.any()) {
+    fmt::print(
+        "faults    {}: {} lost ({} random, {} burst, {} stopped), {} duplicated, {} reordered, "
+        "{} corrupted, {} restarts, {} clock steps; {} passed, {} in flight at the end\n",
+        link::to_fault_spec(o.config.link_fault), lf.lost(), lf.lost_random, lf.lost_burst,
+        lf.lost_stopped, lf.duplicated, lf.reordered, lf.corrupted(), lf.restarts, lf.clock_steps,
+        lf.delivered, r.link_fault_in_flight);
+  }
   const bool ok = r.record_dropped == 0 && info.messages == r.recorded && !info.truncated;
   return ok ? 0 : 1;
 }
@@ -108,7 +215,9 @@ const openmaster::cli::Registration kRegistration{
     "Run a simulated bimanual teleoperation session (console + follower), record and analyse it",
     [](CLI::App& sub) {
       auto args = std::make_shared<SimArgs>();
-      sub.add_option("--scenario", args->scenario, "bench | clutch | procedure")
+      sub.add_option("--scenario", args->scenario,
+                     "bench | clutch | procedure | hands-on (held still, pedals up: drive it "
+                     "from the --ui page)")
           ->capture_default_str();
       sub.add_option(
           "--duration", args->duration_s,
@@ -121,9 +230,14 @@ const openmaster::cli::Registration kRegistration{
       sub.add_option("--config", args->config, "YAML overrides (see --dump-config)");
       sub.add_option("--follower-tau", args->follower_tau_s,
                      "follower target time constant, s (0: fast response)");
+      sub.add_option("--inject", args->inject,
+                     "link faults between console and follower, e.g. "
+                     "'burst=40@2.5s,loss=0.01,seed=3' (README: fault spec)");
       sub.add_flag("--dump-config", args->dump_config,
                    "print the effective configuration and exit");
-      sub.callback([args] {
+      CLI::Option* ui = app::add_live_ui_options(sub, args->ui);
+      sub.callback([args, ui] {
+        app::finish_live_ui_options(ui, args->ui);
         const int code = run(*args);
         if (code != 0) throw openmaster::cli::ExitCode{code};
       });

@@ -1,5 +1,7 @@
 #include "openmaster/session_recorder.hpp"
 
+#include <stdexcept>
+
 namespace openmaster::app {
 
 namespace ses = record::session;
@@ -16,7 +18,10 @@ SessionRecorder::SessionRecorder(const std::filesystem::path& path, const std::s
   const char* sides[] = {"right", "left"};
   for (std::size_t h = 0; h < 2; ++h) {
     auto add = [&](const ses::ChannelSpec& spec) {
-      return recorder_->add_ros2_channel(ses::topic(sides[h], spec), spec.type);
+      Topic t{ses::topic(sides[h], spec), std::string(spec.type), 0};
+      t.id = recorder_->add_ros2_channel(t.topic, spec.type);
+      topics_.push_back(t);
+      return t.id;
     };
     HandChannels& c = channels_[h];
     c.master = add(ses::kMasterState);
@@ -34,6 +39,18 @@ SessionRecorder::SessionRecorder(const std::filesystem::path& path, const std::s
   lanes_[0] = &recorder_->add_lane();
   lanes_[1] = &recorder_->add_lane();
   recorder_->start();
+}
+
+void SessionRecorder::attach_live(record::LiveServer& server) {
+  for (const Topic& t : topics_) {
+    const uint16_t id = server.add_ros2_channel(t.topic, t.type);
+    if (id != t.id) {
+      throw std::logic_error("live server channel " + t.topic + " got id " + std::to_string(id) +
+                             ", the recording has " + std::to_string(t.id));
+    }
+  }
+  live_lanes_[0] = &server.add_lane();
+  live_lanes_[1] = &server.add_lane();
 }
 
 SessionRecorder::~SessionRecorder() {

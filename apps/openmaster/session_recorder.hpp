@@ -10,7 +10,9 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
+#include "record/live_server.hpp"
 #include "record/recorder.hpp"
 #include "record/ros_msgs.hpp"
 #include "record/session_layout.hpp"
@@ -36,6 +38,13 @@ class SessionRecorder {
   // One lane per producer thread.
   record::RecordLane& lane(int index) { return *lanes_[static_cast<std::size_t>(index)]; }
 
+  // Streams every pushed message to a live server as well (the `--ui` view): registers the same
+  // channels there (same ids; throws std::logic_error if the server already has other channels)
+  // and one live lane per recorder lane. Call before the producers start; the server must
+  // outlive the producers. A full live lane drops the message (counted by the server); the
+  // recording is unaffected.
+  void attach_live(record::LiveServer& server);
+
   template <typename Msg>
   void push(record::RecordLane& lane, uint16_t channel, uint32_t seq, int64_t log_ns,
             int64_t publish_ns, const Msg& msg) noexcept {
@@ -43,6 +52,10 @@ class SessionRecorder {
       while (lane.queued() >= record::RecordLane::Ring::capacity()) std::this_thread::yield();
     }
     (void)lane.push_message(channel, seq, log_ns, publish_ns, msg);
+    if (live_lanes_[0] != nullptr) {
+      record::RecordLane* live = &lane == lanes_[0] ? live_lanes_[0] : live_lanes_[1];
+      (void)live->push_message(channel, seq, log_ns, publish_ns, msg);
+    }
   }
 
   // Drains every lane, writes the summary and closes the file.
@@ -55,6 +68,12 @@ class SessionRecorder {
   std::unique_ptr<record::Recorder> recorder_;
   std::array<HandChannels, 2> channels_{};
   std::array<record::RecordLane*, 2> lanes_{};
+  std::array<record::RecordLane*, 2> live_lanes_{};
+  struct Topic {
+    std::string topic, type;
+    uint16_t id = 0;
+  };
+  std::vector<Topic> topics_;  // in registration order
   bool stopped_ = false;
 };
 

@@ -3,6 +3,7 @@
 #include <fmt/core.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -13,7 +14,9 @@
 #include "follower/follower_arm.hpp"
 #include "leader/console_hand.hpp"
 #include "link/codec.hpp"
+#include "link/fault_stage.hpp"
 #include "link/inproc.hpp"
+#include "openmaster/live_ui.hpp"
 #include "openmaster/session_recorder.hpp"
 #include "record/ros_msgs.hpp"
 #include "record/session_msgs.hpp"
@@ -60,6 +63,12 @@ std::vector<SegmentPlan> plan_segments(const SimSessionOptions& o, const SimSess
     case Scenario::kProcedure:
       make("procedure", sim::OperatorScript::kProcedure, o.duration_s > 0 ? o.duration_s : 600.0,
            true);
+      break;
+    case Scenario::kHandsOn:
+      make("hands-on", sim::OperatorScript::kHold, o.duration_s > 0 ? o.duration_s : 3600.0, true);
+      plan.back().config.pedal_press_at_s = 1e9;  // pedals up: the page presses them
+      plan.back().config.hold_twist_interval_s = 0.0;
+      plan.back().config.bench_grip_period_s = 0.0;
       break;
   }
   return plan;
@@ -121,6 +130,8 @@ const char* scenario_name(Scenario s) {
       return "clutch";
     case Scenario::kProcedure:
       return "procedure";
+    case Scenario::kHandsOn:
+      return "hands-on";
   }
   return "?";
 }
@@ -128,7 +139,8 @@ const char* scenario_name(Scenario s) {
 SimSessionResult run_sim_session(const SimSessionOptions& o) {
   SimSessionConfig cfg = o.config;
   cfg.console.world.truth.seed = o.seed;
-  if (o.realtime) cfg.console.scheduler.pacing = sim::Pacing::kWallClock;
+  const bool realtime = o.realtime || o.live != nullptr;
+  if (realtime) cfg.console.scheduler.pacing = sim::Pacing::kWallClock;
   if (o.follower_tau_s == 0.0) {
     cfg.follower.rcm.response = follower::Response::kFast;
   } else if (o.follower_tau_s > 0.0) {
@@ -180,6 +192,17 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
   const auto latency_ns = core::s_to_ns(cfg.link_latency_s);
   std::array<link::InprocChannel, 2> channel{link::InprocChannel(latency_ns),
                                              link::InprocChannel(latency_ns)};
+  // Optional fault stage per hand, on the follower side of the channel: what the channel
+  // delivers passes through the stage, whose output goes to decode and the adapter.
+  cfg.link_fault.validate();
+  std::array<std::unique_ptr<link::FaultStage>, 2> fault_stage;
+  if (cfg.link_fault.any()) {
+    for (std::size_t a = 0; a < 2; ++a) {
+      link::FaultConfig fc = cfg.link_fault;
+      fc.seed = cfg.link_fault.seed * 0x9E3779B97F4A7C15ULL + o.seed * 1000003ULL + a;
+      fault_stage[a] = std::make_unique<link::FaultStage>(fc);
+    }
+  }
 
   // --- Recording. ---
   std::filesystem::create_directories(o.out_dir);
@@ -193,8 +216,10 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
        {"follower_lag_s", fmt::format("{}", lag_s)},
        {"link_latency_s", fmt::format("{}", cfg.link_latency_s)},
        {"devices", "sim"},
-       {"transport", "inproc"}},
-      /*lossless=*/!o.realtime);
+       {"transport", "inproc"},
+       {"link_fault", link::to_fault_spec(cfg.link_fault)}},
+      /*lossless=*/!realtime);
+  if (o.live != nullptr) rec.attach_live(o.live->server());
   record::RecordLane& console_lane = rec.lane(0);
   record::RecordLane& follower_lane = rec.lane(1);
 
@@ -244,7 +269,7 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
     int64_t& last = last_cycle_ns[static_cast<std::size_t>(which)];
     if (last >= 0 && now - last != period) ++missed;
     last = now;
-    if (o.realtime) {
+    if (realtime) {
       const double rtf = cfg.console.scheduler.real_time_factor;
       const auto sim_elapsed = static_cast<double>(now - sim_start) / rtf;
       if (static_cast<double>(wall.now_ns() - wall_start) - sim_elapsed >
@@ -254,9 +279,88 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
     }
   };
 
+  // Live page commands (--ui), applied at the console rate. Hands-on input goes through the
+  // simulated operator: the drag displaces the hand target (rate-limited, as a hand moves), so
+  // the handle is moved by forces and the controllers see what they see with a person.
+  struct HandsOn {
+    core::Vec3 commanded_W_m = core::Vec3::Zero();  // accumulated page displacement, W, m
+    sim::HandsOnInput input;
+    double twist = 0.0;         // −1 … 1, roll rate command
+    int64_t last_hand_ns = -1;  // last hands-on message, session clock
+  };
+  constexpr double kHandsOnSpeed_m_s = 0.10;       // hand target speed limit
+  constexpr double kHandsOnReach_m = 0.15;         // largest displacement from the start pose
+  constexpr double kTwistRate_rad_s = 1.0;         // roll rate at |twist| = 1
+  constexpr double kTwistMax_rad = 1.5;            // largest extra roll
+  constexpr int64_t kHandTimeoutNs = 500'000'000;  // twist stops without messages
+  std::array<HandsOn, 2> hands_on{};
+  SimSessionResult r;
+  auto apply_live = [&](int64_t now) {
+    record::LiveCommand cmd;
+    while (o.live != nullptr && o.live->poll(cmd)) {
+      for (std::size_t a = 0; a < 2; ++a) {
+        const bool mine =
+            cmd.side == record::LiveSide::kBoth ||
+            (a == 0 ? cmd.side == record::LiveSide::kRight : cmd.side == record::LiveSide::kLeft);
+        if (!mine) continue;
+        HandsOn& h = hands_on[a];
+        LiveHandStats& st = r.live[a];
+        follower::EndpointAdapter& adapter = arms[a]->adapter();
+        switch (cmd.kind) {
+          case record::LiveCommandKind::kEngage:
+            ++st.engage;
+            if (adapter.state() == link::AdapterState::kDisabled) adapter.enable(now);
+            h.input.pedal = 1;
+            break;
+          case record::LiveCommandKind::kRelease:
+            ++st.release;
+            h.input.pedal = 0;
+            break;
+          case record::LiveCommandKind::kDisable:
+            ++st.disable;
+            h.input.pedal = 0;
+            adapter.disable();
+            break;
+          case record::LiveCommandKind::kEstop:
+            ++st.estop;
+            adapter.estop();
+            break;
+          case record::LiveCommandKind::kScale:
+            ++st.scale;
+            if (!adapter.set_scale(cmd.value)) ++st.scale_refused;
+            break;
+          case record::LiveCommandKind::kHand: {
+            ++st.hand;
+            h.commanded_W_m += core::Vec3(cmd.dx_m, cmd.dy_m, cmd.dz_m);
+            const double n = h.commanded_W_m.norm();
+            if (n > kHandsOnReach_m) h.commanded_W_m *= kHandsOnReach_m / n;
+            h.twist = cmd.twist;
+            h.input.lever_deg = cmd.grasp * cfg.operator_model.lever_travel_deg;
+            h.input.pedal = cmd.clutch ? 1 : 0;
+            if (cmd.clutch && adapter.state() == link::AdapterState::kDisabled) adapter.enable(now);
+            h.last_hand_ns = now;
+            break;
+          }
+        }
+      }
+    }
+    const double dt = core::ns_to_s(kConsolePeriodNs);
+    for (std::size_t a = 0; a < 2 && o.live != nullptr; ++a) {
+      HandsOn& h = hands_on[a];
+      const core::Vec3 d = h.commanded_W_m - h.input.offset_W_m;
+      const double step = kHandsOnSpeed_m_s * dt;
+      h.input.offset_W_m += d.norm() > step ? core::Vec3(d * (step / d.norm())) : d;
+      if (h.last_hand_ns >= 0 && now - h.last_hand_ns > kHandTimeoutNs) h.twist = 0.0;
+      h.input.roll_rad = std::clamp(h.input.roll_rad + h.twist * kTwistRate_rad_s * dt,
+                                    -kTwistMax_rad, kTwistMax_rad);
+      ops[current]->set_hands_on(static_cast<int>(a), h.input);
+    }
+  };
+
   // Console: 200 Hz, both hands.
   scheduler.add_node("console", kConsolePeriodNs, [&](int64_t now) {
     check_slot(0, now, kConsolePeriodNs);
+    apply_live(now);
     for (std::size_t a = 0; a < 2; ++a) {
       leader::ConsoleHand& hand = *hands[a];
       const leader::MasterSample& sample = hand.cycle(now);
@@ -351,7 +455,7 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
     for (std::size_t a = 0; a < 2; ++a) {
       follower::FollowerArm& arm = *arms[a];
       const HandChannels& ch = rec.channels(static_cast<int>(a));
-      channel[a].deliver(now, [&](std::span<const uint8_t> bytes, int64_t publish_ns) {
+      auto on_bytes = [&](std::span<const uint8_t> bytes, int64_t publish_ns) {
         link::MasterState ms;
         const link::DecodeStatus st = link::decode(bytes, ms);
         if (!st.ok()) {
@@ -368,7 +472,16 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
         timing.target_updated_ns = ev == follower::AdapterEvent::kDropped ? -1 : now;
         rec.push(follower_lane, ch.timing, ms.seq, now, publish_ns, timing);
         rec.push(follower_lane, ch.tool_target, ms.seq, now, now, arm.adapter().target());
-      });
+      };
+      if (fault_stage[a]) {
+        link::FaultStage& stage = *fault_stage[a];
+        channel[a].deliver(now, [&](std::span<const uint8_t> bytes, int64_t publish_ns) {
+          (void)stage.push(bytes, publish_ns);
+        });
+        stage.pop(now, on_bytes);
+      } else {
+        channel[a].deliver(now, on_bytes);
+      }
       (void)arm.step(now);
       if (follower_cycles % record_every == 0) {
         link::FollowerState fs = arm.state();
@@ -393,9 +506,11 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
   });
 
   // --- Run. ---
+  if (o.live != nullptr) o.live->start();
   const bool tty = o.progress && isatty(STDERR_FILENO) != 0;
-  const int64_t chunk_ns = 5 * core::kNsPerS;
+  const int64_t chunk_ns = o.live != nullptr ? 100'000'000 : 5 * core::kNsPerS;
   for (int64_t done = 0; done < total_ns; done += chunk_ns) {
+    if (o.stop != nullptr && o.stop->load()) break;
     scheduler.run_for(std::min(chunk_ns, total_ns - done));
     if (tty) {
       fmt::print(stderr, "\r  simulated {:6.1f} / {:.1f} s  ({})   ",
@@ -406,7 +521,6 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
   for (auto& h : hands) h->deactivate();
   for (auto& arm : arms) arm->stop();
 
-  SimSessionResult r;
   r.wall_s = static_cast<double>(wall.now_ns() - wall_start) * 1e-9;
   const record::RecorderStats stats = rec.stop();
   r.recording = rec.path();
@@ -419,7 +533,31 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
     r.link_published += c.stats().published;
     r.link_delivered += c.stats().delivered;
   }
+  for (const auto& st : fault_stage) {
+    if (!st) continue;
+    const link::FaultStats& f = st->stats();
+    r.link_fault_in_flight += st->pending();
+    link::FaultStats& t = r.link_faults;
+    t.pushed += f.pushed;
+    t.delivered += f.delivered;
+    t.lost_random += f.lost_random;
+    t.lost_burst += f.lost_burst;
+    t.lost_stopped += f.lost_stopped;
+    t.lost_overflow += f.lost_overflow;
+    t.lost_oversize += f.lost_oversize;
+    t.duplicated += f.duplicated;
+    t.reordered += f.reordered;
+    t.corrupted_bit_flip += f.corrupted_bit_flip;
+    t.corrupted_truncate += f.corrupted_truncate;
+    t.corrupted_extend += f.corrupted_extend;
+    t.restarts += f.restarts;
+    t.clock_steps += f.clock_steps;
+  }
   r.follower_lag_s = lag_s;
+  for (std::size_t a = 0; a < 2; ++a) {
+    r.alignment_F_W[a] = (a == 0 ? fcfg.right : fcfg.left).alignment_F_W;
+    r.scale[a] = arms[a]->adapter().scale();
+  }
   return r;
 }
 

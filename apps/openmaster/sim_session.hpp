@@ -7,6 +7,8 @@
 // The console side and the follower side exchange only MasterState bytes (and nothing else) over
 // link::InprocChannel, exactly the bytes that go over DDS.
 
+#include <array>
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -14,13 +16,18 @@
 
 #include "follower/follower_config.hpp"
 #include "leader/config.hpp"
+#include "link/fault_stage.hpp"
 #include "sim/follower_world.hpp"
 #include "sim/operator_model.hpp"
 #include "sim/sim_devices.hpp"
 
 namespace openmaster::app {
 
-enum class Scenario { kBench, kClutch, kProcedure };
+class LiveUi;
+
+// kHandsOn: the simulated operator holds both handles still with the pedals up; the live page
+// (--ui) drives them: drag, wrist twist, grasp and pedal (engage/release).
+enum class Scenario { kBench, kClutch, kProcedure, kHandsOn };
 enum class Calibration { kOracle, kConfig };
 
 // Everything a session can be told in YAML (`--config FILE`); every section optional.
@@ -37,6 +44,10 @@ struct SimSessionConfig {
   double link_latency_s = 0.0002;                  // one-way console → follower latency, s
   double bench_segment_s = 40.0;                   // length of each bench motion, s
   double follower_record_rate_hz = 500.0;          // follower_state recording rate, Hz
+  // Link faults injected between the console's MasterState output and the adapters (both
+  // hands; `--inject SPEC`, link/fault_stage.hpp). Off by default. Each hand's stage is seeded
+  // from link_fault.seed, the session seed and the hand, so a session is deterministic.
+  link::FaultConfig link_fault;
   template <class V>
   void visit(V& v) {
     v("console", console);
@@ -50,6 +61,7 @@ struct SimSessionConfig {
     v("link_latency_s", link_latency_s);
     v("bench_segment_s", bench_segment_s);
     v("follower_record_rate_hz", follower_record_rate_hz);
+    v("link_fault", link_fault);
   }
 };
 
@@ -63,6 +75,16 @@ struct SimSessionOptions {
   std::string source_dir;
   SimSessionConfig config;
   bool progress = true;
+  // --ui: the session streams every recorded channel to this live view, applies the page's
+  // commands (engage/release/disable/e-stop/scale per hand, hands-on input through the
+  // simulated operator) and is paced to the wall clock. Not owned; started by the session.
+  LiveUi* live = nullptr;
+  const std::atomic<bool>* stop = nullptr;  // set to end the session early (e.g. SIGINT)
+};
+
+// What the page did to one hand (counts), reported in the summary.
+struct LiveHandStats {
+  uint64_t engage = 0, release = 0, disable = 0, estop = 0, scale = 0, scale_refused = 0, hand = 0;
 };
 
 struct SimSessionResult {
@@ -75,7 +97,13 @@ struct SimSessionResult {
   uint64_t record_dropped = 0;
   uint64_t link_published = 0;
   uint64_t link_delivered = 0;
-  double follower_lag_s = 0.0;  // configured target response (τ + dead time), s
+  link::FaultStats link_faults;       // summed over both hands' fault stages (zero when off)
+  uint64_t link_fault_in_flight = 0;  // copies still inside the stages at the end
+  double follower_lag_s = 0.0;        // configured target response (τ + dead time), s
+  // Per hand (right, left): the adapter's alignment A = R_FW (row-major) and motion scale s.
+  std::array<std::array<double, 9>, 2> alignment_F_W{};
+  std::array<double, 2> scale{};
+  std::array<LiveHandStats, 2> live{};
 };
 
 const char* scenario_name(Scenario s);

@@ -92,6 +92,8 @@ LiveCommandResult parse_live_command(std::string_view topic, std::span<const uin
   }
   if (cmd == "engage") {
     c.kind = LiveCommandKind::kEngage;
+  } else if (cmd == "release") {
+    c.kind = LiveCommandKind::kRelease;
   } else if (cmd == "disable") {
     c.kind = LiveCommandKind::kDisable;
   } else if (cmd == "estop") {
@@ -108,7 +110,7 @@ LiveCommandResult parse_live_command(std::string_view topic, std::span<const uin
       return r;
     }
   } else {
-    r.error = "unknown cmd '" + cmd + "' (engage, disable, estop, scale)";
+    r.error = "unknown cmd '" + cmd + "' (engage, release, disable, estop, scale)";
     return r;
   }
   r.ok = true;

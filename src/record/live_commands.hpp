@@ -3,8 +3,11 @@
 // session that owns the console (runs on the live server thread; hand the result to the control
 // side through a ring or atomics).
 //
-//   "/openmaster/control":  {"cmd":"engage"|"disable"|"estop"|"scale","side":"right"|"left"|"both",
-//                            "value":<scale, only for "scale">}
+//   "/openmaster/control":  {"cmd":"engage"|"release"|"disable"|"estop"|"scale",
+//                            "side":"right"|"left"|"both", "value":<scale, only for "scale">}
+//     engage: the hand's pedal is held (enabling the adapter if disabled); release: pedal up;
+//     disable: pedal up and the adapter disabled; estop: latched until disable; scale: motion
+//     scale, accepted only while released.
 //   "/openmaster/hands_on": {"cmd":"hand","side":"right"|"left","dx":m,"dy":m,"dz":m,
 //                            "twist":-1..1,"grasp":0..1,"clutch":true|false}
 //     dx/dy/dz: handle displacement since the previous message, in the page's scene frame
@@ -21,7 +24,7 @@ namespace openmaster::record {
 inline constexpr std::string_view kLiveControlTopic = "/openmaster/control";
 inline constexpr std::string_view kLiveHandsOnTopic = "/openmaster/hands_on";
 
-enum class LiveCommandKind : uint8_t { kEngage, kDisable, kEstop, kScale, kHand };
+enum class LiveCommandKind : uint8_t { kEngage, kRelease, kDisable, kEstop, kScale, kHand };
 enum class LiveSide : uint8_t { kRight, kLeft, kBoth };
 
 struct LiveCommand {

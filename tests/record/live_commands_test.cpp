@@ -18,6 +18,9 @@ TEST(LiveCommands, ControlCommands) {
   ASSERT_TRUE(r.ok) << r.error;
   EXPECT_EQ(r.command.kind, LiveCommandKind::kEngage);
   EXPECT_EQ(r.command.side, LiveSide::kRight);
+  r = parse(kLiveControlTopic, R"({"cmd":"release","side":"right"})");
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.command.kind, LiveCommandKind::kRelease);
   r = parse(kLiveControlTopic, R"({"cmd":"disable","side":"left"})");
   ASSERT_TRUE(r.ok) << r.error;
   EXPECT_EQ(r.command.kind, LiveCommandKind::kDisable);

@@ -237,9 +237,16 @@ function publish(channelId, obj) {
   return true;
 }
 
+// Engage/Release latch the hand's pedal; hands-on messages carry it (latched or Space held).
+const pedalLatched = { right: false, left: false };
 for (const b of document.querySelectorAll("#controls button[data-cmd]")) {
   b.addEventListener("click", () => {
     const cmd = { cmd: b.dataset.cmd, side: b.dataset.side };
+    for (const side of SIDES) {
+      if (cmd.side !== side && cmd.side !== "both") continue;
+      if (cmd.cmd === "engage") pedalLatched[side] = true;
+      if (cmd.cmd === "release" || cmd.cmd === "disable") pedalLatched[side] = false;
+    }
     if (cmd.cmd === "scale") cmd.value = Number(document.getElementById("scale").value);
     const ok = publish(clientChannels.control, cmd);
     log(`${ok ? "sent" : "not connected:"} ${JSON.stringify(cmd)}`);
@@ -250,6 +257,8 @@ for (const b of document.querySelectorAll("#controls button[data-cmd]")) {
 // ---------------------------------------------------------------------------------------------
 // Hands-on input: mouse drag of the handle, keys, gamepad → {"cmd":"hand", ...} at ≤ 50 Hz.
 const input = { dx: 0, dy: 0, dz: 0, twist: 0, grasp: 0, clutch: false };
+// Displacement sent so far per hand (W = scene frame), m: what the simulated hand was asked to do.
+const sent = { right: [0, 0, 0], left: [0, 0, 0] };
 const keys = new Set();
 let drag = null;
 const raycaster = new THREE.Raycaster();
@@ -304,7 +313,7 @@ function pollHandsOn(now, dt) {
   input.twist = (keys.has("KeyE") ? 1 : 0) - (keys.has("KeyQ") ? 1 : 0); // rad/s command, ±1
   if (keys.has("KeyG")) input.grasp = Math.min(1, input.grasp + dt);
   if (keys.has("KeyF")) input.grasp = Math.max(0, input.grasp - dt);
-  input.clutch = keys.has("Space");
+  input.clutch = keys.has("Space") || pedalLatched[handsOnSide()];
   for (const pad of navigator.getGamepads ? navigator.getGamepads() : []) {
     if (!pad) continue;
     const dead = (v) => (Math.abs(v) < 0.12 ? 0 : v);
@@ -324,7 +333,13 @@ function pollHandsOn(now, dt) {
   lastSend = now;
   const msg = { cmd: "hand", side: handsOnSide(), dx: input.dx, dy: input.dy, dz: input.dz,
     twist: input.twist, grasp: input.grasp, clutch: input.clutch };
-  publish(clientChannels.handsOn, msg);
+  if (publish(clientChannels.handsOn, msg)) {
+    const acc = sent[msg.side];
+    acc[0] += msg.dx;
+    acc[1] += msg.dy;
+    acc[2] += msg.dz;
+    body.dataset[`handsOnSent${cap(msg.side)}`] = acc.map((v) => v.toFixed(6)).join(",");
+  }
   document.getElementById("handson-state").textContent =
     `grasp ${input.grasp.toFixed(2)}  clutch ${input.clutch ? "pressed" : "up"}  twist ${input.twist}`;
   body.dataset.lastHand = JSON.stringify(msg);
@@ -349,6 +364,14 @@ function frame(now) {
     if (h.followerQ) body.dataset[`followerQ${cap(side)}`] = h.followerQ.map((q) => q.toFixed(4)).join(",");
   }
   pollHandsOn(now, dt);
+  // Where each handle is on screen (client px), for scripted drags and tests.
+  const rect = renderer.domElement.getBoundingClientRect();
+  for (const side of SIDES) {
+    if (!handles[side]) continue;
+    const p = handles[side].getWorldPosition(new THREE.Vector3()).project(camera);
+    body.dataset[`handleScreen${cap(side)}`] =
+      `${(rect.left + ((p.x + 1) / 2) * rect.width).toFixed(1)},${(rect.top + ((1 - p.y) / 2) * rect.height).toFixed(1)}`;
+  }
   if (frames % 10 === 0) updatePanels();
   renderer.render(scene, camera);
   frames += 1;
