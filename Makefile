@@ -2,6 +2,8 @@
 #   make demo   installs dependencies, builds (release) and runs the main job
 #   make test   installs dependencies, builds with ASan+UBSan (warnings are errors) and runs every test
 #   make bench  builds in release mode and runs every benchmark, printing figures
+#   make soak   builds in release mode and runs the 2-hour fault-injected soak (scripts/soak)
+#   make fuzz   builds every libFuzzer target with clang and runs each for FUZZ_SECONDS (fuzz/run.sh)
 # Each target does its own set-up on a fresh Debian 12 machine.
 
 JOBS ?= $(shell nproc)
@@ -10,7 +12,7 @@ RELEASE_DIR := build/release
 TEST_DIR := build/test
 DEMO_ARGS ?=
 
-.PHONY: all deps release release-all test-build demo test bench clean format
+.PHONY: all deps release release-all test-build demo test bench soak fuzz clean format
 
 all: release
 
@@ -40,6 +42,14 @@ test: test-build
 
 bench: release-all
 	@scripts/bench $(RELEASE_DIR)
+
+SOAK_ARGS ?=
+soak: release
+	@scripts/soak --build $(RELEASE_DIR) $(SOAK_ARGS)
+
+FUZZ_SECONDS ?= 60
+fuzz: deps
+	@FUZZ_SECONDS=$(FUZZ_SECONDS) fuzz/run.sh
 
 format:
 	@git ls-files '*.cpp' '*.hpp' | xargs clang-format -i

@@ -1,4 +1,4 @@
-// libFuzzer target: see harness_config.hpp and run_data.sh.
+// libFuzzer target: see harness_config.hpp and run.sh.
 #include "harness_config.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

@@ -14,6 +14,7 @@
 #include <string_view>
 
 #include "devices/can_bus.hpp"
+#include "devices/can_socket.hpp"
 #include "devices/grasp_serial_parser.hpp"
 #include "devices/mf4005_protocol.hpp"
 #include "devices/pedal_evdev_decoder.hpp"
@@ -93,6 +94,35 @@ inline int run_mf4005_reply(const uint8_t* data, std::size_t n) {
         check(std::isfinite(r.bus_voltage_v));
       }
     }
+  }
+  return 0;
+}
+
+// SocketCAN error frames: records of 4 bytes id (little-endian, error class bits), dlc, 8 data
+// bytes. Every input decodes to flags and a bus state the state machine knows; bus-off always wins
+// and a restart (without bus-off) always returns to error-active.
+inline int run_can_error_frame(const uint8_t* data, std::size_t n) {
+  using namespace devices;
+  CanBusState state = CanBusState::kErrorActive;
+  while (n >= 5) {
+    CanFrame f;
+    f.id = static_cast<uint32_t>(data[0]) | (static_cast<uint32_t>(data[1]) << 8) |
+           (static_cast<uint32_t>(data[2]) << 16) | (static_cast<uint32_t>(data[3] & 0x1F) << 24);
+    f.dlc = static_cast<uint8_t>(data[4] & 0x0F);
+    f.flags = static_cast<uint8_t>((data[4] >> 4) & 0x07);
+    const std::size_t body = n - 5 < 8 ? n - 5 : 8;
+    for (std::size_t i = 0; i < body; ++i) f.data[i] = data[5 + i];
+    data += 5 + body;
+    n -= 5 + body;
+    const socketcan::ErrorInfo e = socketcan::decode_error_frame(f);
+    if (!f.error()) check(!e.bus_off && !e.restarted && !e.warning && !e.passive);
+    if (f.dlc < 8) check(e.tx_error_counter == 0 && e.rx_error_counter == 0);
+    const CanBusState next = socketcan::next_state(state, e);
+    check(static_cast<uint8_t>(next) <= static_cast<uint8_t>(CanBusState::kDown));
+    check(can_bus_state_name(next) != nullptr);
+    if (e.bus_off) check(next == CanBusState::kBusOff);
+    if (!e.bus_off && (e.restarted || e.back_to_active)) check(next == CanBusState::kErrorActive);
+    state = next;
   }
   return 0;
 }

@@ -1,7 +1,7 @@
 #pragma once
 // Fuzz harness: MasterState wire codec (link/codec.hpp). Takes arbitrary bytes, drives one decoder
 // and checks its invariants (a violation aborts). Used by the libFuzzer target of the same name
-// (fuzz/run_data.sh) and by the corpus replay test in the normal build, which runs every file of
+// (fuzz/run.sh) and by the corpus replay test in the normal build, which runs every file of
 // fuzz/corpus/<target>/.
 
 #include <array>

@@ -1,49 +1,83 @@
 #!/usr/bin/env bash
-# Builds every libFuzzer target of fuzz/ with clang (-fsanitize=fuzzer,address,undefined) against
-# the decoder sources and runs each for a bounded time, starting from fuzz/corpus/<target>/.
-# New interesting inputs go to a scratch corpus (the checked-in seeds stay as they are); a crash
-# leaves its input in the scratch directory and makes the script exit non-zero.
+# Builds the libFuzzer targets of fuzz/ with clang (-fsanitize=fuzzer,address,undefined) against
+# the decoder sources they exercise and runs each for a bounded time, starting from the checked-in
+# seeds in fuzz/corpus/<target>/. New interesting inputs go to a scratch corpus (the seeds stay as
+# they are); a crash, leak, UB report or invariant violation leaves its input in the scratch
+# directory and makes the script exit non-zero. CI runs every target through CTest (fuzz/CMakeLists.txt).
 #
-#   fuzz/run.sh                 # 20 s per target
-#   FUZZ_SECONDS=60 fuzz/run.sh piper_feedback
-#   FUZZ_OUT=/tmp/fuzz fuzz/run.sh   # keep binaries/corpora/crashes there
+#   fuzz/run.sh                               # every target, 20 s each
+#   fuzz/run.sh --seconds 60 piper_feedback   # one target
+#   fuzz/run.sh --list                        # target names
+#   FUZZ_OUT=/tmp/fuzz fuzz/run.sh            # keep objects/binaries/corpora/crashes there
+#   FUZZ_CXX="ccache clang++" fuzz/run.sh     # compiler (objects are built one per command, so
+#                                             # ccache can cache them)
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/.." && pwd)"
 seconds="${FUZZ_SECONDS:-20}"
-out="${FUZZ_OUT:-$(mktemp -d /tmp/openmaster-fuzz.XXXXXX)}"
-cxx="${FUZZ_CXX:-clang++}"
-mkdir -p "$out"
+out="${FUZZ_OUT:-}"
+read -r -a cxx <<<"${FUZZ_CXX:-clang++}"
 
+# target → sources it links (besides fuzz_<target>.cpp) and libraries. Harnesses:
+# fuzz_harness.hpp (device decoders), harness_<target>.hpp (data decoders).
 declare -A sources=(
+  [master_state]="src/link/codec.cpp src/link/messages.cpp"
   [piper_feedback]="src/devices/piper_protocol.cpp src/devices/can_bus.cpp"
   [mf4005_reply]="src/devices/mf4005_protocol.cpp src/devices/can_bus.cpp"
+  [can_error_frame]="src/devices/can_socket.cpp src/devices/can_bus.cpp"
   [grasp_line]="src/devices/grasp_serial_parser.cpp"
   [evdev]=""
+  [mcap]="src/record/mcap_reader.cpp src/record/crc32.cpp"
+  [config]="src/core/config.cpp src/leader/config.cpp"
 )
-targets=("$@")
-if [ ${#targets[@]} -eq 0 ]; then targets=(piper_feedback mf4005_reply grasp_line evdev); fi
+declare -A libs=([mcap]="-lzstd" [config]="-lyaml-cpp")
+all=(master_state piper_feedback mf4005_reply can_error_frame grasp_line evdev mcap config)
+
+targets=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --seconds) seconds="$2"; shift 2 ;;
+    --list) printf '%s\n' "${all[@]}"; exit 0 ;;
+    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
+    -*) echo "fuzz/run.sh: unknown option '$1'" >&2; exit 2 ;;
+    *) targets+=("$1"); shift ;;
+  esac
+done
+[ ${#targets[@]} -gt 0 ] || targets=("${all[@]}")
+[ -n "$out" ] || out="$(mktemp -d /tmp/openmaster-fuzz.XXXXXX)"
+mkdir -p "$out/obj"
+
+flags=(-std=c++20 -O1 -g -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+       -I"$root/src" -I"$here" -isystem /usr/include/eigen3)
+
+# compile SOURCE → object under $out/obj (one compiler call per file, so ccache can cache it)
+compile() {
+  local obj="$out/obj/${1//\//_}.o"
+  "${cxx[@]}" "${flags[@]}" -fsanitize=fuzzer-no-link,address,undefined -c "$root/$1" -o "$obj"
+  echo "$obj"
+}
 
 status=0
 for t in "${targets[@]}"; do
-  if [ -z "${sources[$t]+x}" ]; then echo "unknown fuzz target '$t'" >&2; exit 2; fi
+  if [ -z "${sources[$t]+x}" ]; then echo "fuzz/run.sh: unknown target '$t' (--list)" >&2; exit 2; fi
   bin="$out/fuzz_$t"
-  srcs=()
-  for s in ${sources[$t]}; do srcs+=("$root/$s"); done
-  echo "== building $t"
-  "$cxx" -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
-    -I"$root/src" -I"$here" "$here/fuzz_$t.cpp" "${srcs[@]}" -o "$bin"
+  objs=("$(compile "fuzz/fuzz_$t.cpp")")
+  for s in ${sources[$t]}; do objs+=("$(compile "$s")"); done
+  # shellcheck disable=SC2086
+  "${cxx[@]}" "${flags[@]}" -fsanitize=fuzzer,address,undefined "${objs[@]}" ${libs[$t]:-} -o "$bin"
+  rm -rf "$out/crash_$t"
   mkdir -p "$out/corpus_$t" "$out/crash_$t"
-  echo "== running $t for ${seconds} s"
-  if ! (cd "$out/crash_$t" && "$bin" -max_total_time="$seconds" -print_final_stats=1 \
-        -artifact_prefix="$out/crash_$t/" "$out/corpus_$t" "$here/corpus/$t" \
-        > "$out/$t.log" 2>&1); then
-    echo "!! $t failed; see $out/$t.log and $out/crash_$t/" >&2
-    tail -n 30 "$out/$t.log" >&2
+  echo "== $t: ${seconds} s from $(find "$here/corpus/$t" -type f | wc -l) seeds"
+  if ! (cd "$out/crash_$t" && "$bin" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+        -print_final_stats=1 -artifact_prefix="$out/crash_$t/" "$out/corpus_$t" "$here/corpus/$t" \
+        > "$out/$t.log" 2>&1) || [ -n "$(ls -A "$out/crash_$t")" ]; then
+    echo "!! $t failed; log $out/$t.log, inputs in $out/crash_$t/" >&2
+    tail -n 40 "$out/$t.log" >&2
     status=1
   else
     grep -E "^stat::number_of_executed_units|^stat::peak_rss_mb" "$out/$t.log" | sed "s/^/   $t /" || true
+    echo "   $t corpus now $(find "$out/corpus_$t" -type f | wc -l) scratch inputs"
   fi
 done
 echo "fuzz output in $out"

@@ -10,3 +10,5 @@ foreach(part IN LISTS OPENMASTER_PARTS)
   endif()
 endforeach()
 add_subdirectory(apps)
+# Bounded libFuzzer runs of every decoder (fuzz.<target>, clang; see fuzz/CMakeLists.txt).
+add_subdirectory(${PROJECT_SOURCE_DIR}/fuzz ${PROJECT_BINARY_DIR}/fuzz)

@@ -1,40 +1,24 @@
-// Replays every seed of fuzz/corpus/<target>/ through the same harness the libFuzzer targets use
-// (fuzz/fuzz_harness.hpp), so the hand-made bad inputs run in every (sanitized) test build.
+// Replays every seed of the device decoders' fuzz/corpus/<target>/ through the harnesses the
+// libFuzzer targets use (fuzz/fuzz_harness.hpp), via the shared runner fuzz/corpus_replay.hpp.
 #include <gtest/gtest.h>
 
-#include <filesystem>
-#include <fstream>
-#include <iterator>
-#include <string>
 #include <vector>
 
+#include "corpus_replay.hpp"
 #include "fuzz_harness.hpp"
 
 namespace openmaster::fuzz {
 namespace {
 
-using Harness = int (*)(const uint8_t*, std::size_t);
-
-std::size_t replay(const std::string& target, Harness run) {
-  const std::filesystem::path dir =
-      std::filesystem::path(OPENMASTER_SOURCE_DIR) / "fuzz" / "corpus" / target;
-  std::size_t files = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
-    if (!entry.is_regular_file()) continue;
-    std::ifstream in(entry.path(), std::ios::binary);
-    const std::vector<char> bytes((std::istreambuf_iterator<char>(in)),
-                                  std::istreambuf_iterator<char>());
-    SCOPED_TRACE(entry.path().string());
-    EXPECT_EQ(run(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size()), 0);
-    ++files;
-  }
-  return files;
+TEST(FuzzCorpus, PiperFeedback) {
+  EXPECT_GE(replay_corpus("piper_feedback", &run_piper_feedback), 5U);
 }
-
-TEST(FuzzCorpus, PiperFeedback) { EXPECT_GE(replay("piper_feedback", &run_piper_feedback), 5U); }
-TEST(FuzzCorpus, Mf4005Reply) { EXPECT_GE(replay("mf4005_reply", &run_mf4005_reply), 5U); }
-TEST(FuzzCorpus, GraspLine) { EXPECT_GE(replay("grasp_line", &run_grasp_line), 5U); }
-TEST(FuzzCorpus, Evdev) { EXPECT_GE(replay("evdev", &run_evdev), 5U); }
+TEST(FuzzCorpus, Mf4005Reply) { EXPECT_GE(replay_corpus("mf4005_reply", &run_mf4005_reply), 5U); }
+TEST(FuzzCorpus, GraspLine) { EXPECT_GE(replay_corpus("grasp_line", &run_grasp_line), 5U); }
+TEST(FuzzCorpus, Evdev) { EXPECT_GE(replay_corpus("evdev", &run_evdev), 5U); }
+TEST(FuzzCorpus, CanErrorFrame) {
+  EXPECT_GE(replay_corpus("can_error_frame", &run_can_error_frame), 5U);
+}
 
 TEST(FuzzCorpus, HarnessesSurviveEveryShortInput) {
   // all inputs of length 0…2 and a sweep of single-record inputs
@@ -46,6 +30,7 @@ TEST(FuzzCorpus, HarnessesSurviveEveryShortInput) {
       run_mf4005_reply(buf.data(), static_cast<std::size_t>(len));
       run_grasp_line(buf.data(), static_cast<std::size_t>(len));
       run_evdev(buf.data(), static_cast<std::size_t>(len));
+      run_can_error_frame(buf.data(), static_cast<std::size_t>(len));
     }
   }
   SUCCEED();

@@ -2,32 +2,13 @@
 // (fuzz/harness_config.hpp) under the normal test build: an invariant violation aborts the test.
 #include <gtest/gtest.h>
 
-#include <filesystem>
-#include <fstream>
-#include <iterator>
-#include <vector>
-
+#include "../../fuzz/corpus_replay.hpp"
 #include "../../fuzz/harness_config.hpp"
 
 namespace openmaster::fuzz {
 namespace {
 
-TEST(FuzzCorpus, ConfigEveryFileRunsClean) {
-  const std::filesystem::path dir =
-      std::filesystem::path(OPENMASTER_SOURCE_DIR) / "fuzz" / "corpus" / "config";
-  ASSERT_TRUE(std::filesystem::is_directory(dir)) << dir;
-  int files = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
-    if (!entry.is_regular_file()) continue;
-    std::ifstream in(entry.path(), std::ios::binary);
-    const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
-                                     std::istreambuf_iterator<char>());
-    SCOPED_TRACE(entry.path().filename().string());
-    EXPECT_EQ(run_config(bytes.data(), bytes.size()), 0);
-    ++files;
-  }
-  EXPECT_GE(files, 10);
-}
+TEST(FuzzCorpus, ConfigEveryFileRunsClean) { EXPECT_GE(replay_corpus("config", &run_config), 10U); }
 
 }  // namespace
 }  // namespace openmaster::fuzz

@@ -3,31 +3,14 @@
 // test.
 #include <gtest/gtest.h>
 
-#include <filesystem>
-#include <fstream>
-#include <iterator>
-#include <vector>
-
+#include "../../fuzz/corpus_replay.hpp"
 #include "../../fuzz/harness_master_state.hpp"
 
 namespace openmaster::fuzz {
 namespace {
 
 TEST(FuzzCorpus, MasterStateEveryFileRunsClean) {
-  const std::filesystem::path dir =
-      std::filesystem::path(OPENMASTER_SOURCE_DIR) / "fuzz" / "corpus" / "master_state";
-  ASSERT_TRUE(std::filesystem::is_directory(dir)) << dir;
-  int files = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
-    if (!entry.is_regular_file()) continue;
-    std::ifstream in(entry.path(), std::ios::binary);
-    const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
-                                     std::istreambuf_iterator<char>());
-    SCOPED_TRACE(entry.path().filename().string());
-    EXPECT_EQ(run_master_state(bytes.data(), bytes.size()), 0);
-    ++files;
-  }
-  EXPECT_GE(files, 10);
+  EXPECT_GE(replay_corpus("master_state", &run_master_state), 10U);
 }
 
 }  // namespace
