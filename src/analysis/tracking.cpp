@@ -58,9 +58,25 @@ bool sample_at(const Trajectory& tr, double t_ns, Eigen::Vector3d& p, double& sp
   return true;
 }
 
-double mean_of(const std::vector<double>& v) {
-  if (v.empty()) return std::numeric_limits<double>::infinity();
-  return std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+// Mean of aligned_errors() without storing the errors (same samples, same summation order, so
+// the same value); +inf when no sample counts. The delay search evaluates it ~130 times.
+double mean_aligned_error(const Trajectory& commanded, const Trajectory& measured, double delay_s,
+                          const TrackingOptions& options) {
+  double sum = 0.0;
+  std::size_t count = 0;
+  std::size_t hint = 0;
+  const double delay_ns = delay_s * 1e9;
+  for (std::size_t i = 0; i < measured.size(); ++i) {
+    const int64_t t = measured.t_ns[i];
+    if (t < options.t_begin_ns || t > options.t_end_ns) continue;
+    Eigen::Vector3d p;
+    double speed = 0.0;
+    if (!sample_at(commanded, static_cast<double>(t) - delay_ns, p, speed, hint)) continue;
+    if (speed <= options.min_speed_m_s) continue;
+    sum += (measured.p_m[i] - p).norm();
+    ++count;
+  }
+  return count == 0 ? std::numeric_limits<double>::infinity() : sum / static_cast<double>(count);
 }
 
 }  // namespace
@@ -93,9 +109,7 @@ TrackingResult analyze_tracking(const Trajectory& commanded, const Trajectory& m
 
   // The sample set depends on the delay (speed mask, overlap); to compare delays fairly, the
   // objective is the mean over the samples valid at that delay.
-  auto objective = [&](double d) {
-    return mean_of(aligned_errors(commanded, measured, d, options));
-  };
+  auto objective = [&](double d) { return mean_aligned_error(commanded, measured, d, options); };
   double best_d = options.min_delay_s;
   double best_v = std::numeric_limits<double>::infinity();
   for (double d = options.min_delay_s; d <= options.max_delay_s + 1e-12;
