@@ -1,6 +1,6 @@
 // `openmaster sim` end to end: the summary has the documented fields with sane values, the same
-// seed gives bit-identical recorded payloads, and `analyze` of the recording agrees with the
-// configured follower lag.
+// seed gives bit-identical recorded payloads, `analyze` of the recording agrees with the
+// configured follower lag, and its report.html renders in headless Chromium with every plot drawn.
 
 #include <gtest/gtest.h>
 
@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -153,6 +154,95 @@ TEST(AnalyzeCommand, NonMcapInputIsAClearError) {
   const Result r = run(std::string(OPENMASTER_EXE) + " analyze '" + bad.string() + "'");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find(bad.string()), std::string::npos) << r.output;
+}
+
+TEST(AnalyzeCommand, TruncatedRecordingIsAnalysedAsFarAsItGoesAndSaysSo) {
+  const fs::path out = fs::temp_directory_path() / "openmaster_simtest_truncated";
+  fs::remove_all(out);
+  const Result s = run(std::string(OPENMASTER_EXE) +
+                       " sim --scenario clutch --duration 4 --seed 9 --out '" + out.string() + "'");
+  ASSERT_EQ(s.exit_code, 0) << s.output;
+  const fs::path full = out / "session.mcap";
+  const fs::path cut = out / "cut.mcap";
+  const auto size = fs::file_size(full);
+  fs::copy_file(full, cut);
+  fs::resize_file(cut, size * 3 / 5);  // as if the process had been killed
+  const Result r = run(std::string(OPENMASTER_EXE) + " analyze '" + cut.string() + "' --out '" +
+                       (out / "analysis").string() + "'");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("read stopped early"), std::string::npos) << r.output;
+  const nlohmann::json j = load(out / "analysis" / "summary.json");
+  EXPECT_TRUE(j["source"]["truncated"].get<bool>());
+  const uint64_t all = load(out / "summary.json")["recording"]["messages"].get<uint64_t>();
+  const auto kept = j["source"]["messages"].get<uint64_t>();
+  EXPECT_GT(kept, all / 3);
+  EXPECT_LT(kept, all);
+  EXPECT_TRUE(j.contains("right")) << j.dump(1);
+}
+
+// report.html in Debian's Chromium (playwright-core, tests/analysis/js): analyse a clutch session
+// against a reference directory of two sessions (so every section, including the normalised-metric
+// chart, is present), open the report offline, and check that every plot rasterises with coloured
+// data drawn inside its axes, nothing is fetched from the network, and the page reports no error.
+TEST(AnalyzeCommand, ReportRendersInHeadlessChromiumWithEveryPlotDrawn) {
+  if (!fs::exists("/usr/bin/chromium")) {
+    GTEST_SKIP() << "/usr/bin/chromium missing (scripts/install-deps installs chromium)";
+  }
+  if (run("command -v node").exit_code != 0) GTEST_SKIP() << "node missing (scripts/install-deps)";
+  const fs::path js = fs::path(OPENMASTER_SOURCE_DIR) / "tests/analysis/js";
+  const Result npm = run("cd '" + js.string() +
+                         "' && flock /tmp/openmaster-report-npm.lock sh -c '[ -f "
+                         "node_modules/playwright-core/package.json ] || npm ci --offline "
+                         "--no-audit --no-fund || npm ci --no-audit --no-fund'");
+  ASSERT_EQ(npm.exit_code, 0) << npm.output;
+
+  const fs::path root = fs::temp_directory_path() / "openmaster_report_render";
+  fs::remove_all(root);
+  for (const char* seed : {"21", "22"}) {
+    const Result s =
+        run(std::string(OPENMASTER_EXE) + " sim --scenario clutch --duration 8 --seed " + seed +
+            " --out '" + (root / "ref" / seed).string() + "'");
+    ASSERT_EQ(s.exit_code, 0) << s.output;
+  }
+  const fs::path an = root / "analysis";
+  const Result a =
+      run(std::string(OPENMASTER_EXE) + " analyze '" + (root / "ref/21/session.mcap").string() +
+          "' --reference '" + (root / "ref").string() + "' --out '" + an.string() + "' --quiet");
+  ASSERT_EQ(a.exit_code, 0) << a.output;
+  std::ifstream in(an / "report.html");
+  const std::string html((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  int plots_in_html = 0;
+  for (auto pos = html.find("<svg class=\"plot\""); pos != std::string::npos;
+       pos = html.find("<svg class=\"plot\"", pos + 1)) {
+    ++plots_in_html;
+  }
+  EXPECT_NE(html.find("Normalised metrics"), std::string::npos);
+
+  const fs::path shot = root / "report.png";
+  const Result r = run("node '" + (js / "report_check.mjs").string() + "' '" +
+                       (an / "report.html").string() + "' '" + shot.string() + "'");
+  const auto brace = r.output.rfind("{\"errors\"");
+  ASSERT_NE(brace, std::string::npos) << r.output;
+  const nlohmann::json out = nlohmann::json::parse(r.output.substr(brace), nullptr, false);
+  ASSERT_FALSE(out.is_discarded()) << r.output;
+  EXPECT_EQ(r.exit_code, 0) << out.dump(1);
+  EXPECT_TRUE(out["external"].empty())
+      << "the report fetched from the network: " << out["external"];
+  for (const auto& e : out["errors"]) ADD_FAILURE() << "page error: " << e;
+  EXPECT_TRUE(fs::file_size(shot) > 10000) << shot;
+  ASSERT_GE(plots_in_html, 8);
+  ASSERT_EQ(out["plots"].size(), static_cast<std::size_t>(plots_in_html));
+  for (const auto& p : out["plots"]) {
+    const std::string what = p.dump();
+    EXPECT_EQ(p["error"], "") << what;
+    EXPECT_GT(p["width"].get<int>(), 200) << what;
+    EXPECT_GT(p["height"].get<int>(), 100) << what;
+    EXPECT_GT(p["declared_drawn"].get<int>(), 0) << what;
+    EXPECT_GT(p["data_pixels"].get<int>(), 40) << what;  // coloured data, not just axes and text
+    EXPECT_GE(p["colours"].get<int>(), 3) << what;
+  }
+  std::printf("report: %zu plots rendered; screenshot %s\n", out["plots"].size(), shot.c_str());
+  fs::remove_all(root / "ref");
 }
 
 }  // namespace

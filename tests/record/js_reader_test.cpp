@@ -1,19 +1,26 @@
 // The independent reader: @mcap/core (npm, tests/record/js) reads a recording written by our
 // writer — every schema, channel and message, CRCs checked — and must find exactly what was
-// written. node_modules is installed on first use (`npm ci`, offline cache first).
+// written: first a synthetic session of known messages, then a real session file written by
+// `openmaster sim`, whose per-channel counts must equal what the simulation published (its
+// summary.json). node_modules is installed on first use (`npm ci`, offline cache first).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
+#include <string>
 
 #include "mcap_fixture.hpp"
 #include "record/crc32.hpp"
 #include "record/mcap_reader.hpp"
+#include "record/session_layout.hpp"
 
 namespace openmaster::record {
 namespace {
@@ -207,6 +214,117 @@ TEST_F(McapCoreReader, TruncatedFileYieldsTheCompleteChunks) {
   EXPECT_NE(out.output.find("\"ok\":true"), std::string::npos) << out.output;
   std::filesystem::remove(s.path);
   std::filesystem::remove(cut_path);
+}
+
+// A session file from `openmaster sim` (short clutch scenario, both hands): our reader's
+// per-channel counts equal what the session published, and @mcap/core reads back the same schemas,
+// channels, counts and payload CRCs — from the complete file and from a copy cut in the middle of a
+// chunk.
+TEST_F(McapCoreReader, ReadsARealSimSessionFileAndItsTruncatedCopy) {
+  const auto dir = std::filesystem::temp_directory_path() / "openmaster_js_sim_session";
+  std::filesystem::remove_all(dir);
+  const CommandResult sim =
+      run(std::string(OPENMASTER_EXE) + " sim --scenario clutch --duration 4 --seed 5 --out '" +
+          dir.string() + "'");
+  ASSERT_EQ(sim.exit_code, 0) << sim.output;
+  const nlohmann::json summary = nlohmann::json::parse(std::ifstream(dir / "summary.json"));
+  const auto path = dir / "session.mcap";
+
+  McapReader ours;
+  ASSERT_TRUE(ours.open(path).ok());
+  Expected e;
+  for (const auto& [id, c] : ours.channels()) {
+    e.counts[id] = 0;
+    e.crcs[id] = 0;
+  }
+  std::vector<uint64_t> chunk_of;
+  std::vector<uint16_t> channel_of;
+  std::vector<std::vector<uint8_t>> payloads;
+  const McapScanReport rep = ours.read_messages([&](const McapMessageView& m) {
+    ++e.counts[m.channel_id];
+    e.crcs[m.channel_id] = crc32_update(e.crcs[m.channel_id], m.data);
+    chunk_of.push_back(m.chunk_offset);
+    channel_of.push_back(m.channel_id);
+    payloads.emplace_back(m.data.begin(), m.data.end());
+  });
+  ASSERT_TRUE(rep.status.ok()) << rep.status.message;
+
+  // What was published: every recorded message written, none dropped; per hand the console
+  // writes its seven channels once per 200-Hz cycle (one master state published on the link per
+  // cycle) and the follower one timing record and one tool target per delivered master state.
+  EXPECT_EQ(summary["recording"]["dropped"].get<uint64_t>(), 0U);
+  EXPECT_EQ(rep.messages, summary["recording"]["messages"].get<uint64_t>());
+  std::map<std::string, uint64_t> by_topic;
+  std::set<std::string> schemas_used;
+  for (const auto& [id, c] : ours.channels()) {
+    by_topic[c.topic] = e.counts[id];
+    ASSERT_NE(ours.schema_of(id), nullptr) << c.topic;
+    schemas_used.insert(ours.schema_of(id)->name);
+    EXPECT_GT(e.counts[id], 0U) << c.topic;
+  }
+  EXPECT_EQ(ours.channels().size(), 2 * session::kAllChannels.size());
+  EXPECT_EQ(ours.schemas().size(), schemas_used.size());
+  uint64_t master = 0, timing = 0;
+  for (const char* side : {"right", "left"}) {
+    const uint64_t n = by_topic[session::topic(side, session::kMasterState)];
+    master += n;
+    timing += by_topic[session::topic(side, session::kTiming)];
+    EXPECT_EQ(n, 4U * 200U) << side;  // 4 s at 200 Hz
+    for (const auto& spec : {session::kLeaderJoints, session::kLeaderTorque, session::kWrist,
+                             session::kGrasp, session::kClutch, session::kTruth}) {
+      EXPECT_EQ(by_topic[session::topic(side, spec)], n) << side << " " << spec.suffix;
+    }
+    EXPECT_EQ(by_topic[session::topic(side, session::kToolTarget)],
+              by_topic[session::topic(side, session::kTiming)])
+        << side;
+  }
+  EXPECT_EQ(master, summary["link"]["published"].get<uint64_t>());
+  EXPECT_EQ(timing, summary["link"]["delivered"].get<uint64_t>());
+
+  std::vector<uint64_t> chunks(chunk_of.begin(), chunk_of.end());
+  std::sort(chunks.begin(), chunks.end());
+  chunks.erase(std::unique(chunks.begin(), chunks.end()), chunks.end());
+  ASSERT_GE(chunks.size(), 3U);
+  ASSERT_NE(chunks.front(), 0U) << "messages outside chunks";
+  const CommandResult out = node(path, expected_json(ours, e, false, chunks.size()));
+  EXPECT_EQ(out.exit_code, 0) << out.output;
+  EXPECT_NE(out.output.find("\"indexed_messages\":" + std::to_string(rep.messages)),
+            std::string::npos)
+      << out.output;
+
+  // Cut a third of the way into a chunk in the middle: both readers yield exactly the messages
+  // of the chunks before it.
+  const std::size_t k = chunks.size() / 2;
+  const uint64_t cut = chunks[k] + (chunks[k + 1] - chunks[k]) / 3;
+  Expected kept;
+  for (const auto& [id, n] : e.counts) {
+    kept.counts[id] = 0;
+    kept.crcs[id] = 0;
+  }
+  for (std::size_t i = 0; i < chunk_of.size(); ++i) {
+    if (chunk_of[i] >= chunks[k]) continue;
+    ++kept.counts[channel_of[i]];
+    kept.crcs[channel_of[i]] = crc32_update(kept.crcs[channel_of[i]], payloads[i]);
+  }
+  std::ifstream in(path, std::ios::binary);
+  std::vector<char> bytes(cut);
+  in.read(bytes.data(), static_cast<std::streamsize>(cut));
+  const auto cut_path = dir / "session_cut.mcap";
+  std::ofstream(cut_path, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(cut));
+  McapReader partial;
+  (void)partial.open(cut_path);
+  uint64_t partial_messages = 0;
+  (void)partial.read_messages([&](const McapMessageView&) { ++partial_messages; });
+  uint64_t expected_kept = 0;
+  for (const auto& [id, n] : kept.counts) expected_kept += n;
+  EXPECT_GT(expected_kept, 0U);
+  EXPECT_EQ(partial_messages, expected_kept);
+  const CommandResult cut_out = node(cut_path, expected_json(ours, kept, true, 0));
+  EXPECT_EQ(cut_out.exit_code, 0) << cut_out.output;
+  EXPECT_NE(cut_out.output.find("\"stream_messages\":" + std::to_string(expected_kept)),
+            std::string::npos)
+      << cut_out.output;
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
