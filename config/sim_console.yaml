@@ -25,8 +25,8 @@ world:
     joint_friction_nm: [0.15, 0.15, 0.12, 0.06, 0.06, 0.04]
     joint_armature_kgm2: [0.05, 0.05, 0.03, 0.01, 0.01, 0.005]
     effort_limit_nm: [10, 10, 10, 10, 10, 10]
-    wrist_stiction_nm: [0.065, 0.012]  # exceeds the wrist gravity (max 0.060 / 0.006 N·m)
-    wrist_coulomb_nm: [0.045, 0.008]
+    wrist_stiction_nm: [0.029, 0.014]  # > wrist gravity at the 13 calibration postures (q7 ≤ 0.019 N·m)
+    wrist_coulomb_nm: [0.020, 0.010]   # and stiction + gravity < 0.058 N·m (1.5 A): calibratable
     wrist_viscous_nms: [0.002, 0.001]
     wrist_armature_kgm2: [5.0e-5, 5.0e-5]
     wrist_stick_velocity_rad_s: 0.02
@@ -44,11 +44,11 @@ world:
   right:
     base_xyz_m: [0.0, -0.30, 0.0]
     base_rpy_rad: [0.0, 0.0, 0.0]
-    q0_rad: [0.0, 1.2, -1.0, 0.0, 0.4, 0.0, 0.0, 0.0]
+    q0_rad: [0.0, 1.2, -1.0, 0.0, 0.2, 0.0, 0.0, 0.0]
   left:
     base_xyz_m: [0.0, 0.30, 0.0]
     base_rpy_rad: [0.0, 0.0, 0.0]
-    q0_rad: [0.0, 1.2, -1.0, 0.0, 0.4, 0.0, 0.0, 0.0]
+    q0_rad: [0.0, 1.2, -1.0, 0.0, 0.2, 0.0, 0.0, 0.0]
 grasp:
   rate_hz: 167.0
   counts_per_rev: 4096

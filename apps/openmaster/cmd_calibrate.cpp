@@ -7,6 +7,9 @@
 //   openmaster calibrate wrist-kt        --config config/leader_right.yaml --out /tmp/r.yaml
 //   openmaster calibrate wrist-breakaway --config config/leader_right.yaml --json
 //   openmaster calibrate arm-gravity | grasp | pedal ...
+// Backends: sim (the simulated console's devices), emulated (the real drivers against the protocol
+// emulators, plant = the same MuJoCo rig; --devices-config, default config/devices_emulated.yaml);
+// hardware is refused until the operator-guided steps are wired to real devices.
 // Exit codes: 0 done and written, 1 aborted (nothing written), 2 bad arguments / backend.
 
 #include <fmt/core.h>
@@ -15,14 +18,15 @@
 #include <memory>
 #include <string>
 
-#include "../../tests/calibration/sim_rig.hpp"  // simulated console as a calibration rig
 #include "calibration/arm_gravity.hpp"
 #include "calibration/grasp_pedal.hpp"
 #include "calibration/session.hpp"
 #include "calibration/wrist.hpp"
 #include "core/config.hpp"
+#include "devices/devices_config.hpp"
 #include "leader/config.hpp"
 #include "openmaster/command.hpp"
+#include "sim/calibration_rig.hpp"
 
 namespace {
 
@@ -35,6 +39,7 @@ struct Options {
   std::string devices = "sim";
   std::string side;
   std::string sim_config;
+  std::string devices_config;
   bool json = false;
   bool quiet = false;
   // step parameters (defaults: the paper's procedure)
@@ -46,6 +51,45 @@ struct Options {
   int repeats = 2;
   int postures = 0;  // 0: the step's default (13 wrist postures, 8 arm postures)
   std::string evdev;
+};
+
+// The calibration steps' manual actions, performed by the simulated person of the rig.
+class RigOperator final : public calibration::Operator {
+ public:
+  explicit RigOperator(sim::CalibrationRig& rig) : rig_(rig) {}
+  void request(const calibration::Request& req) override {
+    using calibration::Action;
+    switch (req.action) {
+      case Action::kHoldWrist:
+        rig_.hold_wrist();
+        break;
+      case Action::kReleaseAll:
+        rig_.release_all();
+        break;
+      case Action::kAttachLoad:
+        rig_.attach_load(req.axis, req.load_torque_nm);
+        break;
+      case Action::kRemoveLoad:
+        rig_.remove_load();
+        break;
+      case Action::kGraspOpen:
+        rig_.set_grasp_lever_deg(0.0);
+        break;
+      case Action::kGraspClosed:
+        rig_.set_grasp_lever_deg(closed_lever_deg);
+        break;
+      case Action::kPressPedal:
+        rig_.set_pedal(true);
+        break;
+      case Action::kReleasePedal:
+        rig_.set_pedal(false);
+        break;
+    }
+  }
+  double closed_lever_deg = 19.53;  // lever travel of the simulated operator, deg
+
+ private:
+  sim::CalibrationRig& rig_;
 };
 
 std::string run_step(calibration::Session& s, const Options& o, leader::LeaderConfig& out_cfg,
@@ -117,25 +161,48 @@ void run(const Options& o) {
                leader::side_name(cfg.side));
     throw cli::ExitCode{2};
   }
-  if (o.devices != "sim") {
+  if (o.devices == "hardware") {
     fmt::print(stderr,
-               "calibrate: --devices {} is not wired into this command yet; the steps run on the "
-               "device interfaces and are tested on the simulated console (use --devices sim)\n",
-               o.devices);
+               "calibrate: --devices hardware is not wired into this command yet; the steps run on "
+               "the device interfaces and are tested on the simulated console and the protocol "
+               "emulators (use --devices sim or --devices emulated)\n");
     throw cli::ExitCode{2};
   }
-  sim::SimConsoleConfig sc = calibration::test::SimRig::default_config();
+  sim::SimConsoleConfig sc;
   if (!o.sim_config.empty()) core::apply_file(sc, o.sim_config);
   const int arm = cfg.side == leader::Side::kRight ? sim::kArmRight : sim::kArmLeft;
-  calibration::test::SimRig rig(sc, arm);
-  calibration::Rig r = rig.rig();
+  std::unique_ptr<sim::CalibrationRig> rig;
+  std::string backend;
+  if (o.devices == "emulated") {
+    sim::EmulatedConsoleConfig ec;
+    ec.console = sc;
+    const std::string dc = o.devices_config.empty() ? std::string(OPENMASTER_SOURCE_DIR) +
+                                                          "/config/devices_emulated.yaml"
+                                                    : o.devices_config;
+    core::apply_file(ec.devices, dc);
+    rig = std::make_unique<sim::CalibrationRig>(ec, arm, std::string(OPENMASTER_SOURCE_DIR));
+    backend = "real drivers against the protocol emulators (" + dc + ")";
+  } else {
+    rig = std::make_unique<sim::CalibrationRig>(sc, arm, std::string(OPENMASTER_SOURCE_DIR));
+    backend = "simulated devices";
+  }
+  RigOperator op(*rig);
+  calibration::Rig r;
+  const sim::HandDevices h = rig->hand();
+  r.arm = h.arm;
+  r.wrist = h.wrist;
+  r.grasp = h.grasp;
+  r.pedal = h.pedal;
+  r.tick = [&rig] { rig->tick(); };
+  r.now_ns = [&rig] { return rig->now_ns(); };
+  r.op = &op;
   r.cancel = &calibration::interrupt_flag();
   if (!o.quiet) r.progress = [](const std::string& line) { fmt::print(stderr, "{}\n", line); };
   calibration::install_sigint_handler();
   calibration::Session s(r, cfg, {}, std::string(OPENMASTER_SOURCE_DIR));
   if (!o.quiet) {
-    fmt::print(stderr, "calibrate {}: {} hand, simulated console (seeded truth {})\n", o.step,
-               leader::side_name(cfg.side), sc.world.truth.seed);
+    fmt::print(stderr, "calibrate {}: {} hand, simulated console (seeded truth {}), {}\n", o.step,
+               leader::side_name(cfg.side), sc.world.truth.seed, backend);
   }
   leader::LeaderConfig out_cfg = cfg;
   std::string json;
@@ -171,7 +238,10 @@ void setup(CLI::App& app) {
   app.add_option("--side", o->side, "right | left (must match the config)")
       ->check(CLI::IsMember({"right", "left"}));
   app.add_option("--out", o->out, "write the calibrated config here (default: --config)");
-  app.add_option("--sim-config", o->sim_config, "simulated console YAML (sim backend)");
+  app.add_option("--sim-config", o->sim_config,
+                 "simulated console YAML (the rig of the sim and emulated backends)");
+  app.add_option("--devices-config", o->devices_config,
+                 "emulated: drivers YAML (default config/devices_emulated.yaml)");
   app.add_flag("--json", o->json, "print the result as JSON");
   app.add_flag("--quiet", o->quiet, "no progress output");
   app.add_option("--levels", o->levels_a, "wrist-current: commanded levels, A");

@@ -45,6 +45,40 @@ inline constexpr std::array<double, kFr3Joints> kFr3DqMax{2.62, 2.62, 2.62, 2.62
 inline constexpr std::array<double, kFr3Joints> kFr3DdqMax{10, 10, 10, 10, 10, 10, 10};  // rad/s²
 inline constexpr std::array<double, kFr3Joints> kFr3TauMax{87, 87, 87, 87, 12, 12, 12};  // N·m
 
+// Link inertials (franka_description fr3 inertials, follower.md §2.1), the one copy used by the
+// follower's chain and by the simulated scene: mass kg, COM m in the link (= modified-DH joint)
+// frame, inertia about the COM with link-frame axes, kg·m², order Ixx Iyy Izz Ixy Ixz Iyz.
+// Index 0 = link0 (base, fixed), 1..7 = the moving links.
+struct Fr3LinkInertial {
+  double mass_kg;
+  std::array<double, 3> com_m;
+  std::array<double, 6> inertia;
+};
+inline constexpr std::array<Fr3LinkInertial, kFr3Joints + 1> kFr3LinkInertials{{
+    {2.3966, {-0.0172, 0.0004, 0.0745}, {0.0090, 0.0115, 0.0085, 0.0, 0.0020, 0.0}},
+    {2.92747,
+     {4.1e-7, -0.018125, -0.038604},
+     {0.023927, 0.022482, 0.006350, 1.332e-5, -1.140e-4, -1.995e-3}},
+    {2.93554,
+     {0.003183, -0.074322, 0.008815},
+     {0.041939, 0.025145, 0.061702, 2.026e-4, 4.078e-3, -4.225e-3}},
+    {2.24490,
+     {0.040702, -0.004820, -0.028973},
+     {0.024101, 0.019741, 0.019044, 2.405e-3, -2.856e-3, -2.104e-3}},
+    {2.61560,
+     {-0.045910, 0.063049, -0.008519},
+     {0.034530, 0.028882, 0.041255, 1.3226e-2, 1.0151e-2, -9.763e-4}},
+    {2.32712,
+     {-0.001604, 0.029254, -0.097297},
+     {0.051610, 0.047877, 0.016424, -5.715e-3, -3.567e-3, 1.0674e-2}},
+    {1.81704,
+     {0.059713, -0.041029, -0.010169},
+     {0.005412, 0.014058, 0.016081, 6.193e-3, 1.422e-3, -1.314e-3}},
+    {0.62714,
+     {0.004523, 0.008626, -0.016163},
+     {2.109e-4, 1.772e-4, 5.993e-5, -2.433e-5, 4.564e-5, 8.744e-5}},
+}};
+
 // Position-based velocity envelope (libfranka FR3 constants, follower.md §1.2 C):
 //   upper_i = min(dq_max, max(0, −offset + sqrt(max(0, 2·ddq_dec·(q_max' − q)))))
 //   lower_i = max(−dq_max, min(0, offset − sqrt(max(0, 2·ddq_dec·(q − q_min')))))

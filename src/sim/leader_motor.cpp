@@ -11,6 +11,7 @@ void WristMotorModel::reset() noexcept {
   commanded_a_ = 0.0;
   delivered_a_ = 0.0;
   temperature_c_ = config_.initial_c;
+  peak_c_ = temperature_c_;
   tripped_ = false;
   energy_j_ = 0.0;
   on_time_s_ = 0.0;
@@ -28,6 +29,7 @@ void WristMotorModel::step(double dt_s) noexcept {
   const double tau = config_.thermal_capacity_j_per_k * config_.thermal_resistance_k_per_w;
   const double t_inf = config_.ambient_c + p * config_.thermal_resistance_k_per_w;
   temperature_c_ = t_inf + (temperature_c_ - t_inf) * std::exp(-dt_s / tau);
+  peak_c_ = std::max(peak_c_, temperature_c_);
   energy_j_ += p * dt_s;
   if (std::abs(delivered_a_) > kCurrentFlowThresholdA) on_time_s_ += dt_s;
   elapsed_s_ += dt_s;

@@ -64,6 +64,8 @@ class WristMotorModel {
     return config_.winding_resistance_ohm * delivered_a_ * delivered_a_;
   }
   [[nodiscard]] double temperature_c() const noexcept { return temperature_c_; }
+  // Highest case temperature since reset, °C (checked every step).
+  [[nodiscard]] double peak_temperature_c() const noexcept { return peak_c_; }
   [[nodiscard]] bool tripped() const noexcept { return tripped_; }
   // Integrals since reset: copper energy (J), time with nonzero delivered current (s), time (s).
   [[nodiscard]] double copper_energy_j() const noexcept { return energy_j_; }
@@ -79,6 +81,7 @@ class WristMotorModel {
   double commanded_a_ = 0.0;
   double delivered_a_ = 0.0;
   double temperature_c_ = 0.0;
+  double peak_c_ = 0.0;
   bool tripped_ = false;
   double energy_j_ = 0.0;
   double on_time_s_ = 0.0;

@@ -63,9 +63,12 @@ struct RigTruthConfig {
   PiperVector joint_friction_nm = {0.15, 0.15, 0.12, 0.06, 0.06, 0.04};     // N·m, Coulomb
   PiperVector joint_armature_kgm2 = {0.05, 0.05, 0.03, 0.01, 0.01, 0.005};  // kg·m², rotor
   PiperVector effort_limit_nm = {10, 10, 10, 10, 10, 10};  // N·m, drive clamp (sim assumption)
-  // Wrist axes q7, q8: break-away friction that exceeds gravity at every posture.
-  std::array<double, 2> wrist_stiction_nm = {0.065, 0.012};  // N·m
-  std::array<double, 2> wrist_coulomb_nm = {0.045, 0.008};   // N·m
+  // Wrist axes q7, q8: break-away friction that exceeds gravity at every calibration posture
+  // (the 13 roll/yaw postures at the arm's home posture q0, where q7 gravity reaches ≈0.019 N·m)
+  // and still breaks away against gravity below the MF4005's torque at 1.5 A commanded
+  // (0.0613 N·m/A × 0.631 × 1.5 A = 0.058 N·m): 0.029 + 0.019 ≤ 0.058 (docs/calibration.md).
+  std::array<double, 2> wrist_stiction_nm = {0.029, 0.014};  // N·m
+  std::array<double, 2> wrist_coulomb_nm = {0.020, 0.010};   // N·m
   std::array<double, 2> wrist_viscous_nms = {0.002, 0.001};  // N·m·s/rad
   std::array<double, 2> wrist_armature_kgm2 = {5e-5, 5e-5};  // kg·m², MF4005 rotor
   double wrist_stick_velocity_rad_s = 0.02;                  // rad/s, stick/slip switch
@@ -95,7 +98,7 @@ struct RigTruthConfig {
 struct ArmPlacementConfig {
   std::array<double, 3> base_xyz_m = {0.0, 0.0, 0.0};    // X_WB translation, m
   std::array<double, 3> base_rpy_rad = {0.0, 0.0, 0.0};  // X_WB rotation (fixed-axis rpy), rad
-  RigVector q0_rad = {0.0, 1.2, -1.0, 0.0, 0.4, 0.0, 0.0, 0.0};  // initial posture, rad
+  RigVector q0_rad = {0.0, 1.2, -1.0, 0.0, 0.2, 0.0, 0.0, 0.0};  // initial posture, rad
   template <class V>
   void visit(V& v) {
     v("base_xyz_m", base_xyz_m);
@@ -111,9 +114,9 @@ struct LeaderWorldConfig {
   WristMotorConfig wrist_motor;
   std::array<ArmPlacementConfig, kRigArms> arms = {
       ArmPlacementConfig{
-          {0.0, -0.30, 0.0}, {0.0, 0.0, 0.0}, {0.0, 1.2, -1.0, 0.0, 0.4, 0.0, 0.0, 0.0}},
+          {0.0, -0.30, 0.0}, {0.0, 0.0, 0.0}, {0.0, 1.2, -1.0, 0.0, 0.2, 0.0, 0.0, 0.0}},
       ArmPlacementConfig{
-          {0.0, 0.30, 0.0}, {0.0, 0.0, 0.0}, {0.0, 1.2, -1.0, 0.0, 0.4, 0.0, 0.0, 0.0}}};
+          {0.0, 0.30, 0.0}, {0.0, 0.0, 0.0}, {0.0, 1.2, -1.0, 0.0, 0.2, 0.0, 0.0, 0.0}}};
   template <class V>
   void visit(V& v) {
     v("physics_rate_hz", physics_rate_hz);

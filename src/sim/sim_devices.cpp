@@ -88,7 +88,9 @@ bool SimWristMotor::read(devices::WristFeedback& out) noexcept {
   out.angle_rad = quantise(sign * world_.q(arm_)[j], c.angle_lsb_rad);
   out.velocity_rad_s = quantise(sign * world_.qd(arm_)[j], c.speed_lsb_rad_s);
   out.current_a = quantise(m.delivered_a(), c.current_lsb_a);
-  out.temperature_c = std::round(m.temperature_c());
+  // The drive's int8 register holds whole degrees, truncated (like the wire encoding of the
+  // MF4005 emulator): a report of 48 °C means the case has reached 48 °C.
+  out.temperature_c = std::trunc(m.temperature_c());
   out.error_bits = m.tripped() ? uint8_t{1U << 3} : uint8_t{0};
   return true;
 }

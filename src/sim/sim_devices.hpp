@@ -10,7 +10,7 @@
 //                    ambient). Inactive: zero torque.
 //   SimWristMotor  — MF4005: write_current() → WristMotorModel; read() reports the multi-turn
 //                    angle (0.01°), speed (1 dps), delivered current (33/4096 A) and the case
-//                    temperature (1 °C), quantised like the drive's reply.
+//                    temperature (whole °C, truncated), quantised like the drive's reply.
 //   SimGraspSensor — AS5600 on the lever shaft: sample() (called at 167 Hz by the scheduler)
 //                    turns the rig's lever angle into a 12-bit shaft angle in [0, 360) deg,
 //                    crossing the 0/360 seam when zero_deg is near it.

@@ -1,5 +1,6 @@
-// Every calibration step end to end on the simulated console with seeded true parameters: the
-// fitted values are compared with the truth the world was built from.
+// Every calibration step end to end on the simulated console with seeded true parameters — on
+// the simulated devices, and on the real drivers against the protocol emulators (same MuJoCo
+// rig as plant): the fitted values are compared with the truth the world was built from.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,6 +9,7 @@
 #include "calibration/arm_gravity.hpp"
 #include "calibration/grasp_pedal.hpp"
 #include "calibration/wrist.hpp"
+#include "core/config.hpp"
 #include "leader/grasp.hpp"
 #include "model/chain.hpp"
 #include "sim_rig.hpp"
@@ -220,6 +222,98 @@ TEST(CalibratePedal, SeesThePressAndPolarity) {
   EXPECT_FALSE(r.inverted);
   EXPECT_FALSE(r.key_code.has_value());
   EXPECT_LT(r.press_to_edge_s, 0.2);
+}
+
+// --- The same steps through the real drivers and the protocol emulators ----------------------
+
+sim::EmulatedConsoleConfig emulated_config(uint64_t seed = 1) {
+  sim::EmulatedConsoleConfig ec;
+  ec.console = test::SimRig::default_config(seed);
+  core::apply_file(ec.devices,
+                   std::string(OPENMASTER_SOURCE_DIR) + "/config/devices_emulated.yaml");
+  return ec;
+}
+
+TEST(EmulatedCalibration, WristCurrentThroughTheMf4005Protocol) {
+  test::SimRig sim(emulated_config(), sim::kArmRight);
+  ASSERT_TRUE(sim.cal_rig().emulated());
+  Session s(sim.rig(), base_config(), {}, OPENMASTER_SOURCE_DIR);
+  WristCurrentOptions o;
+  o.settle_s = 0.1;
+  o.measure_s = 0.2;
+  const auto r = calibrate_wrist_current(s, o);
+  const double truth = sim.world().config().wrist_motor.delivered_ratio;
+  std::printf("emulated: %s", r.summary().c_str());
+  EXPECT_NEAR(r.ratio, truth, 0.02 * truth);
+  EXPECT_LT(r.ratio_spread, 0.03);
+}
+
+TEST(EmulatedCalibration, WristKtAndBreakawayThroughTheDrivers) {
+  test::SimRig sim(emulated_config(), sim::kArmRight);
+  Session s(sim.rig(), base_config(), {}, OPENMASTER_SOURCE_DIR);
+  WristKtOptions ko;
+  ko.repeats = 1;
+  ko.breakaway.ramp_a_per_s = 0.4;
+  ko.current_ratio = sim.world().config().wrist_motor.delivered_ratio;
+  const auto kt = calibrate_wrist_kt(s, ko);
+  std::printf("emulated: %s", kt.summary().c_str());
+  const double kt_truth = sim.world().config().wrist_motor.kt_nm_per_a;
+  EXPECT_NEAR(kt.kt_nm_per_a, kt_truth, 0.05 * kt_truth);
+
+  WristBreakawayOptions bo;
+  bo.postures = {{0.0, 0.0}, {0.785, -0.785}};
+  bo.breakaway.ramp_a_per_s = 0.4;
+  const auto r = calibrate_wrist_breakaway(s, bo);
+  std::printf("emulated: %s", r.summary().c_str());
+  ASSERT_EQ(r.rows.size(), bo.postures.size());
+  for (const auto& row : r.rows) {
+    const WristTruth t = wrist_truth(sim.world(), sim.arm(), row.point.q_rad);
+    for (std::size_t k = 0; k < 2; ++k) {
+      EXPECT_NEAR(row.i_f_a[k], t.i_f[k], 0.10 * t.i_f[k]);
+      EXPECT_NEAR(row.i_g_a[k], t.i_g[k], 0.10 * std::max(std::abs(t.i_g[k]), t.i_f[k]));
+    }
+  }
+}
+
+TEST(EmulatedCalibration, ArmGravityThroughThePiperProtocol) {
+  test::SimRig sim(emulated_config(), sim::kArmRight);
+  Session s(sim.rig(), base_config(), {}, OPENMASTER_SOURCE_DIR);
+  s.hold_arm_here();
+  s.run_for(0.5);
+  ArmGravityOptions o;
+  o.postures = 8;
+  const devices::ArmVector centre = s.arm().q_rad;
+  const auto r = calibrate_arm_gravity(s, o);
+  std::printf("emulated: %s", r.summary().c_str());
+  devices::ArmVector S{}, b{};
+  oracle_gravity(sim.world(), sim.arm(), arm_gravity_postures(centre, o), o.sweep_rad, S, b);
+  for (std::size_t j = 0; j < 6; ++j) {
+    if (r.scale_identified[j]) {
+      EXPECT_NEAR(r.S_g[j], S[j], 0.05 * std::abs(S[j])) << "J" << j + 1;
+    }
+    EXPECT_NEAR(r.tau_b_nm[j], r.scale_identified[j] ? b[j] : 0.0, 0.03) << "J" << j + 1;
+  }
+  EXPECT_TRUE(r.scale_identified[1]);
+  EXPECT_TRUE(r.scale_identified[2]);
+}
+
+TEST(EmulatedCalibration, GraspOverTheSerialLinkAndPedalOverEvdev) {
+  auto ec = emulated_config();
+  ec.console.grasp.zero_deg = {350.0, 120.0};  // closing the right lever crosses the seam
+  test::SimRig sim(ec, sim::kArmRight);
+  Session s(sim.rig(), base_config(), {}, OPENMASTER_SOURCE_DIR);
+  GraspOptions go;
+  go.measure_s = 0.3;
+  const auto g = calibrate_grasp(s, go);
+  std::printf("emulated: %s", g.summary().c_str());
+  EXPECT_TRUE(g.seam_crossed);
+  EXPECT_NEAR(std::abs(g.travel_deg), 19.53, 0.2);
+  EXPECT_NEAR(g.resolution_percent_per_count, 0.45, 0.01);
+  PedalOptions po;
+  po.timeout_s = 1.0;
+  const auto p = calibrate_pedal(s, po);
+  EXPECT_FALSE(p.inverted);
+  EXPECT_LT(p.press_to_edge_s, 0.2);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "core/clock.hpp"
@@ -13,52 +14,12 @@
 #include "leader/config.hpp"
 #include "leader/console_model.hpp"
 #include "leader/wrist_controller.hpp"
-#include "model/chain.hpp"
+#include "sim/leader_oracle.hpp"
 #include "sim/operator_model.hpp"
 #include "sim/scheduler.hpp"
 #include "sim/sim_devices.hpp"
 
 namespace openmaster::sim::test {
-
-// Oracle calibration of Eq. (1) for the seeded truth: per joint, least squares of the torque
-// the drive must be commanded to hold the arm (true gravity / drive scale) against the model
-// gravity, over postures within ±spread_rad of q_centre. Returns S_g and τ_b.
-inline void calibrate_gravity(const LeaderWorld& world, int arm, const RigVector& q_centre,
-                              double spread_rad, devices::ArmVector& S_g,
-                              devices::ArmVector& tau_b) {
-  const model::Chain& nominal = world.nominal_chain();
-  const model::Chain& truth = world.true_chain(arm);
-  model::Workspace ws_n(nominal), ws_t(truth);
-  model::VectorX q(kRigArmDof), g_n(kRigArmDof), g_t(kRigArmDof);
-  Rng rng(1234);
-  std::array<double, 6> sxx{}, sx{}, sxy{}, sy{};
-  const int n = 200;
-  for (int k = 0; k < n; ++k) {
-    for (int i = 0; i < kRigArmDof; ++i) {
-      q[i] = q_centre[static_cast<std::size_t>(i)] + rng.uniform(-spread_rad, spread_rad);
-    }
-    model::gravity(nominal, ws_n, q, g_n);
-    model::gravity(truth, ws_t, q, g_t);
-    for (std::size_t j = 0; j < 6; ++j) {
-      const double x = g_n[static_cast<int>(j)];
-      const double y = g_t[static_cast<int>(j)] / world.drive_scale(arm)[j];
-      sxx[j] += x * x;
-      sx[j] += x;
-      sxy[j] += x * y;
-      sy[j] += y;
-    }
-  }
-  for (std::size_t j = 0; j < 6; ++j) {
-    const double det = n * sxx[j] - sx[j] * sx[j];
-    if (std::abs(det) < 1e-9 * n * n) {  // no gravity on this joint (vertical axis)
-      S_g[j] = 1.0;
-      tau_b[j] = sy[j] / n;
-    } else {
-      S_g[j] = (n * sxy[j] - sx[j] * sy[j]) / det;
-      tau_b[j] = (sy[j] - S_g[j] * sx[j]) / n;
-    }
-  }
-}
 
 // Console + operator + leader controllers, all on one SimClock.
 class ControlledRig {
@@ -67,6 +28,8 @@ class ControlledRig {
     OperatorConfig op;
     bool calibrated = true;  // false: S_g = 1, τ_b = 0 (raw URDF gravity)
     leader::WristMode wrist_mode = leader::WristMode::kMotionGated;
+    // Per-arm override of wrist_mode (e.g. current-on on one hand, motion-gated on the other).
+    std::array<std::optional<leader::WristMode>, kRigArms> arm_wrist_mode{};
     bool wrist_control = true;
     uint64_t truth_seed = 1;
   };
@@ -86,8 +49,10 @@ class ControlledRig {
       models_[i] = std::make_unique<leader::ConsoleModel>(console_->world().nominal_chain());
       leader::ArmControlConfig ac;
       if (options.calibrated) {
-        calibrate_gravity(console_->world(), a, cfg.world.arms[i].q0_rad, 0.25, ac.gravity_scale,
-                          ac.bias_torque_nm);
+        const ArmCalibration cal =
+            oracle_arm_calibration(console_->world(), a, cfg.world.arms[i].q0_rad);
+        ac.gravity_scale = cal.gravity_scale;
+        ac.bias_torque_nm = cal.bias_torque_nm;
       } else {
         ac.gravity_scale.fill(1.0);
         ac.bias_torque_nm.fill(0.0);
@@ -96,11 +61,11 @@ class ControlledRig {
       tau_b_[i] = ac.bias_torque_nm;
       arm_[i] = std::make_unique<leader::ArmController>(ac, *models_[i]);
       leader::WristConfig wc;
-      wc.mode = options.wrist_mode;
-      if (options.wrist_mode == leader::WristMode::kCurrentOn) {
+      wc.mode = options.arm_wrist_mode[i].value_or(options.wrist_mode);
+      if (wc.mode == leader::WristMode::kCurrentOn) {
         // The paper's earlier current-on implementation: full holding current, no derating,
         // only the 48 °C cut-off.
-        wc.thermal.derate_start_c = wc.thermal.cutoff_c - 0.1;
+        wc.thermal.derate_start_c = wc.thermal.cutoff_c;
       }
       // Controller thermal estimate identified on this rig (its defaults describe another unit).
       const WristMotorConfig& mc = cfg.world.wrist_motor;

@@ -5,8 +5,12 @@
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 
+#include "leader/config.hpp"
 #include "model/chain.hpp"
 
 namespace openmaster::sim {
@@ -76,11 +80,34 @@ TEST(LeaderWorld, UnpoweredArmFallsAndTrueGravityHoldsIt) {
   EXPECT_LT((w.X_WT(kArmRight).translation() - X0.translation()).norm(), 1e-3);
 }
 
-TEST(LeaderWorld, WristFrictionExceedsGravityAtEveryPosture) {
+TEST(LeaderWorld, WristFrictionExceedsGravityYetBreaksAwayInsideTheCurrentLimit) {
+  // At the calibration arm posture (home) and the leader's 13 break-away postures: stiction
+  // exceeds the wrist gravity (friction-dominated, as the paper measured) and stiction + gravity
+  // stays below what 1.5 A commanded delivers, so every posture can be calibrated.
   LeaderWorld w(test_config(), OPENMASTER_SOURCE_DIR);
   const auto& t = w.config().truth;
-  RigVector q = w.q(kArmRight);
+  const auto& m = w.config().wrist_motor;
+  const double tau_limit = m.kt_nm_per_a * m.delivered_ratio * m.current_limit_a;
+  RigVector q = w.config().arms[kArmRight].q0_rad;
   double max_g[2] = {0, 0};
+  for (const auto& p : leader::default_breakaway_table()) {
+    q[6] = p.q_rad[0];
+    q[7] = p.q_rad[1];
+    w.set_state(kArmRight, q, RigVector{});
+    const RigVector g = w.true_gravity(kArmRight);
+    for (int a = 0; a < 2; ++a) {
+      max_g[a] = std::max(max_g[a], std::abs(g[static_cast<std::size_t>(6 + a)]));
+    }
+  }
+  for (int a = 0; a < 2; ++a) {
+    const double s = t.wrist_stiction_nm[static_cast<std::size_t>(a)];
+    EXPECT_GT(s, max_g[a]) << "axis " << a;
+    EXPECT_LT(s + max_g[a], 0.97 * tau_limit) << "axis " << a;
+    EXPECT_GT(max_g[a], 0.0);
+  }
+  // Over the whole wrist workspace (q5, q6 tilt the wrist base) gravity on q7 can exceed the
+  // stiction: there the released handle is held by the operator, not by friction.
+  double ws_max[2] = {0, 0};
   for (double q5 = -1.2; q5 <= 1.2; q5 += 0.6) {
     for (double q6 = -2.0; q6 <= 2.0; q6 += 0.5) {
       for (double q7 = -1.5; q7 <= 1.5; q7 += 0.25) {
@@ -92,17 +119,17 @@ TEST(LeaderWorld, WristFrictionExceedsGravityAtEveryPosture) {
           w.set_state(kArmRight, q, RigVector{});
           const RigVector g = w.true_gravity(kArmRight);
           for (int a = 0; a < 2; ++a) {
-            max_g[a] = std::max(max_g[a], std::abs(g[static_cast<std::size_t>(6 + a)]));
+            ws_max[a] = std::max(ws_max[a], std::abs(g[static_cast<std::size_t>(6 + a)]));
           }
         }
       }
     }
   }
-  for (int a = 0; a < 2; ++a) {
-    EXPECT_GT(t.wrist_stiction_nm[static_cast<std::size_t>(a)], max_g[a]) << "axis " << a;
-    EXPECT_GT(max_g[a], 0.0);
-  }
-  std::printf("wrist max gravity q7 %.4f N·m, q8 %.4f N·m\n", max_g[0], max_g[1]);
+  std::printf(
+      "wrist gravity at the calibration postures: max q7 %.4f N·m, q8 %.4f N·m (stiction %.3f / "
+      "%.3f, torque at 1.5 A %.4f N·m); over the wrist workspace max q7 %.4f, q8 %.4f N·m\n",
+      max_g[0], max_g[1], t.wrist_stiction_nm[0], t.wrist_stiction_nm[1], tau_limit, ws_max[0],
+      ws_max[1]);
 }
 
 TEST(LeaderWorld, SameInputsGiveBitIdenticalStates) {
