@@ -140,7 +140,9 @@ TEST_F(SimCommand, AnalyzeFindsTheFollowersTrueLagForTwoLags) {
 TEST_F(SimCommand, BadArgumentsAreClearErrors) {
   const Result r = sim("--scenario surgery", dir("bad"));
   EXPECT_NE(r.exit_code, 0);
-  EXPECT_NE(r.output.find("expected bench, clutch or procedure"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--scenario surgery: expected bench, clutch, procedure"),
+            std::string::npos)
+      << r.output;
   const fs::path cfg = fs::temp_directory_path() / "openmaster_simtest_bad.yaml";
   std::ofstream(cfg) << "follower:\n  adapter:\n    scale: fast\n";
   const Result r2 = sim("--config '" + cfg.string() + "'", dir("bad2"));
