@@ -35,11 +35,14 @@ const lost = {
   master_states_lost: summary.link.published - masterRecorded,
 };
 
-// --- Memory over the session phase: until the recording stopped growing.
+// --- Memory over the session phase: while the recording was growing.
 let lastGrow = 0;
 for (let i = 1; i < samples.length; ++i) if (samples[i].size > samples[i - 1].size) lastGrow = i;
-const session = samples.slice(0, lastGrow + 1);
-const analysisPhase = samples.slice(lastGrow + 1);
+// The sample where the file reached its final size was taken after the writer closed it (the
+// summary is written last), possibly while the analysis was already reading: it is not counted
+// as session.
+const session = samples.slice(0, lastGrow);
+const analysisPhase = samples.slice(lastGrow);
 const median = (xs) => { const s = [...xs].sort((a, b) => a - b); return s.length ? s[Math.floor(s.length / 2)] : NaN; };
 const tenth = Math.max(1, Math.floor(session.length / 10));
 // The first tenth starts after a warm-up (1 % of the session, at least 3 samples): the recorder's
