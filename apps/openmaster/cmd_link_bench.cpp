@@ -11,11 +11,20 @@
 //   RTT = receive time − stamp_ns; loss, duplicates, reordering from seq.
 // Dead time = target update time − stamp_ns (same machine, same CLOCK_MONOTONIC). The target
 // update is the real patient-side code: follower::EndpointAdapter (Eq. 4, validity checks).
+// --inject SPEC puts link::FaultStage (loss, bursts, delay/jitter, duplication, reordering,
+// corruption, stop/restart, clock steps; link/fault_stage.hpp) between the ping's encoder and its
+// DDS writer: the wire bytes the stage lets through are published as they are
+// (MasterStatePublisher::publish_wire), so the echo's subscriber and adapters meet the faults on
+// the real reception path (malformed samples dropped with a reason and counted; the adapters
+// hold). Size-changing corruptions cannot travel as the fixed-size DDS type and are counted as
+// not sent.
 // Then, if /usr/bin/ddsperf exists, `ddsperf pong` + `ddsperf ping <rate>Hz size <payload>` run
 // in the same invocation under the same loopback-only configuration, as the reference RTT.
 
 #include <fmt/core.h>
 #include <fmt/os.h>
+#include <pthread.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -40,7 +49,9 @@
 #include "core/spsc_ring.hpp"
 #include "follower/endpoint_adapter.hpp"
 #include "follower/follower_config.hpp"
+#include "link/codec.hpp"
 #include "link/dds_transport.hpp"
+#include "link/fault_stage.hpp"
 #include "openmaster/command.hpp"
 
 namespace {
@@ -69,6 +80,8 @@ struct Options {
   // drift and the phase sweeps; this detuning sweeps it here (1000 ppm: a full 5 ms sweep every
   // 5 s, six sweeps in the paper's 30 s).
   double scheduled_detune_ppm = 1000.0;
+  std::string inject;   // FaultStage spec ("" or "none": no faults)
+  int rt_priority = 0;  // SCHED_FIFO priority of the DDS threads and the scheduled receiver
 };
 
 struct Percentiles {
@@ -132,6 +145,7 @@ link::DdsConfig dds_config(const Options& o, const std::string& ns) {
   c.domain_id = o.domain_id;
   c.topic_namespace = ns;
   c.history_depth = o.history_depth;
+  c.realtime_priority = o.rt_priority;
   return c;
 }
 
@@ -139,6 +153,14 @@ Side parse_side(const std::string& s) {
   if (s == "right") return Side::kRight;
   if (s == "left") return Side::kLeft;
   throw std::invalid_argument("--side: expected right or left, got '" + s + "'");
+}
+
+// 1-, 5- and 15-minute load averages of this machine (/proc/loadavg), "?" if unreadable.
+std::string load_average() {
+  std::ifstream f("/proc/loadavg");
+  std::string a, b, c;
+  if (!(f >> a >> b >> c)) return "?";
+  return a + " " + b + " " + c;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -174,8 +196,10 @@ int run_echo(const Options& o) {
   std::atomic<int64_t> unique{0};
   int64_t last_seq = -1;
 
+  std::array<std::atomic<uint64_t>, link::kDropReasonCount> drops_by_reason{};
   auto sub = std::make_unique<link::MasterStateSubscriber>(
-      in, side, [&](const MasterState& s, const link::ReceiveInfo& info) {
+      in, side,
+      [&](const MasterState& s, const link::ReceiveInfo& info) {
         // Event-driven target update, in the receive callback.
         const auto ev = event_adapter.on_master_state(s, info.receive_ns);
         const int64_t t_update = clock.now_ns();
@@ -194,11 +218,27 @@ int run_echo(const Options& o) {
         if (static_cast<int64_t>(s.seq) < last_seq) ++r.reordered;
         last_seq = std::max<int64_t>(last_seq, s.seq);
         last_rx_ns.store(info.receive_ns, std::memory_order_relaxed);
+      },
+      [&](const link::SampleDrop& d) {
+        // Malformed: counted by reason; the event-driven adapter holds (decode error).
+        drops_by_reason[static_cast<std::size_t>(d.reason)].fetch_add(1);
+        if (event_adapter.on_decode_error(d.receive_ns) ==
+            openmaster::follower::AdapterEvent::kFaulted) {
+          ++r.event_faults;
+        }
       });
 
   // 200 Hz scheduled receiver: the paper's robot-side node.
   std::atomic<bool> stop{false};
   std::thread scheduled([&] {
+    if (o.rt_priority > 0) {
+      sched_param sp{};
+      sp.sched_priority = o.rt_priority;
+      if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) != 0) {
+        std::fprintf(stderr, "link-bench echo: SCHED_FIFO %d refused for the scheduled loop\n",
+                     o.rt_priority);
+      }
+    }
     openmaster::core::RateLoop loop(
         clock,
         static_cast<int64_t>(1e9 / o.scheduled_rate_hz * (1.0 + 1e-6 * o.scheduled_detune_ppm)));
@@ -255,6 +295,9 @@ int run_echo(const Options& o) {
     << "\nevent_mean " << de.mean << "\nevent_p50 " << de.p50 << "\nevent_p99 " << de.p99
     << "\nevent_max " << de.max << "\nsched_count " << ds.count << "\nsched_mean " << ds.mean
     << "\nsched_p50 " << ds.p50 << "\nsched_p99 " << ds.p99 << "\nsched_max " << ds.max << "\n";
+  for (std::size_t i = 0; i < link::kDropReasonCount; ++i) {
+    f << "drop_" << i << " " << drops_by_reason[i].load() << "\n";
+  }
   return 0;
 }
 
@@ -381,6 +424,9 @@ int run_ping(const Options& o, const std::string& self_exe) {
   }
   const Side side = parse_side(o.side);
   const int64_t n = samples_for(o);
+  const bool inject = !o.inject.empty() && o.inject != "none";
+  const link::FaultConfig inject_config =
+      inject ? link::parse_fault_spec(o.inject) : link::FaultConfig{};  // bad spec: error here
   SteadyClock clock;
   Options oo = o;
   if (oo.topic_namespace.empty()) oo.topic_namespace = fmt::format("openmaster_bench_{}", getpid());
@@ -413,6 +459,8 @@ int run_ping(const Options& o, const std::string& self_exe) {
                                 fmt::format("{}", oo.scheduled_rate_hz),
                                 "--scheduled-detune-ppm",
                                 fmt::format("{}", oo.scheduled_detune_ppm),
+                                "--rt-priority",
+                                std::to_string(oo.rt_priority),
                                 "--report",
                                 report},
                                uri, nullptr);
@@ -446,20 +494,50 @@ int run_ping(const Options& o, const std::string& self_exe) {
   // Discovery settles in both directions (a reader drops data of writers it does not know yet).
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
 
-  fmt::print("link-bench: {} samples of {} B at {} Hz ({} s) on {} (domain {}, loopback)\n", n,
-             link::kMasterStateWireSize, oo.rate_hz, oo.duration_s, pub.topic(), domain);
+  const std::string load_before = load_average();
+  fmt::print(
+      "link-bench: {} samples of {} B at {} Hz ({} s) on {} (domain {}, loopback), load "
+      "average {}, {} CPUs{}\n",
+      n, link::kMasterStateWireSize, oo.rate_hz, oo.duration_s, pub.topic(), domain, load_before,
+      std::thread::hardware_concurrency(),
+      oo.rt_priority > 0 ? fmt::format(", DDS threads SCHED_FIFO {}", oo.rt_priority) : "");
   std::fflush(stdout);
   openmaster::core::RateLoop loop(clock, static_cast<int64_t>(std::llround(1e9 / oo.rate_hz)));
   loop.start();
-  int64_t sent = 0, write_failures = 0;
+  int64_t sent = 0, write_failures = 0, unsendable = 0, wire_sent = 0;
+  std::unique_ptr<link::FaultStage> stage;
+  if (inject) stage = std::make_unique<link::FaultStage>(inject_config);
+  std::array<uint8_t, link::kMasterStateWireSize> wire{};
+  auto forward = [&](std::span<const uint8_t> bytes, int64_t /*publish_ns*/) {
+    if (bytes.size() != link::kMasterStateWireSize) {
+      ++unsendable;
+    } else if (pub.publish_wire(bytes)) {
+      ++wire_sent;
+    } else {
+      ++write_failures;
+    }
+  };
   for (int64_t i = 0; i < n; ++i) {
     loop.wait_next();
     MasterState s = bench_sample(static_cast<uint32_t>(i), oo.rate_hz, side);
     s.stamp_ns = clock.now_ns();
-    if (pub.publish(s)) {
+    if (stage) {
+      link::encode(s, wire);
+      (void)stage->push(wire, s.stamp_ns);
+      (void)stage->pop(clock.now_ns(), forward);
+      ++sent;
+    } else if (pub.publish(s)) {
       ++sent;
     } else {
       ++write_failures;
+    }
+  }
+  if (stage) {
+    // Copies still held back by delay/jitter/reordering.
+    const int64_t until = clock.now_ns() + 1'000'000'000;
+    while (stage->pending() > 0 && clock.now_ns() < until) {
+      loop.wait_next();
+      (void)stage->pop(clock.now_ns(), forward);
     }
   }
   // Wait for the last echoes (up to 2 s), then stop receiving before reading the results.
@@ -490,6 +568,16 @@ int run_ping(const Options& o, const std::string& self_exe) {
   };
   const auto delivered = static_cast<int64_t>(get("received"));
   const int64_t lost = sent - delivered;
+  int64_t malformed_total = 0;
+  std::string by_reason;
+  for (std::size_t i = 0; i < link::kDropReasonCount; ++i) {
+    const auto c = static_cast<int64_t>(get(fmt::format("drop_{}", i).c_str()));
+    malformed_total += c;
+    if (c > 0) {
+      by_reason += fmt::format("{}{}: {}", by_reason.empty() ? "" : ", ",
+                               link::drop_reason_name(static_cast<link::DropReason>(i)), c);
+    }
+  }
 
   fmt::print("\n  {:<34} {}\n", "sent", sent);
   fmt::print("  {:<34} {} / {}\n", "delivered (ping -> echo)", delivered, sent);
@@ -499,7 +587,18 @@ int run_ping(const Options& o, const std::string& self_exe) {
   fmt::print("  {:<34} {} (echo side) / {} (ping side)\n", "reordered",
              static_cast<int64_t>(get("reordered")), reordered);
   fmt::print("  {:<34} {} / {}\n", "round trips completed", echoed.load(), sent);
-  fmt::print("  {:<34} {}\n", "malformed at echo", static_cast<int64_t>(get("dropped")));
+  fmt::print("  {:<34} {}{}\n", "malformed at echo (dropped)", static_cast<int64_t>(get("dropped")),
+             by_reason.empty() ? "" : " (" + by_reason + ")");
+  if (stage) {
+    const link::FaultStats& fs = stage->stats();
+    fmt::print(
+        "  {:<34} {}: {} pushed, {} lost (random {}, burst {}, stopped {}), {} duplicated, {} "
+        "reordered, {} corrupted ({} not sendable: size changed), {} restarts, {} clock steps, "
+        "{} copies written\n",
+        "injected faults", link::to_fault_spec(stage->config()), fs.pushed, fs.lost(),
+        fs.lost_random, fs.lost_burst, fs.lost_stopped, fs.duplicated, fs.reordered, fs.corrupted(),
+        unsendable, fs.restarts, fs.clock_steps, wire_sent);
+  }
   fmt::print("  {:<34} {} overruns, jitter mean {:.1f} us, max {:.1f} us\n", "sender 200 Hz loop",
              loop_stats.overruns, loop_stats.jitter_ns.mean() * 1e-3,
              loop_stats.jitter_ns.max() * 1e-3);
@@ -523,17 +622,39 @@ int run_ping(const Options& o, const std::string& self_exe) {
       static_cast<int64_t>(get("sched_accepted")), static_cast<int64_t>(get("sched_faults")),
       static_cast<int64_t>(get("superseded")));
   fmt::print("  ddsperf: {}\n", perf.note);
+  const std::string load_after = load_average();
+  fmt::print("  load average {} before, {} after\n", load_before, load_after);
 
   if (!oo.json_path.empty()) {
     std::string j = "{\n";
     j += fmt::format(
         "  \"rate_hz\": {}, \"duration_s\": {}, \"payload_bytes\": {}, \"domain\": {},\n"
         "  \"sent\": {}, \"delivered\": {}, \"lost\": {}, \"duplicated\": {}, \"reordered\": {},\n"
-        "  \"round_trips\": {}, \"write_failures\": {}, \"malformed\": {},\n",
+        "  \"round_trips\": {}, \"write_failures\": {}, \"malformed\": {},\n"
+        "  \"load_average\": {{\"before\": \"{}\", \"after\": \"{}\"}}, \"cpus\": {}, "
+        "\"rt_priority\": {},\n",
         oo.rate_hz, oo.duration_s, oo.payload_bytes, domain, sent, delivered, lost,
         static_cast<int64_t>(get("duplicates")) + dup,
         static_cast<int64_t>(get("reordered")) + reordered, echoed.load(), write_failures,
-        static_cast<int64_t>(get("dropped")));
+        static_cast<int64_t>(get("dropped")), load_before, load_after,
+        std::thread::hardware_concurrency(), oo.rt_priority);
+    j += "  \"malformed_by_reason\": {";
+    for (std::size_t i = 0, k = 0; i < link::kDropReasonCount; ++i) {
+      const auto c = static_cast<int64_t>(get(fmt::format("drop_{}", i).c_str()));
+      if (c == 0) continue;
+      j += fmt::format("{}\"{}\": {}", k++ == 0 ? "" : ", ",
+                       link::drop_reason_name(static_cast<link::DropReason>(i)), c);
+    }
+    j += "},\n";
+    if (stage) {
+      const link::FaultStats& fs = stage->stats();
+      j += fmt::format(
+          "  \"inject\": {{\"spec\": \"{}\", \"pushed\": {}, \"lost\": {}, \"duplicated\": {}, "
+          "\"reordered\": {}, \"corrupted\": {}, \"unsendable\": {}, \"restarts\": {}, "
+          "\"clock_steps\": {}, \"written\": {}}},\n",
+          link::to_fault_spec(stage->config()), fs.pushed, fs.lost(), fs.duplicated, fs.reordered,
+          fs.corrupted(), unsendable, fs.restarts, fs.clock_steps, wire_sent);
+    }
     j += fmt::format(
         "  \"rtt_us\": {{\"mean\": {:.3f}, \"p50\": {:.3f}, \"p95\": {:.3f}, \"p99\": {:.3f}, "
         "\"max\": {:.3f}}},\n",
@@ -570,6 +691,9 @@ int run_ping(const Options& o, const std::string& self_exe) {
       f << j;
     }
   }
+  (void)malformed_total;
+  // With injected faults, loss and malformed samples are the point: only write failures fail.
+  if (stage) return write_failures == 0 ? 0 : 1;
   return lost == 0 && write_failures == 0 ? 0 : 1;
 }
 
@@ -601,6 +725,13 @@ const openmaster::cli::Registration kRegistration{
       sub.add_option("--ddsperf-duration", o->ddsperf_duration_s, "ddsperf reference run, s")
           ->capture_default_str();
       sub.add_flag("!--no-ddsperf", o->ddsperf, "skip the ddsperf reference run");
+      sub.add_option("--rt-priority", o->rt_priority,
+                     "SCHED_FIFO priority of CycloneDDS's receive/delivery/event threads (both "
+                     "processes and the ddsperf reference) and of the scheduled receiver; 0: off")
+          ->capture_default_str();
+      sub.add_option("--inject", o->inject,
+                     "fault stage spec on the ping's wire bytes, e.g. "
+                     "loss=0.01,dup=0.01,corrupt=0.01,stop=10s+100ms (link/fault_stage.hpp)");
       sub.callback([o] {
         int code = 0;
         if (o->role == "echo") {
