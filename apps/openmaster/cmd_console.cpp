@@ -3,19 +3,27 @@
 //   openmaster console --devices sim        # simulated devices on the MuJoCo leader rig
 //   openmaster console --devices emulated   # the real drivers against the protocol emulators
 //                                           # (virtual CAN, pty, pipe) backed by the same rig
-// With sim/emulated devices the hands are moved by the seeded operator model. Prints master-state
-// figures at the end; --out DIR records the session (MCAP) through SessionRecorder.
-// Master samples leave through a MasterSink callback (one call per hand per cycle), where the
-// DDS publisher plugs in.
+// With sim/emulated devices the hands are moved by the seeded operator model (--scenario
+// procedure|bench|clutch, --seed: the same segments and seeds as `openmaster sim`). Prints
+// master-state figures at the end; --out DIR records the session (MCAP) through SessionRecorder.
+// Master samples leave through a MasterSink callback (one call per hand per cycle). With
+// --transport dds that sink publishes each hand's MasterState and its CRTK view (link::
+// MasterStatePublisher, link::CrtkViewPublisher) and the console subscribes to the follower's
+// FollowerState (counted, recorded, its longest silence reported): `openmaster follower` is the
+// other process. DDS settings: section `dds` of --config (link::DdsConfig: loopback by default).
 
 #include <fmt/core.h>
 
 #include <array>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <optional>
+#include <thread>
 #include <vector>
 
 #include "core/clock.hpp"
@@ -23,8 +31,10 @@
 #include "core/units.hpp"
 #include "leader/config.hpp"
 #include "leader/console_hand.hpp"
+#include "link/dds_transport.hpp"
 #include "link/messages.hpp"
 #include "openmaster/command.hpp"
+#include "openmaster/follower_side.hpp"
 #include "openmaster/session_recorder.hpp"
 #include "record/ros_msgs.hpp"
 #include "record/session_msgs.hpp"
@@ -53,6 +63,8 @@ struct ConsoleRunConfig {
   sim::OperatorConfig operator_model;
   ArmCalibrationSource calibration = ArmCalibrationSource::kOracle;  // Eq. 1 S_g, τ_b
   std::string piper_firmware = "S-V1.8-8";                           // emulated PiPERs
+  double bench_segment_s = 40.0;  // bench scenario: length of each motion when no --duration
+  link::DdsConfig dds;            // --transport dds
   template <class V>
   void visit(V& v) {
     v("console", console);
@@ -64,6 +76,8 @@ struct ConsoleRunConfig {
         "calibration", calibration,
         {{"oracle", ArmCalibrationSource::kOracle}, {"config", ArmCalibrationSource::kConfig}});
     v("piper_firmware", piper_firmware);
+    v("bench_segment_s", bench_segment_s);
+    v("dds", dds);
   }
 };
 
@@ -83,12 +97,34 @@ struct HandFigures {
   bool have_last = false;
 };
 
+enum class ConsoleScenario { kProcedure, kBench, kClutch };
+
 struct ConsoleRunOptions {
   ConsoleDevicesKind devices = ConsoleDevicesKind::kEmulated;
+  ConsoleScenario scenario = ConsoleScenario::kProcedure;
+  uint64_t seed = 0;  // 0: the config's seeds as they are
   double duration_s = 30.0;
   bool realtime = false;
   std::string out;
+  bool dds = false;         // --transport dds
+  double dds_wait_s = 0.0;  // wait this long for a follower to match before starting
+  int rt_priority = 0;      // SCHED_FIFO priority of the cycle and the DDS threads (0: off)
   ConsoleRunConfig config;
+};
+
+// The console's end of the DDS link: per hand a MasterState publisher, its CRTK view and a
+// FollowerState subscriber (received on CycloneDDS's thread, recorded on lane 1).
+struct ConsoleDdsLink {
+  std::unique_ptr<link::DdsParticipant> participant;
+  std::array<std::unique_ptr<link::MasterStatePublisher>, 2> master;
+  std::array<std::unique_ptr<link::CrtkViewPublisher>, 2> view;
+  std::array<std::unique_ptr<link::FollowerStateSubscriber>, 2> follower;
+  std::array<std::atomic<int64_t>, 2> follower_last_rx_ns{};
+  std::array<std::atomic<int64_t>, 2> follower_max_gap_ns{};
+  std::array<std::atomic<uint64_t>, 2> follower_received{};
+  std::array<std::atomic<uint8_t>, 2> follower_state{};
+  std::atomic<uint64_t> write_failures{0};
+  std::mutex record_mutex;  // both hands' callbacks may run on different DDS threads: one lane
 };
 
 std::array<leader::LeaderConfig, 2> leader_configs(const ConsoleRunConfig& cfg,
@@ -149,10 +185,48 @@ int run_console(const ConsoleRunOptions& o, const MasterSink& sink) {
     dev = emu_console->devices();
   }
   sim::LockstepScheduler scheduler(clock, cfg.console.scheduler);
-  sim::OperatorConfig op_cfg = cfg.operator_model;
-  op_cfg.duration_s = std::max(op_cfg.duration_s, o.duration_s);
-  sim::OperatorModel op(*world, op_cfg);
-  op.attach(scheduler);  // operator first: it sets this tick's rig inputs
+  // Operator segments: the same plan (scripts, seeds, lengths) as `openmaster sim`.
+  std::vector<std::unique_ptr<sim::OperatorModel>> ops;
+  std::vector<int64_t> segment_start_ns;
+  {
+    int64_t total = 0;
+    auto add = [&](sim::OperatorScript script, double seg_s) {
+      sim::OperatorConfig c = cfg.operator_model;
+      if (o.seed != 0) c.seed = o.seed * 1000 + ops.size();
+      c.script = script;
+      c.duration_s = seg_s;
+      if (!ops.empty()) c.pedal_press_at_s = 0.0;  // stays engaged across segment boundaries
+      ops.push_back(std::make_unique<sim::OperatorModel>(*world, c));
+      segment_start_ns.push_back(total);
+      total += core::s_to_ns(seg_s);
+    };
+    switch (o.scenario) {
+      case ConsoleScenario::kProcedure:
+        add(cfg.operator_model.script, std::max(cfg.operator_model.duration_s, o.duration_s));
+        break;
+      case ConsoleScenario::kClutch:
+        add(sim::OperatorScript::kClutchTrials, o.duration_s);
+        break;
+      case ConsoleScenario::kBench: {
+        const double seg = o.duration_s / 4.0;
+        add(sim::OperatorScript::kLine, seg);
+        add(sim::OperatorScript::kCircle, seg);
+        add(sim::OperatorScript::kFree, seg);
+        add(sim::OperatorScript::kClutchTrials, seg);
+        break;
+      }
+    }
+  }
+  std::size_t current = 0;
+  const int64_t session_start_ns = clock.now_ns();
+  // Operator first: it sets this tick's rig inputs.
+  scheduler.add_node("operator", 0, [&](int64_t now) {
+    while (current + 1 < ops.size() && now - session_start_ns >= segment_start_ns[current + 1]) {
+      ++current;
+      ops[current]->start(now);
+    }
+    ops[current]->update(now);
+  });
   if (sim_console) sim_console->attach(scheduler);
   if (emu_console) emu_console->attach(scheduler);
 
@@ -189,11 +263,69 @@ int run_console(const ConsoleRunOptions& o, const MasterSink& sink) {
   }
   std::array<record::ros::JointState, 2> js{joint_state("right_base"), joint_state("left_base")};
 
+  std::unique_ptr<ConsoleDdsLink> dds;
+  if (o.dds) {
+    dds = std::make_unique<ConsoleDdsLink>();
+    dds->participant = std::make_unique<link::DdsParticipant>(cfg.dds);
+    for (std::size_t a = 0; a < 2; ++a) {
+      const link::Side side = a == 0 ? link::Side::kRight : link::Side::kLeft;
+      dds->master[a] = std::make_unique<link::MasterStatePublisher>(*dds->participant, side);
+      dds->view[a] = std::make_unique<link::CrtkViewPublisher>(*dds->participant, side);
+      ConsoleDdsLink* d = dds.get();
+      app::SessionRecorder* r = rec ? &*rec : nullptr;
+      dds->follower[a] = std::make_unique<link::FollowerStateSubscriber>(
+          *dds->participant, side,
+          [d, r, a](const link::FollowerState& fs, const link::ReceiveInfo& info) {
+            const int64_t last = d->follower_last_rx_ns[a].exchange(info.receive_ns);
+            if (last > 0 && info.receive_ns - last > d->follower_max_gap_ns[a].load()) {
+              d->follower_max_gap_ns[a].store(info.receive_ns - last);
+            }
+            d->follower_received[a].fetch_add(1);
+            d->follower_state[a].store(static_cast<uint8_t>(fs.state));
+            if (r != nullptr) {
+              const std::lock_guard lock(d->record_mutex);
+              r->push(r->lane(1), r->channels(static_cast<int>(a)).follower_state, fs.seq,
+                      info.receive_ns, info.receive_ns, fs);
+            }
+          },
+          [side](const link::SampleDrop& drop) {
+            fmt::print(stderr, "console: {} follower_state dropped: {} ({})\n",
+                       link::side_name(side), link::drop_reason_name(drop.reason), drop.field);
+          });
+    }
+    fmt::print("  dds: domain {}, {} and {} (+ CRTK view), interface {}\n",
+               dds->participant->domain_id(), dds->master[0]->topic(), dds->master[1]->topic(),
+               cfg.dds.network_interface.empty() ? "(any)" : cfg.dds.network_interface);
+    if (o.dds_wait_s > 0.0) {
+      const auto timeout = static_cast<int64_t>(o.dds_wait_s * 1e9);
+      if (!dds->master[0]->wait_for_subscribers(1, timeout) ||
+          !dds->master[1]->wait_for_subscribers(1, timeout)) {
+        fmt::print(stderr, "openmaster console: no follower matched within {} s\n", o.dds_wait_s);
+        return 3;
+      }
+      // Matching our writers does not yet mean the readers know them: let discovery settle.
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+      fmt::print("  dds: follower matched on both hands\n");
+    }
+    for (auto& v : dds->view) {
+      (void)v->publish_operating_state(link::CrtkState::kEnabled, true, false,
+                                       link::ros_time_now_ns());
+    }
+    std::fflush(stdout);
+  }
+  auto publish_dds = [&](std::size_t a, const leader::MasterSample& s) {
+    link::MasterState ms;
+    leader::to_master_state(s, ms);
+    const bool ok =
+        dds->master[a]->publish(ms) && dds->view[a]->publish(ms, link::ros_time_now_ns());
+    if (!ok) dds->write_failures.fetch_add(1, std::memory_order_relaxed);
+  };
+
   std::array<HandFigures, 2> fig{};
   int64_t missed_deadlines = 0;
   int64_t last_cycle = -1;
-  op.start(clock.now_ns());
   const int64_t t0 = clock.now_ns();
+  ops[0]->start(t0);
   scheduler.add_node("console", kCyclePeriodNs, [&](int64_t now) {
     if (last_cycle >= 0 && now - last_cycle != kCyclePeriodNs) ++missed_deadlines;
     last_cycle = now;
@@ -201,6 +333,7 @@ int run_console(const ConsoleRunOptions& o, const MasterSink& sink) {
       leader::ConsoleHand& hand = *hands[a];
       const leader::MasterSample& s = hand.cycle(now);
       if (sink) sink(static_cast<int>(a), s, now);
+      if (dds) publish_dds(a, s);
       HandFigures& f = fig[a];
       ++f.samples;
       namespace sf = leader::sample_flags;
@@ -265,12 +398,19 @@ int run_console(const ConsoleRunOptions& o, const MasterSink& sink) {
     if (emu_console) emu_console->account_cycle();
   });
 
+  if (o.rt_priority > 0) app::set_realtime_priority("openmaster console", o.rt_priority);
   core::SteadyClock wall;
   const int64_t wall0 = wall.now_ns();
   scheduler.run_for(core::s_to_ns(o.duration_s));
   const double wall_s = static_cast<double>(wall.now_ns() - wall0) * 1e-9;
   for (auto& h : hands) h->deactivate();
   const double sim_s = core::ns_to_s(clock.now_ns() - t0);
+  if (dds) {
+    for (auto& v : dds->view) {
+      (void)v->publish_operating_state(link::CrtkState::kDisabled, true, false,
+                                       link::ros_time_now_ns());
+    }
+  }
 
   fmt::print(
       "\nconsole: {:.1f} s simulated in {:.1f} s wall ({:.1f}x real time), {} devices, "
@@ -302,6 +442,20 @@ int run_console(const ConsoleRunOptions& o, const MasterSink& sink) {
         s.arm_short_cycles + s.wrist_short_cycles, s.missed());
     ok = ok && s.missed() == 0;
   }
+  if (dds) {
+    for (std::size_t a = 0; a < 2; ++a) {
+      const auto st = dds->follower[a]->stats();
+      fmt::print(
+          "dds    {}: {} master states published, follower_state {} received ({} dropped), "
+          "longest silence {:.1f} ms, last state {}\n",
+          a == 0 ? "right" : "left", fig[a].samples, dds->follower_received[a].load(), st.dropped,
+          static_cast<double>(dds->follower_max_gap_ns[a].load()) * 1e-6,
+          link::adapter_state_name(static_cast<link::AdapterState>(dds->follower_state[a].load())));
+    }
+    fmt::print("dds    write failures {}\n", dds->write_failures.load());
+    ok = ok && dds->write_failures.load() == 0;
+    for (auto& f : dds->follower) f.reset();  // no callback after this
+  }
   if (rec) {
     const record::RecorderStats st = rec->stop();
     fmt::print("record {} messages written, {} dropped: {}\n", st.written, st.dropped(),
@@ -319,6 +473,13 @@ void setup(CLI::App& app) {
     std::string out;
     bool realtime = false;
     bool dump_config = false;
+    std::string scenario = "procedure";
+    uint64_t seed = 0;
+    std::string transport = "none";
+    double dds_wait_s = 0.0;
+    int domain = -2;
+    std::string ns;
+    int rt_priority = 0;
   };
   auto args = std::make_shared<Args>();
   app.add_option("--devices", args->devices,
@@ -330,6 +491,24 @@ void setup(CLI::App& app) {
   app.add_option("--out", args->out, "record the session to DIR/session.mcap");
   app.add_flag("--realtime", args->realtime, "pace to wall clock (default: as fast as possible)");
   app.add_flag("--dump-config", args->dump_config, "print the effective configuration and exit");
+  app.add_option("--scenario", args->scenario,
+                 "operator script: procedure, or the `openmaster sim` bench/clutch segments")
+      ->check(CLI::IsMember({"procedure", "bench", "clutch"}))
+      ->capture_default_str();
+  app.add_option("--seed", args->seed,
+                 "seed of the simulated rig and operator (as `openmaster sim`; 0: config's)")
+      ->capture_default_str();
+  app.add_option("--transport", args->transport,
+                 "none, or dds: publish MasterState + CRTK view, receive FollowerState")
+      ->check(CLI::IsMember({"none", "dds"}))
+      ->capture_default_str();
+  app.add_option("--dds-wait", args->dds_wait_s,
+                 "with dds: wait up to S s for a follower to match before starting (0: don't)");
+  app.add_option("--domain", args->domain, "DDS domain (default: dds.domain_id / ROS_DOMAIN_ID)");
+  app.add_option("--namespace", args->ns, "DDS topic namespace (default: dds.topic_namespace)");
+  app.add_option("--rt-priority", args->rt_priority,
+                 "SCHED_FIFO priority of the 200 Hz cycle and CycloneDDS's threads (0: off)")
+      ->check(CLI::Range(0, 99));
   app.callback([args] {
     ConsoleRunOptions o;
     o.devices = args->devices == "sim" ? ConsoleDevicesKind::kSim : ConsoleDevicesKind::kEmulated;
@@ -340,6 +519,17 @@ void setup(CLI::App& app) {
                      std::string(OPENMASTER_SOURCE_DIR) + "/config/devices_emulated.yaml");
     o.config.operator_model.script = sim::OperatorScript::kProcedure;
     if (!args->config.empty()) core::apply_file(o.config, args->config);
+    o.scenario = args->scenario == "bench"    ? ConsoleScenario::kBench
+                 : args->scenario == "clutch" ? ConsoleScenario::kClutch
+                                              : ConsoleScenario::kProcedure;
+    o.seed = args->seed;
+    if (o.seed != 0) o.config.console.world.truth.seed = o.seed;
+    o.dds = args->transport == "dds";
+    o.dds_wait_s = args->dds_wait_s;
+    if (args->domain != -2) o.config.dds.domain_id = args->domain;
+    if (!args->ns.empty()) o.config.dds.topic_namespace = args->ns;
+    o.rt_priority = args->rt_priority;
+    if (o.rt_priority > 0) o.config.dds.realtime_priority = o.rt_priority;
     if (args->dump_config) {
       fmt::print("{}", core::to_yaml(o.config));
       return;

@@ -12,7 +12,10 @@ SessionRecorder::SessionRecorder(const std::filesystem::path& path, const std::s
   record::SchemaCatalogue catalogue = record::SchemaCatalogue::standard();
   catalogue.load_directory("openmaster_msgs", std::filesystem::path(source_dir) / "msg" / "msg");
   record::RecorderOptions options;
-  options.flush_interval_ns = 0;  // size-only chunking: identical input gives identical files
+  // Lossless (simulated time): size-only chunking, identical input gives identical files. Real
+  // time: the open chunk is written every 250 ms, so a killed process leaves a recording that
+  // is readable up to at most 250 ms before the kill.
+  options.flush_interval_ns = lossless ? 0 : 250'000'000;
   recorder_ = std::make_unique<record::Recorder>(path, std::move(catalogue), options);
   recorder_->add_metadata(ses::kSessionMetadata, metadata);
   const char* sides[] = {"right", "left"};

@@ -1,0 +1,385 @@
+// Two processes over DDS on loopback: `openmaster console --transport dds` (simulated console,
+// real time) and `openmaster follower` (adapters + RCM on the simulated dual FR3, real time),
+// each test on its own DDS domain and topic namespace, both processes at SCHED_FIFO 10.
+//   1. The bench scenario over DDS tracks as the in-process `openmaster sim` does for the same
+//      seed (tolerances below, with the reason for each).
+//   2. Process faults: the console is SIGKILLed mid-session → both follower hands hold within
+//      the stale window (from the follower's event log); a restarted console (sequence from 0)
+//      is adopted and re-engaged cleanly (released first, no target jump); the follower is then
+//      SIGKILLed mid-session → the console keeps its deadlines, and the follower's recording up
+//      to the kill is readable.
+
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int exit_code = -1;
+  std::string output;
+};
+
+Result run(const std::string& command) {
+  Result r;
+  FILE* p = popen((command + " 2>&1").c_str(), "r");
+  if (p == nullptr) return r;
+  std::array<char, 4096> buf{};
+  while (fgets(buf.data(), buf.size(), p) != nullptr) r.output += buf.data();
+  const int status = pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+nlohmann::json load(const fs::path& p) {
+  std::ifstream in(p);
+  return nlohmann::json::parse(in);
+}
+
+// A child `openmaster` process with stdout and stderr in `log`.
+class Proc {
+ public:
+  Proc(const std::vector<std::string>& args, const fs::path& log) : log_(log) {
+    pid_ = fork();
+    if (pid_ == 0) {
+      const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      if (fd < 0) _exit(126);
+      dup2(fd, STDOUT_FILENO);
+      dup2(fd, STDERR_FILENO);
+      std::vector<std::string> all{OPENMASTER_EXE};
+      all.insert(all.end(), args.begin(), args.end());
+      std::vector<char*> argv;
+      for (auto& a : all) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+  }
+  ~Proc() {
+    if (running()) {
+      kill(pid_, SIGKILL);
+      (void)wait_exit(5.0);
+    }
+  }
+  Proc(const Proc&) = delete;
+  Proc& operator=(const Proc&) = delete;
+
+  [[nodiscard]] bool running() const { return pid_ > 0 && !exited_; }
+  void signal(int sig) const { kill(pid_, sig); }
+  // Exit code; -1 if killed by a signal; -2 if still running after timeout_s (then killed).
+  int wait_exit(double timeout_s) {
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    int status = 0;
+    while (true) {
+      if (waitpid(pid_, &status, WNOHANG) == pid_) break;
+      if (std::chrono::steady_clock::now() > deadline) {
+        kill(pid_, SIGKILL);
+        waitpid(pid_, &status, 0);
+        exited_ = true;
+        return -2;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    exited_ = true;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  [[nodiscard]] std::string log() const { return slurp(log_); }
+  // Waits until the log contains every one of `needles` after offset `from`.
+  bool wait_for(const std::vector<std::string>& needles, double timeout_s,
+                std::size_t from = 0) const {
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (std::chrono::steady_clock::now() < deadline) {
+      const std::string l = log();
+      bool all = l.size() > from;
+      for (const auto& n : needles) all = all && l.find(n, from) != std::string::npos;
+      if (all) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return false;
+  }
+
+ private:
+  fs::path log_;
+  pid_t pid_ = -1;
+  bool exited_ = false;
+};
+
+// One follower event line: "event t_s=… hand=… state=… reason=… since_rx_ms=… jump_mm=… …".
+struct Event {
+  double t_s = 0;
+  std::string hand, state, reason;
+  double since_rx_ms = 0, jump_mm = 0;
+  int resyncs = 0;
+};
+
+std::vector<Event> events(const std::string& log, std::size_t from = 0) {
+  std::vector<Event> out;
+  std::istringstream in(log.substr(std::min(from, log.size())));
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("event ", 0) != 0) continue;
+    std::map<std::string, std::string> kv;
+    std::istringstream ls(line.substr(6));
+    std::string tok;
+    while (ls >> tok) {
+      const auto eq = tok.find('=');
+      if (eq != std::string::npos) kv[tok.substr(0, eq)] = tok.substr(eq + 1);
+    }
+    Event e;
+    e.t_s = std::atof(kv["t_s"].c_str());
+    e.hand = kv["hand"];
+    e.state = kv["state"];
+    e.reason = kv["reason"];
+    e.since_rx_ms = std::atof(kv["since_rx_ms"].c_str());
+    e.jump_mm = std::atof(kv["jump_mm"].c_str());
+    e.resyncs = std::atoi(kv["resyncs"].c_str());
+    out.push_back(e);
+  }
+  return out;
+}
+
+class DdsSession : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    dir_ =
+        fs::temp_directory_path() / ("openmaster_ddstest_" + name + "_" + std::to_string(getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    // A domain and namespace of this run alone (parallel ctest runs must not see each other).
+    domain_ = std::to_string(100 + (getpid() + static_cast<int>(name.size())) % 120);
+    ns_ = "ddstest_" + std::to_string(getpid()) + "_" + std::to_string(name.size());
+  }
+  // Both processes run their loops and CycloneDDS's threads at SCHED_FIFO 10: on a loaded test
+  // machine a time-shared 200 Hz or 1 kHz loop is preempted for tens of ms, which the follower
+  // rightly reads as a stale stream. Where the priority is refused the processes say so and run
+  // time-shared.
+  [[nodiscard]] std::vector<std::string> dds_args() const {
+    return {"--domain", domain_, "--namespace", ns_, "--rt-priority", "10"};
+  }
+  [[nodiscard]] std::vector<std::string> console_args(const std::string& duration,
+                                                      const std::string& seed) const {
+    std::vector<std::string> a{
+        "console", "--devices", "sim",         "--scenario", "bench",      "--duration", duration,
+        "--seed",  seed,        "--transport", "dds",        "--realtime", "--dds-wait", "60"};
+    for (const auto& x : dds_args()) a.push_back(x);
+    return a;
+  }
+  [[nodiscard]] std::vector<std::string> follower_args(const fs::path& out) const {
+    std::vector<std::string> a{"follower", "--out", out.string(), "--duration", "150"};
+    for (const auto& x : dds_args()) a.push_back(x);
+    return a;
+  }
+  fs::path dir_;
+  std::string domain_, ns_;
+};
+
+TEST_F(DdsSession, BenchOverDdsTracksAsInProcess) {
+  const std::string seed = "5";
+  const std::string duration = "12";
+  // In process, as fast as possible.
+  const fs::path inproc = dir_ / "inproc";
+  const Result s = run(std::string(OPENMASTER_EXE) + " sim --scenario bench --duration " +
+                       duration + " --seed " + seed + " --out '" + inproc.string() + "'");
+  ASSERT_EQ(s.exit_code, 0) << s.output;
+  const nlohmann::json ref = load(inproc / "summary.json");
+
+  // Over DDS, two processes in real time.
+  const fs::path fdir = dir_ / "follower";
+  Proc follower(follower_args(fdir), dir_ / "follower.log");
+  Proc console(console_args(duration, seed), dir_ / "console.log");
+  ASSERT_EQ(console.wait_exit(120.0), 0) << console.log();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  follower.signal(SIGTERM);
+  ASSERT_EQ(follower.wait_exit(30.0), 0) << follower.log();
+  const std::string clog = console.log();
+  EXPECT_NE(clog.find("missed deadlines 0"), std::string::npos) << clog;
+  EXPECT_NE(clog.find("dds    write failures 0"), std::string::npos) << clog;
+  const fs::path an = dir_ / "analysis";
+  const Result a = run(std::string(OPENMASTER_EXE) + " analyze '" +
+                       (fdir / "session.mcap").string() + "' --out '" + an.string() + "' --quiet");
+  ASSERT_EQ(a.exit_code, 0) << a.output;
+  const nlohmann::json got = load(an / "summary.json");
+  const std::string flog = follower.log();
+  std::printf("follower log tail:\n%s\n",
+              flog.substr(flog.size() > 1500 ? flog.size() - 1500 : 0).c_str());
+
+  for (const char* side : {"right", "left"}) {
+    const auto& r = ref[side];
+    const auto& g = got[side];
+    std::printf(
+        "%s: delay %.1f ms (in-process %.1f), raw %.3f mm (%.3f), aligned %.3f mm (%.3f), "
+        "RCM p99 %.3f mm (%.3f)\n",
+        side, g["delay_ms"].get<double>(), r["delay_ms"].get<double>(),
+        g["tip_error_mm"]["raw_mean"].get<double>(), r["tip_error_mm"]["raw_mean"].get<double>(),
+        g["tip_error_mm"]["aligned_mean"].get<double>(),
+        r["tip_error_mm"]["aligned_mean"].get<double>(), g["rcm_deviation_mm"]["p99"].get<double>(),
+        r["rcm_deviation_mm"]["p99"].get<double>());
+    // Delay: the DDS path adds its one-way latency (~0.1–1 ms against the in-process 0.2 ms)
+    // and up to one 1-kHz tick before the sample is applied; ±5 ms also covers the fit's
+    // resolution on a 12 s run.
+    EXPECT_NEAR(g["delay_ms"].get<double>(), r["delay_ms"].get<double>(), 5.0) << side;
+    // Tracking error: the same motion through the same controllers; the real-time follower
+    // applies each sample at a jittered wall-clock tick instead of a lockstep one, so the
+    // figures agree within 0.1 mm (absolute) or 20 %, whichever is larger.
+    for (const char* k : {"raw_mean", "aligned_mean"}) {
+      const double want = r["tip_error_mm"][k].get<double>();
+      EXPECT_NEAR(g["tip_error_mm"][k].get<double>(), want, std::max(0.1, 0.2 * want))
+          << side << " " << k;
+    }
+    // RCM: a property of the follower controller, not the link.
+    EXPECT_LT(g["rcm_deviation_mm"]["p99"].get<double>(), 0.5) << side;
+    EXPECT_EQ(g["timing"]["master_state"]["lost"], 0) << side;
+  }
+}
+
+TEST_F(DdsSession, ProcessKillsHoldAndRestartsReengageCleanly) {
+  const fs::path fdir = dir_ / "follower";
+  Proc follower(follower_args(fdir), dir_ / "follower.log");
+
+  // Session 1: both hands engage, then the console dies without a word.
+  {
+    Proc console(console_args("40", "6"), dir_ / "console1.log");
+    ASSERT_TRUE(follower.wait_for({"hand=right state=engaged", "hand=left state=engaged"}, 90.0))
+        << follower.log() << console.log();
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    console.signal(SIGKILL);
+    EXPECT_EQ(console.wait_exit(10.0), -1);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  const std::string after_kill = follower.log();
+  const std::size_t mark = after_kill.size();
+  for (const char* hand : {"right", "left"}) {
+    const std::vector<Event> ev = events(after_kill);
+    const Event* hold = nullptr;
+    for (const auto& e : ev) {
+      if (e.hand == hand && e.state == "fault") hold = &e;
+    }
+    ASSERT_NE(hold, nullptr) << hand << "\n" << after_kill;
+    EXPECT_EQ(hold->reason, "stale_stream") << hand;
+    // Stale window 20 ms; the check is strict (> 20 ms) at the 1 kHz tick, and the last sample
+    // waited up to one tick between its arrival and the tick that applied it: ≤ 22 ms.
+    EXPECT_LE(hold->since_rx_ms, 22.0) << hand << "\n" << after_kill;
+    EXPECT_GE(hold->since_rx_ms, 20.0) << hand;
+    std::printf("%s: held %.2f ms after the last sample from the killed console\n", hand,
+                hold->since_rx_ms);
+  }
+
+  // Session 2: the console restarts (its sequence starts from 0 again).
+  {
+    Proc console(console_args("6", "6"), dir_ / "console2.log");
+    ASSERT_EQ(console.wait_exit(90.0), 0) << console.log();
+  }
+  const std::string after_restart = follower.log();
+  for (const char* hand : {"right", "left"}) {
+    const std::vector<Event> ev = events(after_restart, mark);
+    bool released = false, engaged = false;
+    for (const auto& e : ev) {
+      if (e.hand != hand) continue;
+      if (!engaged && e.state == "released") released = true;
+      if (e.state == "engaged" && !engaged) {
+        engaged = true;
+        EXPECT_TRUE(released) << hand << ": engaged without a release first";
+        EXPECT_EQ(e.resyncs, 1) << hand << ": the restarted stream was adopted once";
+        // The new engagement anchors at the held tip: the target does not jump.
+        EXPECT_LT(e.jump_mm, 0.05) << hand;
+        std::printf("%s: re-engaged at t=%.3f s, target jump %.4f mm\n", hand, e.t_s, e.jump_mm);
+      }
+    }
+    EXPECT_TRUE(engaged) << hand << "\n" << after_restart.substr(mark);
+  }
+
+  // Session 3: the follower dies mid-session; the console keeps running, the recording up to
+  // the kill is readable.
+  {
+    Proc console(console_args("8", "7"), dir_ / "console3.log");
+    const std::size_t mark3 = follower.log().size();
+    ASSERT_TRUE(
+        follower.wait_for({"hand=right state=engaged", "hand=left state=engaged"}, 60.0, mark3))
+        << follower.log().substr(mark3) << console.log();
+    std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+    follower.signal(SIGKILL);
+    EXPECT_EQ(follower.wait_exit(10.0), -1);
+    ASSERT_EQ(console.wait_exit(60.0), 0) << console.log();
+    const std::string clog = console.log();
+    EXPECT_NE(clog.find("missed deadlines 0"), std::string::npos) << clog;
+    EXPECT_NE(clog.find("last state"), std::string::npos) << clog;
+  }
+  const Result ins =
+      run(std::string(OPENMASTER_EXE) + " inspect '" + (fdir / "session.mcap").string() + "'");
+  // Truncated (no summary, no footer), but every flushed chunk reads back.
+  EXPECT_NE(ins.output.find("bad chunks 0"), std::string::npos) << ins.output;
+  uint64_t follower_states = 0;
+  std::istringstream in(ins.output);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.find("/openmaster/right/follower_state") == std::string::npos) continue;
+    std::istringstream ls(line);
+    std::string id, topic, schema;
+    ls >> id >> topic >> schema >> follower_states;
+  }
+  // 500 Hz per hand over well above 10 s of follower run before the kill.
+  EXPECT_GT(follower_states, 5000U) << ins.output;
+  std::printf("killed follower's recording: %llu right follower_state messages readable\n",
+              static_cast<unsigned long long>(follower_states));
+}
+
+}  // namespace
+
+namespace {
+
+TEST(LinkBench, InjectedFaultsReachTheRealReceptionPathAndMalformedSamplesAreDroppedWithAReason) {
+  const fs::path json = fs::temp_directory_path() /
+                        ("openmaster_linkbench_inject_" + std::to_string(getpid()) + ".json");
+  const Result r =
+      run(std::string(OPENMASTER_EXE) + " link-bench --rate 200 --duration 4 " +
+          "--no-ddsperf --domain " + std::to_string(100 + getpid() % 100) +
+          " --inject corrupt=0.05,dup=0.02,loss=0.01,seed=2 --json '" + json.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json j = load(json);
+  fs::remove(json);
+  EXPECT_EQ(j["sent"], 801);
+  EXPECT_EQ(j["write_failures"], 0);
+  EXPECT_GT(j["inject"]["corrupted"].get<int>(), 10) << j.dump(2);
+  EXPECT_GT(j["inject"]["lost"].get<int>(), 0) << j.dump(2);
+  EXPECT_GT(j["inject"]["duplicated"].get<int>(), 0) << j.dump(2);
+  // Bit flips that break the codec's rules reach the subscriber and are dropped there with a
+  // reason; the event-driven adapter then holds (a decode-error fault).
+  EXPECT_GT(j["malformed"].get<int>(), 0) << j.dump(2);
+  int by_reason = 0;
+  for (const auto& [reason, count] : j["malformed_by_reason"].items())
+    by_reason += count.get<int>();
+  EXPECT_EQ(by_reason, j["malformed"].get<int>()) << j.dump(2);
+  EXPECT_GT(j["target_update"]["event_faults"].get<int>(), 0) << j.dump(2);
+  // Whatever was not lost, corrupted beyond sending, or dropped as malformed was delivered.
+  EXPECT_LT(j["delivered"].get<int>(), 801);
+  EXPECT_GT(j["delivered"].get<int>(), 700);
+}
+
+}  // namespace
