@@ -1,6 +1,7 @@
 # Interoperability: a subscriber written only from the .msg-derived IDL (msg/idl), compiled with
 # its own idlc output and CycloneDDS, no OpenMaster header or library, receives MasterState and
-# the PoseStamped view from an OpenMaster publisher in another process.
+# the PoseStamped view from an OpenMaster publisher in another process: a test publisher with a
+# known pattern, and `openmaster console --transport dds`.
 include(${PROJECT_SOURCE_DIR}/cmake/OpenMasterIdl.cmake)
 openmaster_idl_library(interop_idl FILES
   builtin_interfaces/msg/Time.idl
@@ -23,3 +24,9 @@ add_test(NAME interop.idl_only_subscriber
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run_interop.sh
                  $<TARGET_FILE:interop_openmaster_publisher> $<TARGET_FILE:interop_idl_subscriber>)
 set_tests_properties(interop.idl_only_subscriber PROPERTIES TIMEOUT 60)
+
+# The same subscriber against `openmaster console --transport dds` (the Done-when publisher).
+add_test(NAME interop.idl_only_subscriber_console
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run_interop_console.sh
+                 $<TARGET_FILE:openmaster> $<TARGET_FILE:interop_idl_subscriber>)
+set_tests_properties(interop.idl_only_subscriber_console PROPERTIES TIMEOUT 120)

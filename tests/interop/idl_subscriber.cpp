@@ -9,8 +9,17 @@
 //   orientation = (0, 0, sin(0.005k), cos(0.005k)), wrist = (0.01k, −0.02k) rad,
 //   grasp = k / (count − 1); PoseStamped: same position and orientation, frame_id
 //   "console_world", stamp within 60 s of this machine's wall clock.
-// Usage: interop_idl_subscriber <namespace> <count> <timeout_s>. Domain: ROS_DOMAIN_ID (0 if
-// unset). Confined to loopback by its own CycloneDDS configuration.
+// Usage: interop_idl_subscriber <namespace> <count> <timeout_s> [console]. Domain: ROS_DOMAIN_ID
+// (0 if unset). Confined to loopback by its own CycloneDDS configuration.
+//
+// With `console` the publisher is `openmaster console --transport dds` (simulated devices and
+// operator), whose values are not known in advance; every field is then checked against what
+// the message promises (msg/README.md) instead: both hands' MasterState — side of the topic,
+// version 1, no reserved flag, clutch 0/1, seq +1 per sample, stamp_ns +5 ms per sample
+// (200 Hz), finite position within 2 m of W's origin, unit quaternion, finite wrist angles,
+// grasp in [0, 1] — and the left PoseStamped k carries exactly the position and orientation of
+// left MasterState k, frame_id "console_world", stamp within 60 s of the wall clock when the
+// sample is valid and 0 when it is not (CRTK: invalid data).
 
 #include <dds/dds.h>
 
@@ -20,6 +29,7 @@
 #include <cstring>
 #include <ctime>
 #include <string>
+#include <vector>
 
 #include "geometry_msgs/msg/PoseStamped.h"
 #include "openmaster_msgs/msg/MasterState.h"
@@ -83,13 +93,55 @@ void check_pose(const geometry_msgs_msg_dds__PoseStamped_& p, int k) {
   check_near(p.pose.orientation.w, std::cos(0.005 * k), "pose.orientation.w", k);
 }
 
+// Console mode: one hand's MasterState k given the previous one.
+void check_console_master(const openmaster_msgs_msg_dds__MasterState_& m,
+                          const openmaster_msgs_msg_dds__MasterState_* prev, int side, int k) {
+  check(m.side == side, "side", k);
+  check(m.version == 1, "version", k);
+  check((m.flags & ~15U) == 0, "flags (reserved bits)", k);
+  check(m.clutch == 0 || m.clutch == 1, "clutch", k);
+  if (prev != nullptr) {
+    check(m.seq == prev->seq + 1, "seq (+1)", k);
+    check(m.stamp_ns - prev->stamp_ns == 5000000, "stamp_ns (+5 ms)", k);
+  }
+  double n2 = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    check(std::isfinite(m.position[i]) && std::fabs(m.position[i]) < 2.0, "position", k);
+  }
+  for (int i = 0; i < 4; ++i) n2 += m.orientation[i] * m.orientation[i];
+  check(std::fabs(std::sqrt(n2) - 1.0) < 1e-9, "orientation (unit)", k);
+  check(std::isfinite(m.wrist[0]) && std::isfinite(m.wrist[1]), "wrist", k);
+  check(m.grasp >= 0.0 && m.grasp <= 1.0, "grasp", k);
+}
+
+void check_console_pose(const geometry_msgs_msg_dds__PoseStamped_& p,
+                        const openmaster_msgs_msg_dds__MasterState_& m, int k) {
+  check(p.header.frame_id != nullptr && std::strcmp(p.header.frame_id, "console_world") == 0,
+        "header.frame_id", k);
+  const int64_t stamp =
+      static_cast<int64_t>(p.header.stamp.sec) * 1000000000 + p.header.stamp.nanosec;
+  if ((m.flags & 1U) != 0) {
+    check(std::llabs(stamp - wall_ns()) < 60LL * 1000000000, "header.stamp (valid)", k);
+  } else {
+    check(stamp == 0, "header.stamp (invalid sample: 0)", k);
+  }
+  check(p.pose.position.x == m.position[0], "pose.position.x == master", k);
+  check(p.pose.position.y == m.position[1], "pose.position.y == master", k);
+  check(p.pose.position.z == m.position[2], "pose.position.z == master", k);
+  check(p.pose.orientation.x == m.orientation[0], "pose.orientation.x == master", k);
+  check(p.pose.orientation.y == m.orientation[1], "pose.orientation.y == master", k);
+  check(p.pose.orientation.z == m.orientation[2], "pose.orientation.z == master", k);
+  check(p.pose.orientation.w == m.orientation[3], "pose.orientation.w == master", k);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 4) {
-    std::fprintf(stderr, "usage: %s <namespace> <count> <timeout_s>\n", argv[0]);
+  if (argc != 4 && !(argc == 5 && std::strcmp(argv[4], "console") == 0)) {
+    std::fprintf(stderr, "usage: %s <namespace> <count> <timeout_s> [console]\n", argv[0]);
     return 2;
   }
+  const bool console = argc == 5;
   const std::string ns = argv[1];
   const int count = std::atoi(argv[2]);
   const int timeout_s = std::atoi(argv[3]);
@@ -117,14 +169,22 @@ int main(int argc, char** argv) {
   dds_qset_history(qos, DDS_HISTORY_KEEP_ALL, 0);
   const std::string ms_name = "rt/" + ns + "/left/master_state";
   const std::string cp_name = "rt/" + ns + "/left/measured_cp";
+  const std::string right_name = "rt/" + ns + "/right/master_state";
   const dds_entity_t ms_topic = dds_create_topic(pp, &openmaster_msgs_msg_dds__MasterState__desc,
                                                  ms_name.c_str(), nullptr, nullptr);
   const dds_entity_t cp_topic = dds_create_topic(pp, &geometry_msgs_msg_dds__PoseStamped__desc,
                                                  cp_name.c_str(), nullptr, nullptr);
   const dds_entity_t ms_reader = dds_create_reader(pp, ms_topic, qos, nullptr);
   const dds_entity_t cp_reader = dds_create_reader(pp, cp_topic, qos, nullptr);
+  // Console mode: the right hand's MasterState too (the console waits for both hands' readers).
+  dds_entity_t right_reader = 0;
+  if (console) {
+    const dds_entity_t right_topic = dds_create_topic(
+        pp, &openmaster_msgs_msg_dds__MasterState__desc, right_name.c_str(), nullptr, nullptr);
+    right_reader = dds_create_reader(pp, right_topic, qos, nullptr);
+  }
   dds_delete_qos(qos);
-  if (ms_reader < 0 || cp_reader < 0) {
+  if (ms_reader < 0 || cp_reader < 0 || right_reader < 0) {
     std::fprintf(stderr, "reader creation failed\n");
     return 1;
   }
@@ -132,34 +192,81 @@ int main(int argc, char** argv) {
   dds_waitset_attach(ws, dds_create_readcondition(ms_reader, DDS_ANY_STATE), 0);
   dds_waitset_attach(ws, dds_create_readcondition(cp_reader, DDS_ANY_STATE), 1);
 
+  if (console) {
+    dds_waitset_attach(ws, dds_create_readcondition(right_reader, DDS_ANY_STATE), 2);
+  }
+  // Console mode keeps every sample (values are compared across topics after reception).
+  std::vector<openmaster_msgs_msg_dds__MasterState_> left, right;
+  std::vector<geometry_msgs_msg_dds__PoseStamped_> poses;
+  std::vector<std::string> frame_ids;
   int got_ms = 0;
   int got_cp = 0;
+  int got_right = 0;
+  const int need_right = console ? count : 0;
   const dds_time_t deadline = dds_time() + DDS_SECS(timeout_s);
-  while ((got_ms < count || got_cp < count) && dds_time() < deadline) {
+  while ((got_ms < count || got_cp < count || got_right < need_right) && dds_time() < deadline) {
     dds_waitset_wait_until(ws, nullptr, 0, deadline);
     void* samples[1] = {nullptr};
     dds_sample_info_t si{};
     while (dds_take(ms_reader, samples, &si, 1, 1) > 0) {
       if (si.valid_data) {
         const auto& m = *static_cast<const openmaster_msgs_msg_dds__MasterState_*>(samples[0]);
-        if (got_ms < count) check_master(m, got_ms, count);
+        if (console) {
+          if (got_ms < count) left.push_back(m);
+        } else if (got_ms < count) {
+          check_master(m, got_ms, count);
+        }
         ++got_ms;
       }
       dds_return_loan(ms_reader, samples, 1);
       samples[0] = nullptr;
     }
+    while (console && dds_take(right_reader, samples, &si, 1, 1) > 0) {
+      if (si.valid_data) {
+        const auto& m = *static_cast<const openmaster_msgs_msg_dds__MasterState_*>(samples[0]);
+        if (got_right < count) right.push_back(m);
+        ++got_right;
+      }
+      dds_return_loan(right_reader, samples, 1);
+      samples[0] = nullptr;
+    }
     while (dds_take(cp_reader, samples, &si, 1, 1) > 0) {
       if (si.valid_data) {
         const auto& p = *static_cast<const geometry_msgs_msg_dds__PoseStamped_*>(samples[0]);
-        if (got_cp < count) check_pose(p, got_cp);
+        if (console) {
+          if (got_cp < count) {
+            poses.push_back(p);
+            frame_ids.emplace_back(p.header.frame_id != nullptr ? p.header.frame_id : "");
+          }
+        } else if (got_cp < count) {
+          check_pose(p, got_cp);
+        }
         ++got_cp;
       }
       dds_return_loan(cp_reader, samples, 1);
       samples[0] = nullptr;
     }
   }
+  if (console) {
+    for (std::size_t k = 0; k < left.size(); ++k) {
+      check_console_master(left[k], k == 0 ? nullptr : &left[k - 1], 1, static_cast<int>(k));
+    }
+    for (std::size_t k = 0; k < right.size(); ++k) {
+      check_console_master(right[k], k == 0 ? nullptr : &right[k - 1], 0, static_cast<int>(k));
+    }
+    for (std::size_t k = 0; k < poses.size() && k < left.size(); ++k) {
+      poses[k].header.frame_id = frame_ids[k].data();
+      check_console_pose(poses[k], left[k], static_cast<int>(k));
+    }
+    int engaged = 0;
+    for (const auto& m : left) engaged += m.clutch;
+    std::printf("console: left seq %u..%u, %d engaged; right %d samples\n",
+                left.empty() ? 0U : left.front().seq, left.empty() ? 0U : left.back().seq, engaged,
+                got_right);
+  }
   dds_delete(dom);
   std::printf("IDL-only subscriber: MasterState %d/%d, PoseStamped %d/%d, field failures %d\n",
               got_ms, count, got_cp, count, failures);
-  return (got_ms == count && got_cp == count && failures == 0) ? 0 : 1;
+  if (console && got_right < count) ++failures;
+  return (got_ms >= count && got_cp >= count && failures == 0) ? 0 : 1;
 }
