@@ -20,6 +20,7 @@
 #include <thread>
 #include <vector>
 
+#include "core/config.hpp"
 #include "crtk_msgs/msg/OperatingState.h"
 #include "geometry_msgs/msg/PoseStamped.h"
 #include "link/codec.hpp"
@@ -226,6 +227,27 @@ class DdsLoopbackTest : public ::testing::Test {
   DdsParticipant pub_participant_{config_};
   DdsParticipant sub_participant_{config_};
 };
+
+// The `dds` section of a command's --config.
+struct DdsSection {
+  DdsConfig dds;
+  template <class V>
+  void visit(V& v) {
+    v("dds", dds);
+  }
+};
+
+TEST(DdsConfigTest, ShippedConfigFileLoadsStrictlyAndIsTheLoopbackDefault) {
+  DdsSection s;
+  s.dds.topic_namespace = "changed";
+  core::apply_file(s, std::string(OPENMASTER_SOURCE_DIR) + "/config/dds.yaml");
+  EXPECT_EQ(dds_config_xml(s.dds), dds_config_xml(DdsConfig{}));
+  EXPECT_EQ(s.dds.topic_namespace, "openmaster");
+  EXPECT_EQ(s.dds.network_interface, "lo");
+  EXPECT_FALSE(s.dds.allow_multicast);
+  EXPECT_FALSE(s.dds.security.enabled);
+  EXPECT_EQ(s.dds.partition, "");
+}
 
 TEST(DdsConfinementTest, OtherPartitionsAndOtherDomainsSeeNothing) {
   // Security basics: traffic stays within the configured domain and partition.
