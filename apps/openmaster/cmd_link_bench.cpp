@@ -20,6 +20,8 @@
 // not sent.
 // Then, if /usr/bin/ddsperf exists, `ddsperf pong` + `ddsperf ping <rate>Hz size <payload>` run
 // in the same invocation under the same loopback-only configuration, as the reference RTT.
+// ddsperf's ping reports (t_now − t_sent) / 2 per pong, i.e. half the round trip; the bench
+// doubles its figures so that the comparison is round trip against round trip.
 
 #include <fmt/core.h>
 #include <fmt/os.h>
@@ -392,11 +394,15 @@ DdsperfResult run_ddsperf(const Options& o, const link::DdsConfig& cfg, int doma
     return r;
   }
   r.ran = true;
-  r.p50_us = percentiles(p50s).p50;  // median of the per-second medians
-  r.p99_us = percentiles(p99s).p50;  // median of the per-second p99s
-  r.mean_us = weighted_mean / static_cast<double>(r.count);
-  r.note = fmt::format("ddsperf ping {} size {} / pong, {} s; per-second medians", rate,
-                       o.payload_bytes, secs);
+  // ddsperf's ping statistics are half the round trip: it records (t_now − t_sent) / 2 per pong
+  // (a one-way estimate). Doubled here, so that both rows are round trips.
+  r.p50_us = 2.0 * percentiles(p50s).p50;  // median of the per-second medians
+  r.p99_us = 2.0 * percentiles(p99s).p50;  // median of the per-second p99s
+  r.mean_us = 2.0 * weighted_mean / static_cast<double>(r.count);
+  r.note = fmt::format(
+      "ddsperf ping {} size {} / pong, {} s; per-second medians; ddsperf prints half the round "
+      "trip, doubled here",
+      rate, o.payload_bytes, secs);
   return r;
 }
 
