@@ -9,7 +9,8 @@
 // Master samples leave through a MasterSink callback (one call per hand per cycle). With
 // --transport dds that sink publishes each hand's MasterState and its CRTK view (link::
 // MasterStatePublisher, link::CrtkViewPublisher) and the console subscribes to the follower's
-// FollowerState (counted, recorded, its longest silence reported): `openmaster follower` is the
+// FollowerState (counted, recorded, its longest silence reported); it then always runs paced to
+// the wall clock (as --realtime). `openmaster follower` is the
 // other process. DDS settings: section `dds` of --config (link::DdsConfig: loopback by default).
 
 #include <fmt/core.h>
@@ -525,6 +526,8 @@ void setup(CLI::App& app) {
     o.seed = args->seed;
     if (o.seed != 0) o.config.console.world.truth.seed = o.seed;
     o.dds = args->transport == "dds";
+    // The other end (the follower) runs in real time: over DDS the console is always paced.
+    if (o.dds) o.realtime = true;
     o.dds_wait_s = args->dds_wait_s;
     if (args->domain != -2) o.config.dds.domain_id = args->domain;
     if (!args->ns.empty()) o.config.dds.topic_namespace = args->ns;
