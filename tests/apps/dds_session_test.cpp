@@ -360,7 +360,7 @@ TEST(LinkBench, InjectedFaultsReachTheRealReceptionPathAndMalformedSamplesAreDro
   const Result r =
       run(std::string(OPENMASTER_EXE) + " link-bench --rate 200 --duration 4 " +
           "--no-ddsperf --domain " + std::to_string(100 + getpid() % 100) +
-          " --inject corrupt=0.05,dup=0.02,loss=0.01,seed=2 --json '" + json.string() + "'");
+          " --inject corrupt=0.1,dup=0.02,loss=0.01,seed=2 --json '" + json.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const nlohmann::json j = load(json);
   fs::remove(json);
@@ -379,7 +379,7 @@ TEST(LinkBench, InjectedFaultsReachTheRealReceptionPathAndMalformedSamplesAreDro
   EXPECT_GT(j["target_update"]["event_faults"].get<int>(), 0) << j.dump(2);
   // Whatever was not lost, corrupted beyond sending, or dropped as malformed was delivered.
   EXPECT_LT(j["delivered"].get<int>(), 801);
-  EXPECT_GT(j["delivered"].get<int>(), 700);
+  EXPECT_GT(j["delivered"].get<int>(), 650);
 }
 
 }  // namespace
