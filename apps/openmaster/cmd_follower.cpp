@@ -237,10 +237,16 @@ int run_follower(const Options& o) {
              o.duration_s > 0 ? fmt::format(", {:.1f} s", o.duration_s) : ", until SIGINT/SIGTERM");
   std::fflush(stdout);
 
+  int64_t last_slot_ns = -1;
+  std::array<int64_t, 2> last_pub_ns{0, 0};
   loop.start();
   while (!g_stop.load(std::memory_order_relaxed)) {
-    (void)loop.wait_next();
-    const int64_t now = clock.now_ns();
+    // The cycle's slot (deadline) is its time; a late wake-up that skipped slots advances the
+    // simulated platform by every skipped millisecond, so the plant stays in wall-clock time.
+    const int64_t now = loop.wait_next();
+    const int64_t slots =
+        last_slot_ns < 0 ? 1 : std::max<int64_t>(1, (now - last_slot_ns) / kPeriodNs);
+    last_slot_ns = now;
     if (now >= end_ns) break;
     for (std::size_t a = 0; a < 2; ++a) {
       follower::FollowerArm& arm = *arms[a];
@@ -259,7 +265,11 @@ int run_follower(const Options& o) {
         if (ev == follower::AdapterEvent::kEngaged) ++engagements[a];
         if (rec) {
           record::RecordLane& lane = rec->lane(0);
-          rec->push(lane, ch->master, in.state.seq, now, in.published_ns, in.state);
+          // Logged at its publication time (same host, monotonic per hand), not at arrival: a
+          // burst of samples after a stall on the console side keeps its true timing.
+          const int64_t pub_ns = std::max(in.published_ns, last_pub_ns[a] + 1);
+          last_pub_ns[a] = pub_ns;
+          rec->push(lane, ch->master, in.state.seq, pub_ns, pub_ns, in.state);
           record::TimingMsg timing;
           timing.seq = in.state.seq;
           timing.side = static_cast<uint8_t>(a);
@@ -317,7 +327,7 @@ int run_follower(const Options& o) {
       }
     }
     ++cycles;
-    (void)world.step(step_s);
+    (void)world.step(step_s * static_cast<double>(slots));
   }
   const double wall_s = core::ns_to_s(clock.now_ns() - t0);
   for (auto& arm : arms) arm->stop();
