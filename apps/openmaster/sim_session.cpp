@@ -219,7 +219,10 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
        {"transport", "inproc"},
        {"link_fault", link::to_fault_spec(cfg.link_fault)}},
       /*lossless=*/!realtime);
-  if (o.live != nullptr) rec.attach_live(o.live->server());
+  if (o.live != nullptr) {
+    rec.attach_live(o.live->server());
+    o.live->start();  // before the wall-clock reference of the deadline check is taken
+  }
   record::RecordLane& console_lane = rec.lane(0);
   record::RecordLane& follower_lane = rec.lane(1);
 
@@ -264,15 +267,24 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
   core::SteadyClock wall;
   const int64_t wall_start = wall.now_ns();
   const int64_t sim_start = clock.now_ns();
+  int64_t pace_wall0_ns = -1, pace_sim0_ns = 0;
 
   auto check_slot = [&](int which, int64_t now, int64_t period) {
     int64_t& last = last_cycle_ns[static_cast<std::size_t>(which)];
     if (last >= 0 && now - last != period) ++missed;
     last = now;
     if (realtime) {
+      // Reference: the first cycle after the first paced tick (the scheduler's pacing starts
+      // at the end of tick 0, so set-up and the first tick's work are not lateness).
+      const int64_t wall_now = wall.now_ns();
+      if (pace_wall0_ns < 0) {
+        if (now == sim_start) return;
+        pace_wall0_ns = wall_now;
+        pace_sim0_ns = now;
+      }
       const double rtf = cfg.console.scheduler.real_time_factor;
-      const auto sim_elapsed = static_cast<double>(now - sim_start) / rtf;
-      if (static_cast<double>(wall.now_ns() - wall_start) - sim_elapsed >
+      const auto sim_elapsed = static_cast<double>(now - pace_sim0_ns) / rtf;
+      if (static_cast<double>(wall_now - pace_wall0_ns) - sim_elapsed >
           static_cast<double>(period)) {
         ++missed;  // the wall clock is more than one period ahead: this cycle is late
       }
@@ -506,7 +518,6 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
   });
 
   // --- Run. ---
-  if (o.live != nullptr) o.live->start();
   const bool tty = o.progress && isatty(STDERR_FILENO) != 0;
   const int64_t chunk_ns = o.live != nullptr ? 100'000'000 : 5 * core::kNsPerS;
   for (int64_t done = 0; done < total_ns; done += chunk_ns) {

@@ -1,0 +1,375 @@
+// `openmaster sim --ui` end to end with a real browser and a real Foxglove-protocol client:
+//  - the page (Playwright, Debian's Chromium, headless) against a running hands-on session:
+//    the scene draws, joint angles change between two frames, "Engage right" changes the right
+//    hand's state in the recording, and a mouse drag of the right handle moves the simulated
+//    follower's tip by the motion scale times the drag, in the follower frame per the adapter's
+//    alignment;
+//  - a client that subscribes to everything and never reads costs the session no deadline
+//    (its frames are dropped, the recording loses nothing).
+
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "../record/live_fixture_test.hpp"
+#include "analysis/session_reader.hpp"
+#include "link/messages.hpp"
+
+namespace openmaster {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using record::live_test::run_command;
+
+// A child process (sh -c 'exec CMD') with stdout+stderr on a pipe.
+struct Child {
+  pid_t pid = -1;
+  FILE* out = nullptr;
+  std::string text;  // everything read so far
+
+  explicit Child(const std::string& cmd) {
+    int fd[2];
+    if (::pipe(fd) != 0) return;
+    pid = ::fork();
+    if (pid == 0) {
+      ::dup2(fd[1], 1);
+      ::dup2(fd[1], 2);
+      ::close(fd[0]);
+      ::close(fd[1]);
+      ::execl("/bin/sh", "sh", "-c", ("exec " + cmd).c_str(), static_cast<char*>(nullptr));
+      ::_exit(127);
+    }
+    ::close(fd[1]);
+    out = ::fdopen(fd[0], "r");
+  }
+  // Reads lines until one contains `needle`; returns that line ("" at end of output).
+  std::string read_until(const std::string& needle) {
+    std::array<char, 4096> buf{};
+    while (out != nullptr && std::fgets(buf.data(), static_cast<int>(buf.size()), out)) {
+      text += buf.data();
+      const std::string line = buf.data();
+      if (line.find(needle) != std::string::npos) return line;
+    }
+    return "";
+  }
+  int wait() {
+    read_until("\x01never\x01");
+    if (out != nullptr) std::fclose(out);
+    out = nullptr;
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    pid = -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  ~Child() {
+    if (pid > 0) {
+      ::kill(pid, SIGKILL);
+      (void)wait();
+    }
+  }
+};
+
+// "http://127.0.0.1:PORT/" out of the session's "live view on ..." line.
+std::string url_of(const std::string& line) {
+  const auto a = line.find("http://");
+  if (a == std::string::npos) return "";
+  const auto b = line.find('/', a + 7);
+  return line.substr(a, b - a + 1);
+}
+
+// The built page: <build>/web (cmake/OpenMasterWeb.cmake), else built here into <build>/web-test.
+std::string page_dir(std::string& why) {
+  const fs::path built = fs::path(OPENMASTER_BINARY_DIR) / "web";
+  if (fs::is_regular_file(built / "index.html")) return built.string();
+  const fs::path web = fs::path(OPENMASTER_SOURCE_DIR) / "web";
+  const fs::path out = fs::path(OPENMASTER_BINARY_DIR) / "web-test";
+  if (!fs::exists(web / "node_modules/vite/package.json")) {
+    why = "web/node_modules missing (scripts/install-deps installs the page's npm packages)";
+    return "";
+  }
+  const auto r =
+      run_command("cd '" + web.string() + "' && npx vite build --logLevel error --outDir '" +
+                  out.string() + "' --emptyOutDir");
+  if (r.exit_code != 0 || !fs::is_regular_file(out / "index.html")) {
+    why = "building the page failed:\n" + r.output;
+    return "";
+  }
+  return out.string();
+}
+
+json load(const fs::path& p) {
+  std::ifstream in(p);
+  return json::parse(in);
+}
+
+std::vector<double> numbers(const json& v) {
+  std::vector<double> out;
+  std::stringstream ss(v.get<std::string>());
+  std::string item;
+  while (std::getline(ss, item, ',')) out.push_back(std::stod(item));
+  return out;
+}
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d =
+      fs::temp_directory_path() / ("openmaster_simui_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+std::string fmt_sub(int i) {
+  return R"({"id":)" + std::to_string(i) + R"(,"channelId":)" + std::to_string(i) + "}";
+}
+
+// Index of the last sample at or before t.
+std::size_t at_or_before(const std::vector<int64_t>& t_ns, int64_t t) {
+  std::size_t i = 0;
+  while (i + 1 < t_ns.size() && t_ns[i + 1] <= t) ++i;
+  return i;
+}
+
+// A Foxglove WebSocket client that subscribes to every channel and then never reads: a raw
+// socket with a small receive buffer (so the kernel absorbs little), the WebSocket handshake
+// with foxglove.websocket.v1, one masked text frame subscribing to channels 1..n. Returns the
+// socket (close it to end), or -1 with `why` set.
+int stalled_client(uint16_t port, int channels, std::string& why) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  const int small = 4096;
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &small, sizeof(small));
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(port);
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0) {
+    why = "connect failed";
+    ::close(fd);
+    return -1;
+  }
+  const std::string req = "GET / HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) +
+                          "\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+                          "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
+                          "Sec-WebSocket-Version: 13\r\n"
+                          "Sec-WebSocket-Protocol: foxglove.websocket.v1\r\n\r\n";
+  (void)::send(fd, req.data(), req.size(), MSG_NOSIGNAL);
+  std::string head;
+  char c = 0;
+  while (head.find("\r\n\r\n") == std::string::npos && ::recv(fd, &c, 1, 0) == 1) head += c;
+  if (head.rfind("HTTP/1.1 101", 0) != 0) {
+    why = "handshake refused: " + head;
+    ::close(fd);
+    return -1;
+  }
+  std::string sub = R"({"op":"subscribe","subscriptions":[)";
+  for (int i = 1; i <= channels; ++i) {
+    sub += (i > 1 ? "," : "") + fmt_sub(i);
+  }
+  sub += "]}";
+  std::vector<uint8_t> frame{0x81};
+  if (sub.size() < 126) {
+    frame.push_back(static_cast<uint8_t>(0x80 | sub.size()));
+  } else {
+    frame.push_back(0x80 | 126);
+    frame.push_back(static_cast<uint8_t>(sub.size() >> 8));
+    frame.push_back(static_cast<uint8_t>(sub.size() & 0xff));
+  }
+  const uint8_t mask[4] = {0x12, 0x34, 0x56, 0x78};
+  frame.insert(frame.end(), mask, mask + 4);
+  for (std::size_t i = 0; i < sub.size(); ++i) {
+    frame.push_back(static_cast<uint8_t>(sub[i]) ^ mask[i % 4]);
+  }
+  (void)::send(fd, frame.data(), frame.size(), MSG_NOSIGNAL);
+  return fd;  // from here on nothing is read
+}
+
+TEST(SimUi, PageEngagesAHandAndItsDragMovesTheFollowerByTheScaledAmount) {
+  if (!fs::exists("/usr/bin/chromium")) GTEST_SKIP() << "/usr/bin/chromium missing";
+  std::string why = record::live_test::prepare_live_js();
+  if (!why.empty()) GTEST_SKIP() << why;
+  const std::string page = page_dir(why);
+  if (page.empty()) GTEST_SKIP() << why;
+
+  const fs::path out = fresh_dir("page");
+  Child sim(std::string(OPENMASTER_EXE) +
+            " sim --scenario hands-on --duration 300 --seed 2 --ui 127.0.0.1:0 --web '" + page +
+            "' --out '" + out.string() + "'");
+  const std::string url = url_of(sim.read_until("live view on"));
+  ASSERT_FALSE(url.empty()) << sim.text;
+  const fs::path shot = fs::path(OPENMASTER_BINARY_DIR) / "sim_ui_test.png";
+  const auto r = run_command("node '" + (record::live_test::kLiveJsDir / "sim_check.mjs").string() +
+                             "' " + url + " '" + shot.string() + "'");
+  ::kill(sim.pid, SIGINT);
+  ASSERT_EQ(sim.wait(), 0) << sim.text;
+
+  const auto brace = r.output.rfind("{\"errors\"");
+  ASSERT_NE(brace, std::string::npos) << r.output;
+  const json page_out = json::parse(r.output.substr(brace), nullptr, false);
+  ASSERT_FALSE(page_out.is_discarded()) << r.output;
+  ASSERT_EQ(r.exit_code, 0) << page_out.dump(1);
+  for (const auto& e : page_out["errors"]) ADD_FAILURE() << "page error: " << e;
+  EXPECT_TRUE(page_out["external"].empty()) << page_out["external"];
+
+  // The scene draws: not blank, both console arms' colours, many meshes.
+  const auto& scene = page_out["scene"];
+  std::printf(
+      "page: canvas %dx%d, luminance variance %.1f, right-arm px %d, left-arm px %d, "
+      "%s meshes; screenshot %s\n",
+      scene["width"].get<int>(), scene["height"].get<int>(), scene["variance"].get<double>(),
+      scene["blue"].get<int>(), scene["orange"].get<int>(),
+      page_out["first"]["meshes"].get<std::string>().c_str(), shot.c_str());
+  EXPECT_GT(scene["variance"].get<double>(), 50.0);
+  EXPECT_GT(scene["blue"].get<int>(), 300);
+  EXPECT_GT(scene["orange"].get<int>(), 300);
+  EXPECT_GE(std::stoi(page_out["first"]["meshes"].get<std::string>()), 30);
+  // Joint angles shown by the page change between two frames (before and after the drag).
+  const auto q1 = numbers(page_out["first"]["leaderQRight"]);
+  const auto q2 = numbers(page_out["second"]["leaderQRight"]);
+  ASSERT_EQ(q1.size(), 8u);
+  ASSERT_EQ(q2.size(), 8u);
+  double moved = 0.0;
+  for (std::size_t j = 0; j < 8; ++j) moved = std::max(moved, std::abs(q2[j] - q1[j]));
+  EXPECT_GT(moved, 5e-3);
+
+  const json s = load(out / "summary.json");
+  EXPECT_GE(s["live"]["commands"]["right"]["engage"].get<int>(), 1);
+  EXPECT_GT(s["live"]["commands"]["right"]["hand"].get<int>(), 0);
+  EXPECT_EQ(s["live"]["commands"]["left"]["engage"].get<int>(), 0);
+  EXPECT_EQ(s["live"]["page_refused"].get<int>(), 0);
+  EXPECT_EQ(s["recording"]["read_back"], s["recording"]["messages"]);
+
+  const analysis::SessionData d = analysis::read_session(out / "session.mcap");
+  ASSERT_EQ(d.hands.size(), 2u);
+  const analysis::HandData& R = d.hands[0];
+  const analysis::HandData& L = d.hands[1];
+  // Engagement from the page is in the recording: the right hand starts released (pedal up,
+  // nobody presses it in this scenario) and becomes engaged; the left hand never does.
+  constexpr auto kEngaged = static_cast<uint8_t>(link::AdapterState::kEngaged);
+  constexpr auto kReleased = static_cast<uint8_t>(link::AdapterState::kReleased);
+  ASSERT_GT(R.follower.adapter_state.size(), 100u);
+  EXPECT_EQ(R.follower.adapter_state.front(), kReleased);
+  std::size_t first_engaged = 0;
+  while (first_engaged < R.follower.adapter_state.size() &&
+         R.follower.adapter_state[first_engaged] != kEngaged) {
+    ++first_engaged;
+  }
+  ASSERT_LT(first_engaged, R.follower.adapter_state.size()) << "right never engaged";
+  EXPECT_GT(R.follower.tip_F.t_ns[first_engaged] - R.follower.tip_F.t_ns.front(), 500'000'000)
+      << "engaged before the page could have asked";
+  for (uint8_t st : L.follower.adapter_state) ASSERT_NE(st, kEngaged);
+
+  // The drag: the page's total displacement D (W) is the displacement of the simulated hand's
+  // target; the handle follows it through the operator's grip; the follower tip moves by
+  // s·A·Δp_master (Eq. 4). Measured from just before the hand target first moved to the end.
+  const auto sent = page_out["sent"].get<std::vector<double>>();
+  ASSERT_EQ(sent.size(), 3u);
+  const Eigen::Vector3d D(sent[0], sent[1], sent[2]);
+  ASSERT_GT(D.norm(), 0.01) << "the drag sent less than 10 mm";
+  const auto& truth = R.truth_hand_W;
+  ASSERT_GT(truth.size(), 100u);
+  std::size_t k0 = 0;
+  while (k0 < truth.size() && (truth.p_m[k0] - truth.p_m.front()).norm() < 1e-5) ++k0;
+  ASSERT_LT(k0, truth.size()) << "the hand target never moved";
+  const int64_t t_before = truth.t_ns[k0] - 50'000'000;
+  const int64_t t_end = truth.t_ns.back();
+  const Eigen::Vector3d dH = truth.p_m.back() - truth.p_m[at_or_before(truth.t_ns, t_before)];
+  const auto& m = R.master;
+  const Eigen::Vector3d dM =
+      m.p_W_m[at_or_before(m.t_ns, t_end)] - m.p_W_m[at_or_before(m.t_ns, t_before)];
+  const auto& tip = R.follower.tip_F;
+  const Eigen::Vector3d dS =
+      tip.p_m[at_or_before(tip.t_ns, t_end)] - tip.p_m[at_or_before(tip.t_ns, t_before)];
+  const auto a = s["adapter"]["right"]["alignment_F_W"].get<std::vector<double>>();
+  ASSERT_EQ(a.size(), 9u);
+  Eigen::Matrix3d A;
+  A << a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8];
+  const double scale = s["adapter"]["right"]["scale"].get<double>();
+  const Eigen::Vector3d expect_from_drag = scale * A * D;
+  const Eigen::Vector3d expect_from_master = scale * A * dM;
+  std::printf(
+      "drag D = (%.2f, %.2f, %.2f) mm; hand target moved (%.2f, %.2f, %.2f) mm; handle moved "
+      "(%.2f, %.2f, %.2f) mm\nfollower tip moved (%.2f, %.2f, %.2f) mm; s·A·D = (%.2f, %.2f, "
+      "%.2f) mm (error %.2f mm); s·A·Δp_master error %.2f mm\n",
+      1e3 * D.x(), 1e3 * D.y(), 1e3 * D.z(), 1e3 * dH.x(), 1e3 * dH.y(), 1e3 * dH.z(), 1e3 * dM.x(),
+      1e3 * dM.y(), 1e3 * dM.z(), 1e3 * dS.x(), 1e3 * dS.y(), 1e3 * dS.z(),
+      1e3 * expect_from_drag.x(), 1e3 * expect_from_drag.y(), 1e3 * expect_from_drag.z(),
+      1e3 * (dS - expect_from_drag).norm(), 1e3 * (dS - expect_from_master).norm());
+  EXPECT_LT((dH - D).norm(), 1e-4);  // the simulated hand did exactly what the page sent
+  // Tolerances: handle vs hand target 3 mm (grip spring 400 N/m against residual friction and
+  // gravity error); follower tip vs s·A·Δp_master 0.5 mm (RCM tracking after settling), so vs
+  // s·A·D: 0.5 mm + s·3 mm = 1.5 mm.
+  EXPECT_LT((dM - D).norm(), 3e-3);
+  EXPECT_LT((dS - expect_from_master).norm(), 0.5e-3);
+  EXPECT_LT((dS - expect_from_drag).norm(), 1.5e-3);
+  fs::remove_all(out);
+}
+
+// One paced 6 s bench session with the live view, optionally with a stalled client; its summary.
+json paced_session(const fs::path& out, bool stalled) {
+  fs::create_directories(out);
+  // Paced at half real time: the sanitized build on a shared 2-core machine needs the headroom
+  // to keep the wall clock at all; what is compared is the client's effect.
+  { std::ofstream(out / "pace.yaml") << "console:\n  scheduler:\n    real_time_factor: 0.5\n"; }
+  Child sim(std::string(OPENMASTER_EXE) +
+            " sim --scenario bench --duration 6 --seed 4 --ui 127.0.0.1:0 --ui-client-queue "
+            "65536 --config '" +
+            (out / "pace.yaml").string() + "' --out '" + out.string() + "'");
+  const std::string url = url_of(sim.read_until("live view on"));
+  EXPECT_FALSE(url.empty()) << sim.text;
+  if (url.empty()) return {};
+  int fd = -1;
+  if (stalled) {
+    const auto port = static_cast<uint16_t>(std::stoi(url.substr(url.rfind(':') + 1)));
+    std::string why;
+    fd = stalled_client(port, 22, why);
+    EXPECT_GE(fd, 0) << why;
+  }
+  const int code = sim.wait();
+  if (fd >= 0) ::close(fd);
+  EXPECT_EQ(code, 0) << sim.text;
+  return load(out / "summary.json");
+}
+
+TEST(SimUi, AClientThatNeverReadsCostsNoDeadlineAndNoRecordedMessage) {
+  const fs::path out = fresh_dir("stall");
+  const json base = paced_session(out / "base", false);
+  const json s = paced_session(out / "stalled", true);
+  ASSERT_TRUE(base.contains("live") && s.contains("live"));
+  std::printf(
+      "stalled client: %s\nmissed deadlines %lld with the stalled client, %lld without "
+      "a client (of 7200 slots); real-time factor %.3f / %.3f (paced at 0.5)\n",
+      s["live"]["clients_at_end"].dump().c_str(), s["missed_deadlines"].get<long long>(),
+      base["missed_deadlines"].get<long long>(), s["realtime_factor"].get<double>(),
+      base["realtime_factor"].get<double>());
+  // A producer that waited for the client would fall behind the wall clock: the session would
+  // run slower than paced and miss every later slot. On an unloaded machine both runs miss none;
+  // under load both miss a few (preemptions of the sanitized process longer than one 1 ms
+  // slot), so the stalled run is compared with the run without a client.
+  EXPECT_GE(s["realtime_factor"].get<double>(), 0.495);
+  EXPECT_LE(s["missed_deadlines"].get<int64_t>(), 2 * base["missed_deadlines"].get<int64_t>() + 50);
+  EXPECT_EQ(s["recording"]["dropped"].get<int64_t>(), 0);
+  EXPECT_EQ(s["recording"]["read_back"], s["recording"]["messages"]);
+  EXPECT_EQ(s["live"]["dropped_producer"].get<int64_t>(), 0);
+  ASSERT_EQ(s["live"]["clients_at_end"].size(), 1u);
+  const auto& c = s["live"]["clients_at_end"][0];
+  EXPECT_EQ(c["subscriptions"].get<int>(), 22);
+  EXPECT_GT(c["frames_dropped"].get<int64_t>(), 0) << "the client was never stalled";
+  fs::remove_all(out);
+}
+
+}  // namespace
+}  // namespace openmaster
