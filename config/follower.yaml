@@ -8,8 +8,8 @@ adapter:                        # one per hand, Eq. 4 of the paper
   scale_max: 1.0
   tool_axis_T: [0, 0, 1]        # handle axis whose incremental twist becomes instrument roll
   roll_sign: 1                  # +1 / -1
-  stale_timeout_s: 0.020        # no valid MasterState for this long -> hold (stale), s
-  max_lost_samples: 3           # more lost seq numbers in a row -> hold (sequence gap)
+  stale_timeout_s: 0.018        # no valid MasterState for this long -> hold (stale), s; hold within 20 ms of the last sample
+  max_lost_samples: 2           # more lost seq numbers in a row -> hold (sequence gap); 2 lost = 15 ms gap
   max_jump_m: 0.02              # max tool-point motion per sample period (W), m
   jaw_rate_per_s: 12.0          # jaw command rate limit (0..1 per s) once caught up
   jaw_rate_engage_per_s: 0.6    # slower rate right after engagement (no jaw snap)

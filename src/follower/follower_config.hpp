@@ -18,8 +18,13 @@ struct AdapterConfig {
   double scale_max = 1.0;    // −
   std::array<double, 3> tool_axis_T{0.0, 0.0, 1.0};  // handle axis whose twist becomes roll (T)
   double roll_sign = 1.0;              // +1/−1: sign of instrument roll per handle twist
-  double stale_timeout_s = 0.020;      // no valid sample for this long → hold (kStale), s
-  int max_lost_samples = 3;            // more consecutive lost seq numbers → hold (kSequenceGap)
+  // Stale window: no valid sample for this long → hold (kStale), s. 18 ms, so that with the 1 ms
+  // follower tick and up to one tick from arrival to use the hold is in place within 20 ms of the
+  // last sample (3.6 sample periods at 200 Hz).
+  double stale_timeout_s = 0.018;
+  // More consecutive lost seq numbers → hold (kSequenceGap). 2 lost = a 15 ms gap, inside the
+  // stale window; 3 lost (20 ms) already trips it.
+  int max_lost_samples = 2;
   double max_jump_m = 0.02;            // max console tool-point motion per sample period, m (W)
   double jaw_rate_per_s = 12.0;        // jaw command rate limit while caught up, 1/s (0…1 per s)
   double jaw_rate_engage_per_s = 0.6;  // slower limit right after engagement, 1/s

@@ -283,10 +283,10 @@ TEST_F(DdsSession, ProcessKillsHoldAndRestartsReengageCleanly) {
     }
     ASSERT_NE(hold, nullptr) << hand << "\n" << after_kill;
     EXPECT_EQ(hold->reason, "stale_stream") << hand;
-    // Stale window 20 ms; the check is strict (> 20 ms) at the 1 kHz tick, and the last sample
-    // waited up to one tick between its arrival and the tick that applied it: ≤ 22 ms.
-    EXPECT_LE(hold->since_rx_ms, 22.0) << hand << "\n" << after_kill;
-    EXPECT_GE(hold->since_rx_ms, 20.0) << hand;
+    // Stale window 18 ms; the check is strict (> 18 ms) at the 1 kHz tick, and the last sample
+    // waited up to one tick between its arrival and the tick that applied it: ≤ 20 ms.
+    EXPECT_LE(hold->since_rx_ms, 20.0) << hand << "\n" << after_kill;
+    EXPECT_GE(hold->since_rx_ms, 18.0) << hand;
     std::printf("%s: held %.2f ms after the last sample from the killed console\n", hand,
                 hold->since_rx_ms);
   }

@@ -135,7 +135,7 @@ TEST(SimInject, LossBurstHoldsRequiresReengagementAndLosesNothingFromTheRecordin
     std::printf("%s: burst at %.3f s, hold after %.1f ms (reason %s)\n", h.side.c_str(),
                 static_cast<double>(m.t_ns[gap] - m.t_ns[0]) * 1e-9, hold_ms,
                 link::hold_reason_name(static_cast<link::HoldReason>(fo.reason[k])));
-    EXPECT_LE(hold_ms, 23.0);  // 20 ms staleness window + 1 kHz tick + 500 Hz recording
+    EXPECT_LE(hold_ms, 21.0);  // 18 ms staleness window + 1 kHz tick + 500 Hz recording
     EXPECT_EQ(fo.reason[k], static_cast<uint8_t>(link::HoldReason::kStale));
     // Pedal release and the next press after the burst (clutch bit of the master stream).
     std::size_t rel = gap;

@@ -274,9 +274,9 @@ TEST_F(AdapterTest, NoTargetJumpAtReengagement) {
 TEST_F(AdapterTest, StaleStreamHolds) {
   EndpointAdapter a = make();
   engage(a);
-  EXPECT_EQ(a.tick(now + 19 * kMs), AdapterEvent::kNone);
+  EXPECT_EQ(a.tick(now + 17 * kMs), AdapterEvent::kNone);
   EXPECT_EQ(a.state(), AdapterState::kEngaged);
-  now += 21 * kMs;
+  now += 19 * kMs;
   EXPECT_EQ(a.tick(now), AdapterEvent::kFaulted);
   expect_hold_at_measured(a, HoldReason::kStale);
   expect_needs_reengage(a);

@@ -2,7 +2,7 @@
 // real wire path: console samples → encode → link::FaultStage → decode → EndpointAdapter, an
 // ideal kinematic follower (the measured tip is the last non-hold target) and a 1 kHz tick.
 //
-//   stale stream      → hold at the measured tip within stale_timeout (20 ms) of the last sample
+//   stale stream      → hold at the measured tip within 20 ms of the last sample (stale_timeout 18 ms + tick)
 //   recovery          → no target jump: Fault(kNeedsReengage) until the clutch is released and
 //                       pressed again; the new engagement anchors at the held tip
 //   duplicates/reorder→ dropped (counted); the target always comes from the newest sample
@@ -235,8 +235,8 @@ TEST(FaultResponse, StaleStreamHoldsWithin20msAndRecoveryNeedsReengagement) {
   // The stage's t = 0 is the first sample (t0 + 5 ms): the last one before the stop is at
   // t0 + 1000 ms.
   const int64_t last_sample = rig.t0() + 1'000 * kMs;
-  EXPECT_LE(hold_at - last_sample, 21 * kMs) << "hold within 20 ms (+ the 1 ms tick)";
-  EXPECT_GT(hold_at - last_sample, 20 * kMs - kMs) << "no premature hold";
+  EXPECT_LE(hold_at - last_sample, 19 * kMs) << "hold within the 18 ms window + the 1 ms tick";
+  EXPECT_GT(hold_at - last_sample, 18 * kMs - kMs) << "no premature hold";
   EXPECT_EQ(rig.fault_reasons["stale stream"], 1);
   EXPECT_LT((rig.tip() - tip_before).norm(), kOneSampleFollower_m * 5);
   EXPECT_EQ(rig.max_fault_drift_m, 0.0);
@@ -326,7 +326,7 @@ TEST(FaultResponse, RandomLossAtOnePercentKeepsFollowingAndHoldsOnlyOnLongGaps) 
   Rig rig(link::parse_fault_spec("loss=0.01,delay=2ms,jitter=1ms,seed=8"));
   rig.run(30'000 * kMs);
   EXPECT_GT(rig.stage().stats().lost_random, 40U);
-  // Four in a row at 1 % is ~1e-8 per sample: no hold expected in 6000 samples.
+  // Three in a row at 1 % is ~1e-6 per sample: for this seed no hold occurs in 6000 samples.
   EXPECT_EQ(rig.faults, 0);
   EXPECT_LT(rig.max_eq4_error_m, 1e-12);
 }
@@ -340,7 +340,7 @@ TEST(FaultResponse, RestartedPublisherHoldsThenResynchronisesAndNeedsReengagemen
   EXPECT_EQ(rig.adapter().state(), AdapterState::kFault);
   EXPECT_EQ(rig.adapter().reason(), HoldReason::kStale);
   ASSERT_EQ(rig.fault_at_ns.size(), 1U);
-  EXPECT_LE(rig.fault_at_ns[0] - (rig.t0() + 2'000 * kMs), 21 * kMs);
+  EXPECT_LE(rig.fault_at_ns[0] - (rig.t0() + 2'000 * kMs), 19 * kMs);
   // The restarted publisher counts from 0: its first kResyncSamples − 1 samples look old and are
   // dropped; the next one completes an unbroken run and the new stream is adopted.
   rig.run(200 * kMs);
