@@ -17,7 +17,7 @@ struct AdapterConfig {
   double scale_min = 0.05;   // set_scale() accepts [scale_min, scale_max]
   double scale_max = 1.0;    // −
   std::array<double, 3> tool_axis_T{0.0, 0.0, 1.0};  // handle axis whose twist becomes roll (T)
-  double roll_sign = 1.0;              // +1/−1: sign of instrument roll per handle twist
+  double roll_sign = 1.0;  // +1/−1: sign of instrument roll per handle twist
   // Stale window: no valid sample for this long → hold (kStale), s. 18 ms, so that with the 1 ms
   // follower tick and up to one tick from arrival to use the hold is in place within 20 ms of the
   // last sample (3.6 sample periods at 200 Hz).

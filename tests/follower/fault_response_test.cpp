@@ -2,7 +2,7 @@
 // real wire path: console samples → encode → link::FaultStage → decode → EndpointAdapter, an
 // ideal kinematic follower (the measured tip is the last non-hold target) and a 1 kHz tick.
 //
-//   stale stream      → hold at the measured tip within 20 ms of the last sample (stale_timeout 18 ms + tick)
+//   stale stream      → hold at the measured tip within 20 ms of the last sample (18 ms + tick)
 //   recovery          → no target jump: Fault(kNeedsReengage) until the clutch is released and
 //                       pressed again; the new engagement anchors at the held tip
 //   duplicates/reorder→ dropped (counted); the target always comes from the newest sample
