@@ -20,6 +20,18 @@ using mcap_io::In;
 
 namespace {
 
+// Largest decompressed chunk the reader accepts. A chunk's uncompressed size comes from the file,
+// so it is checked before anything is allocated for it (writers use chunks of a few MiB).
+constexpr uint64_t kMaxChunkBytes = uint64_t{256} << 20;
+
+// The declared size is within the limit and, where the zstd frame records its content size,
+// equal to it (a frame without one is decompressed into the declared size and checked after).
+bool zstd_size_plausible(std::span<const uint8_t> frame, uint64_t declared) {
+  if (declared > kMaxChunkBytes) return false;
+  const unsigned long long content = ZSTD_getFrameContentSize(frame.data(), frame.size());
+  return content == ZSTD_CONTENTSIZE_UNKNOWN || content == declared;
+}
+
 const char* record_name(uint8_t opcode) {
   switch (opcode) {
     case op::kHeader:
@@ -557,6 +569,12 @@ McapScanReport McapReader::scan(const MessageCallback* on_message, Collected* co
         note(McapError::kMalformed, pos, "bad Chunk record at offset " + std::to_string(pos));
       } else if (compression.empty()) {
         plain = records;
+      } else if (compression == "zstd" && !zstd_size_plausible(records, usize)) {
+        good = false;
+        note(McapError::kMalformed, pos,
+             "chunk at offset " + std::to_string(pos) + " declares " + std::to_string(usize) +
+                 " uncompressed bytes, which its zstd frame contradicts or which exceed the " +
+                 std::to_string(kMaxChunkBytes) + "-byte chunk limit");
       } else if (compression == "zstd") {
         decompressed.resize(static_cast<std::size_t>(usize));
         const std::size_t n = ZSTD_decompress(decompressed.data(), decompressed.size(),
