@@ -85,6 +85,10 @@ void EndpointAdapter::set_follower_fault(bool fault, int64_t now_ns) {
   }
 }
 
+void EndpointAdapter::set_unreachable(int64_t now_ns) {
+  if (state_ == AdapterState::kEngaged) enter_fault(HoldReason::kWorkspace, now_ns);
+}
+
 bool EndpointAdapter::set_scale(double scale) {
   if (state_ == AdapterState::kEngaged) return false;
   if (!std::isfinite(scale) || scale < cfg_.scale_min || scale > cfg_.scale_max) return false;

@@ -9,7 +9,7 @@
 //   Released --valid sample, clutch 1, release seen--> Engaged   (anchors p_m0, p_s0, R_m0, roll_0)
 //   Engaged  --valid sample, clutch 0--> Released
 //   Released/Engaged --stream failure (stale, decode, flags, gap)--> Fault(reason)
-//   Engaged  --motion failure (jump, workspace, insertion depth)--> Fault(reason)
+//   Engaged  --motion failure (jump, workspace, insertion depth, unreachable)--> Fault(reason)
 //   any enabled --follower fault / estop()--> Fault(kFollowerFault / kEStop)
 //   Fault    --valid sample, clutch 0, no fault/estop latched--> Released
 //   Fault    --valid sample, clutch 1--> Fault(kNeedsReengage)
@@ -53,6 +53,9 @@ class EndpointAdapter {
   void disable();
   void estop();
   void set_follower_fault(bool fault, int64_t now_ns);
+  // The RCM controller refused the target (not reachable through the trocar): while engaged,
+  // Fault(kWorkspace: outside the reachable workspace) and hold at the measured tip; the operator releases and re-engages.
+  void set_unreachable(int64_t now_ns);
   // Changes s; refused (false) while engaged or outside [scale_min, scale_max].
   [[nodiscard]] bool set_scale(double scale);
 

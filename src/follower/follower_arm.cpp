@@ -53,6 +53,10 @@ bool FollowerArm::step(int64_t now_ns) {
   adapter_.tick(now_ns);
   rcm_.set_target(adapter_.target());
   const RcmOutput& out = rcm_.step(fb_);
+  if (out.unreachable) {
+    adapter_.set_unreachable(now_ns);
+    rcm_.set_target(adapter_.target());
+  }
   ok = robot_.write(out.q_cmd_rad, out.qd_cmd_rad_s) && ok;
   if (!ok) adapter_.set_follower_fault(true, now_ns);
   adapter_.set_measured(out.tip_measured_F_m, out.roll_measured_rad);

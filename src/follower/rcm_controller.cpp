@@ -135,34 +135,57 @@ const RcmOutput& RcmController::step(const FollowerFeedback& measured) {
   e.head<3>() = p_FE_d - frames_.X_FE.translation();
   e.tail<3>() = core::log_so3(R_FE_d * frames_.X_FE.linear().transpose());
   const core::Vec6 v = cfg_.clik_gain_per_s * e;
-  Eigen::Matrix<double, 6, 6> JJt = J_ * J_.transpose();
-  JJt.diagonal().array() += cfg_.dls_lambda * cfg_.dls_lambda;
-  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(JJt);
-  const Eigen::Matrix<double, kFr3Joints, 6> J_pinv =
-      J_.transpose() * ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity());
   const Fr3Vector dq0 = cfg_.nullspace_gain * (q_mid_ - q_c_).cwiseProduct(inv_range2_);
-  const Eigen::Matrix<double, kFr3Joints, kFr3Joints> N =
-      Eigen::Matrix<double, kFr3Joints, kFr3Joints>::Identity() - J_pinv * J_;
-  Fr3Vector dq = J_pinv * v + N * dq0;
-
-  // Velocity envelope: uniform scale; a joint whose bound in the push direction is zero is
-  // stopped on its own (so one joint at its limit does not freeze the others).
   Fr3Vector lo, hi;
   fr3_velocity_bounds(q_c_, lo, hi);
+
+  // Joint-limit-aware solve: a joint that cannot move the way the solution asks (zero velocity
+  // bound, or it would cross its position margin this step) is locked and the task is solved
+  // again with the others, so a saturated joint never silently drops the trocar constraint.
+  Fr3Vector active = Fr3Vector::Ones();
+  Fr3Vector dq = Fr3Vector::Zero();
+  for (int pass = 0; pass <= kFr3Joints; ++pass) {
+    const Fr3Jacobian Ja = J_ * active.asDiagonal();
+    Eigen::Matrix<double, 6, 6> JJt = Ja * Ja.transpose();
+    JJt.diagonal().array() += cfg_.dls_lambda * cfg_.dls_lambda;
+    const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(JJt);
+    const Eigen::Matrix<double, kFr3Joints, 6> J_pinv =
+        Ja.transpose() * ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity());
+    const Eigen::Matrix<double, kFr3Joints, kFr3Joints> N =
+        Eigen::Matrix<double, kFr3Joints, kFr3Joints>::Identity() - J_pinv * Ja;
+    dq = (J_pinv * v + N * dq0.cwiseProduct(active)).cwiseProduct(active);
+    bool locked = false;
+    for (int i = 0; i < kFr3Joints; ++i) {
+      if (active[i] == 0.0) continue;
+      const double bound = (dq[i] >= 0.0 ? hi[i] : lo[i]) * cfg_.velocity_fraction;
+      const double q_next = q_c_[i] + dq[i] * cfg_.dt_s;
+      if (std::abs(bound) < 1e-9 || q_next < q_lo_[i] || q_next > q_hi_[i]) {
+        active[i] = 0.0;
+        locked = true;
+      }
+    }
+    if (!locked) break;
+  }
+
+  // Velocity envelope: uniform scale (keeps the direction of the solution).
   double scale = 1.0;
   for (int i = 0; i < kFr3Joints; ++i) {
+    if (active[i] == 0.0) continue;
     const double bound = (dq[i] >= 0.0 ? hi[i] : lo[i]) * cfg_.velocity_fraction;
-    if (std::abs(bound) < 1e-9) {
-      dq[i] = 0.0;
-    } else if (std::abs(dq[i]) > std::abs(bound)) {
-      scale = std::min(scale, std::abs(bound / dq[i]));
-    }
+    if (std::abs(dq[i]) > std::abs(bound)) scale = std::min(scale, std::abs(bound / dq[i]));
   }
   dq *= scale;
   out_.velocity_scale = scale;
 
+  // Validate before commanding: a step that takes the commanded shaft line off the trocar
+  // (beyond kRcmToleranceM and farther than it already is) is refused and the arm holds.
+  const Fr3Vector q_next = (q_c_ + dq * cfg_.dt_s).cwiseMax(q_lo_).cwiseMin(q_hi_);
+  model_.forward(q_next, frames_);
+  const double rcm_next =
+      port_.line_distance_m(frames_.X_FE.translation(), frames_.X_FE.linear().col(2));
+  out_.unreachable = rcm_next > kRcmToleranceM && rcm_next > out_.rcm_deviation_cmd_m + 1e-9;
   const Fr3Vector q_prev = q_c_;
-  q_c_ = (q_c_ + dq * cfg_.dt_s).cwiseMax(q_lo_).cwiseMin(q_hi_);
+  if (!out_.unreachable) q_c_ = q_next;
   out_.q_cmd_rad = q_c_;
   out_.qd_cmd_rad_s = (q_c_ - q_prev) / cfg_.dt_s;
 

@@ -7,7 +7,11 @@
 //   2. port coordinates: tip → shaft axis u through the trocar (cone and depth clamped), roll;
 //   3. desired flange pose: R_FE,d = R_FS R_ESᵀ, p_FE,d = p_f − L u;
 //   4. closed-loop damped-least-squares IK on the commanded joints q_c with null-space joint
-//      centring, uniform scaling into the FR3 velocity envelope, and position clamping;
+//      centring; a joint that cannot move as asked (velocity bound zero or position margin
+//      reached) is locked and the task re-solved with the others; uniform scaling into the FR3
+//      velocity envelope; the step is validated: if it would move the commanded shaft line
+//      farther than kRcmToleranceM from the trocar (target not reachable through the port), q_c
+//      does not move and RcmOutput::unreachable is set (FollowerArm then holds with a reason);
 //   5. output q_c and its velocity for FollowerRobot::write.
 // While the target holds, the controller latches the measured tip and roll at the hold's start
 // and stays there (filter reset), so it never moves toward a stale or bad target.
@@ -36,6 +40,7 @@ struct RcmOutput {
   double velocity_scale = 1.0;  // uniform scale applied to dq (1 = not saturated)
   bool holding = true;          // the target was a hold
   bool clamped = false;         // target clamped to cone/depth/roll range this step
+  bool unreachable = false;     // the step was refused: it would take the shaft off the trocar
 };
 
 class RcmController {
@@ -53,6 +58,8 @@ class RcmController {
   void set_dead_time(double dead_time_s);
   [[nodiscard]] double dead_time_s() const { return delay_steps_ * cfg_.dt_s; }
   static constexpr int kMaxDelaySteps = 512;
+  // Largest commanded shaft-line distance from the trocar a step may create, m.
+  static constexpr double kRcmToleranceM = 0.2e-3;
   // One control period with the measured state (only q is used). Returns the command.
   const RcmOutput& step(const FollowerFeedback& measured);
 

@@ -96,6 +96,18 @@ class AdapterTest : public ::testing::Test {
 
 // ---- The transition table --------------------------------------------------------------------
 
+TEST_F(AdapterTest, UnreachableTargetHoldsWithAReasonUntilReengaged) {
+  EndpointAdapter a = make();
+  a.set_unreachable(now);  // released: nothing to refuse, stays released
+  EXPECT_EQ(a.state(), AdapterState::kReleased);
+  engage(a);
+  move(a, Vec3(0.01, 0.0, 0.0));
+  ASSERT_FALSE(a.target().hold);
+  a.set_unreachable(now);
+  expect_hold_at_measured(a, HoldReason::kWorkspace);
+  expect_needs_reengage(a);
+}
+
 TEST_F(AdapterTest, TransitionTable) {
   EndpointAdapter a(link::Side::kRight, cfg, arm);
   a.set_measured(tip, roll);

@@ -246,6 +246,49 @@ TEST(Rcm, UnreachableTargetsAreClampedAndJointsStayWithinLimits) {
   EXPECT_LE((c.output().tip_filtered_F_m - p_T).norm(), b.arm.depth_max_m + 1e-12);
 }
 
+TEST(Rcm, JointAtItsLimitNeverTakesTheShaftOffTheTrocar) {
+  // The right arm's start posture in the simulated procedure scene (elbow folded, joint 4 at
+  // -2.61 rad of its -3.04 rad limit), trocar 0.10 m above the tip. Moving the tip outward and
+  // up folds the elbow onto its limit; the controller must then solve with the other joints or
+  // refuse the step (unreachable), never keep following with the shaft off the trocar.
+  Bench b;
+  b.arm.q_home_rad = {0.034, -0.471, 0.227, -2.609, -0.702, 2.383, 0.785};
+  Fr3Model model(b.inst);
+  Fr3Frames f;
+  Fr3Vector q0;
+  for (int i = 0; i < kFr3Joints; ++i) q0[i] = b.arm.q_home_rad[static_cast<std::size_t>(i)];
+  model.forward(q0, f);
+  const Vec3 z = f.X_FE.linear().col(2);
+  const Vec3 p_FP = f.X_FE.translation() + (b.inst.shaft_length_m - 0.10) * z;
+  Vec3 x = Vec3::UnitX() - z.dot(Vec3::UnitX()) * z;
+  x.normalize();
+  Mat3 R;
+  R.col(0) = x;
+  R.col(1) = z.cross(x);
+  R.col(2) = z;
+  const core::Quat q_FP(R);
+  for (int i = 0; i < 3; ++i) b.arm.trocar_F_m[static_cast<std::size_t>(i)] = p_FP[i];
+  b.arm.port_F_xyzw = {q_FP.x(), q_FP.y(), q_FP.z(), q_FP.w()};
+  RcmController c(b.rcm, b.arm, b.inst);
+  ASSERT_LT(c.output().rcm_deviation_m, 1e-6);
+  const Vec3 p0 = c.output().tip_measured_F_m;
+  bool refused = false;
+  double rcm_max_m = 0.0;
+  auto target = [&](double t) {
+    refused = refused || c.output().unreachable;
+    rcm_max_m = std::max(rcm_max_m, c.output().rcm_deviation_cmd_m);
+    return TargetSample{p0 + std::min(1.0, t / 2.0) * Vec3(0.05, 0.04, 0.02), 0.0};
+  };
+  const Trace tr = run(c, target, 3.0);
+  EXPECT_TRUE(tr.within_limits);
+  EXPECT_TRUE(tr.velocity_ok);
+  EXPECT_LT(rcm_max_m, RcmController::kRcmToleranceM + 1e-9);
+  EXPECT_LT(tr.rcm_cmd_max_m, RcmController::kRcmToleranceM + 1e-9);
+  // Either the target is reached through the trocar or the step was refused (hold upstream).
+  const double err_m = (c.output().tip_measured_F_m - tr.target.back()).norm();
+  EXPECT_TRUE(refused || err_m < 2e-3) << "tip error " << err_m << " m";
+}
+
 TEST(Rcm, StepAllocatesNothing) {
   const Bench b;
   RcmController c(b.rcm, b.arm, b.inst);
