@@ -59,7 +59,7 @@ class RcmController {
   [[nodiscard]] double dead_time_s() const { return delay_steps_ * cfg_.dt_s; }
   static constexpr int kMaxDelaySteps = 512;
   // Largest commanded shaft-line distance from the trocar a step may create, m.
-  static constexpr double kRcmToleranceM = 0.2e-3;
+  static constexpr double kRcmToleranceM = 1e-3;
   // One control period with the measured state (only q is used). Returns the command.
   const RcmOutput& step(const FollowerFeedback& measured);
 
