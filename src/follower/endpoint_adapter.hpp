@@ -54,7 +54,8 @@ class EndpointAdapter {
   void estop();
   void set_follower_fault(bool fault, int64_t now_ns);
   // The RCM controller refused the target (not reachable through the trocar): while engaged,
-  // Fault(kWorkspace: outside the reachable workspace) and hold at the measured tip; the operator releases and re-engages.
+  // Fault(kWorkspace: outside the reachable workspace) and hold at the measured tip; the operator
+  // releases and re-engages.
   void set_unreachable(int64_t now_ns);
   // Changes s; refused (false) while engaged or outside [scale_min, scale_max].
   [[nodiscard]] bool set_scale(double scale);
