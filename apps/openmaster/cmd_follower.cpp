@@ -44,6 +44,7 @@
 #include "openmaster/session_recorder.hpp"
 #include "record/ros_msgs.hpp"
 #include "record/session_msgs.hpp"
+#include "sim/follower_platform.hpp"
 #include "sim/follower_world.hpp"
 
 namespace {
@@ -124,7 +125,7 @@ int run_follower(const Options& o) {
   const std::string source_dir = OPENMASTER_SOURCE_DIR;
 
   sim::FollowerWorld world(cfg.follower_world);
-  const follower::FollowerConfig fcfg = app::follower_config_for_world(cfg.follower, world);
+  const follower::FollowerConfig fcfg = sim::follower_config_for(cfg.follower, world);
   follower::validate(fcfg, "follower config (derived from the simulated platform)");
   std::array<std::unique_ptr<follower::FollowerArm>, 2> arms{
       std::make_unique<follower::FollowerArm>(link::Side::kRight, fcfg, world.robot(0)),

@@ -20,6 +20,7 @@
 #include "openmaster/session_recorder.hpp"
 #include "record/ros_msgs.hpp"
 #include "record/session_msgs.hpp"
+#include "sim/follower_platform.hpp"
 #include "sim/leader_oracle.hpp"
 #include "sim/scheduler.hpp"
 
@@ -72,43 +73,6 @@ std::vector<SegmentPlan> plan_segments(const SimSessionOptions& o, const SimSess
       break;
   }
   return plan;
-}
-
-// The follower config the adapters and RCM controllers use, with each arm's geometry taken from
-// the simulated platform (trocar, port axis, home posture, instrument length) so that the
-// controller's model and the simulated robot agree.
-follower::FollowerConfig derive_follower_config(follower::FollowerConfig f,
-                                                sim::FollowerWorld& world) {
-  f.instrument.shaft_length_m = world.config().instrument.shaft_length_m;
-  for (int a = 0; a < 2; ++a) {
-    follower::ArmConfig& arm = a == 0 ? f.right : f.left;
-    const sim::FollowerTruth t = world.truth(a);
-    for (int i = 0; i < 3; ++i) arm.trocar_F_m[static_cast<std::size_t>(i)] = t.p_FP[i];
-    // Port frame: z along the shaft (flange → tip, into the body) at the start posture.
-    const Eigen::Vector3d z = t.shaft_axis_F.normalized();
-    Eigen::Vector3d x = Eigen::Vector3d::UnitX() - z.dot(Eigen::Vector3d::UnitX()) * z;
-    if (x.norm() < 1e-6) x = Eigen::Vector3d::UnitY() - z.dot(Eigen::Vector3d::UnitY()) * z;
-    x.normalize();
-    Eigen::Matrix3d R;
-    R.col(0) = x;
-    R.col(1) = z.cross(x);
-    R.col(2) = z;
-    const Eigen::Quaterniond q(R);
-    arm.port_F_xyzw = {q.x(), q.y(), q.z(), q.w()};
-    const auto& q0 = world.start_q(a);
-    for (int i = 0; i < 7; ++i) arm.q_home_rad[static_cast<std::size_t>(i)] = q0[i];
-    arm.depth_max_m = std::min(arm.depth_max_m, f.instrument.shaft_length_m - 0.08);
-    for (int i = 0; i < 3; ++i) {
-      arm.workspace_min_F_m[static_cast<std::size_t>(i)] = t.p_FI[i] - 0.10;
-      arm.workspace_max_F_m[static_cast<std::size_t>(i)] = t.p_FI[i] + 0.10;
-    }
-    // A = R_FS: console world axes are taken parallel to the platform's scene axes.
-    const Eigen::Matrix3d A = world.X_SF(a).linear().transpose();
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) arm.alignment_F_W[static_cast<std::size_t>(3 * r + c)] = A(r, c);
-    }
-  }
-  return f;
 }
 
 record::ros::JointState make_joint_state(const char* prefix, int n) {
@@ -182,7 +146,7 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
 
   // --- Follower side: simulated dual-FR3 platform, adapters + RCM controllers. ---
   sim::FollowerWorld world(cfg.follower_world);
-  const follower::FollowerConfig fcfg = derive_follower_config(cfg.follower, world);
+  const follower::FollowerConfig fcfg = sim::follower_config_for(cfg.follower, world);
   follower::validate(fcfg, "follower config (derived from the simulated platform)");
   std::vector<std::unique_ptr<follower::FollowerArm>> arms;
   arms.push_back(std::make_unique<follower::FollowerArm>(link::Side::kRight, fcfg, world.robot(0)));

@@ -53,8 +53,8 @@ CalibrationRig::CalibrationRig(const EmulatedConsoleConfig& config, int arm,
   for (int k = 0; k < 20; ++k) {
     devices::ArmFeedback afb;
     devices::WristFeedback w0, w1;
-    if (hand_.arm->read(afb) && afb.stamp_ns >= 0 && hand_.wrist[0]->read(w0) &&
-        w0.stamp_ns >= 0 && hand_.wrist[1]->read(w1) && w1.stamp_ns >= 0) {
+    if (hand_.arm->read(afb) && afb.stamp_ns >= 0 && hand_.wrist[0]->read(w0) && w0.stamp_ns >= 0 &&
+        hand_.wrist[1]->read(w1) && w1.stamp_ns >= 0) {
       break;
     }
     // The MF4005 answers commands only: zero current asks for a reply.
