@@ -33,7 +33,30 @@ McapWriter::~McapWriter() {
     close();
   } catch (...) {  // NOLINT(bugprone-empty-catch): destructors must not throw; close() reports
   }
+  close_index_spill();
   if (zstd_ctx_ != nullptr) ZSTD_freeCCtx(static_cast<ZSTD_CCtx*>(zstd_ctx_));
+}
+
+void McapWriter::open_index_spill() {
+  close_index_spill();
+  index_bytes_ = 0;
+  std::filesystem::path dir = path_.parent_path();
+  if (dir.empty()) dir = ".";
+  index_fd_ = ::open(dir.c_str(), O_TMPFILE | O_RDWR | O_CLOEXEC, 0600);
+  if (index_fd_ < 0) {  // a file system without O_TMPFILE: a named file, unlinked at once
+    std::string name = (dir / ("." + path_.filename().string() + ".chunk-index.XXXXXX")).string();
+    index_fd_ = ::mkostemp(name.data(), O_CLOEXEC);
+    if (index_fd_ >= 0) ::unlink(name.c_str());
+  }
+  if (index_fd_ < 0) {
+    throw McapWriteError("mcap writer: cannot create the chunk-index spill file in " +
+                         dir.string() + ": " + std::strerror(errno));
+  }
+}
+
+void McapWriter::close_index_spill() noexcept {
+  if (index_fd_ >= 0) ::close(index_fd_);
+  index_fd_ = -1;
 }
 
 void McapWriter::open(const std::filesystem::path& path, McapWriterOptions options) {
@@ -52,7 +75,7 @@ void McapWriter::open(const std::filesystem::path& path, McapWriterOptions optio
   data_crc_ = 0;
   schemas_.clear();
   channels_.clear();
-  chunk_indexes_.clear();
+  last_chunk_ = {};
   metadata_indexes_.clear();
   stats_ = {};
   chunk_records_.clear();
@@ -64,6 +87,8 @@ void McapWriter::open(const std::filesystem::path& path, McapWriterOptions optio
     if (zstd_ctx_ == nullptr) throw McapWriteError("mcap writer: ZSTD_createCCtx failed");
   }
 
+  open_index_spill();
+
   out_.clear();
   Out o(out_);
   o.bytes(kMcapMagic);
@@ -74,21 +99,33 @@ void McapWriter::open(const std::filesystem::path& path, McapWriterOptions optio
   write_out(out_);
 }
 
-void McapWriter::write_out(std::span<const uint8_t> bytes) {
-  data_crc_ = crc32_update(data_crc_, bytes);
+namespace {
+
+// Writes every byte (retrying short writes and EINTR); `what` names the file for the error.
+void write_all(int fd, std::span<const uint8_t> bytes, const char* what,
+               const std::filesystem::path& path, uint64_t offset) {
   const uint8_t* p = bytes.data();
   std::size_t n = bytes.size();
   while (n > 0) {
-    const ssize_t w = ::write(fd_, p, n);
+    const ssize_t w = ::write(fd, p, n);
     if (w < 0) {
       if (errno == EINTR) continue;
-      throw McapWriteError("mcap writer: write to " + path_.string() + " failed at offset " +
-                           std::to_string(offset_) + ": " + std::strerror(errno));
+      throw McapWriteError(std::string("mcap writer: write to ") + what + path.string() +
+                           " failed at offset " + std::to_string(offset) + ": " +
+                           std::strerror(errno));
     }
     p += w;
     n -= static_cast<std::size_t>(w);
-    offset_ += static_cast<uint64_t>(w);
+    offset += static_cast<uint64_t>(w);
   }
+}
+
+}  // namespace
+
+void McapWriter::write_out(std::span<const uint8_t> bytes) {
+  data_crc_ = crc32_update(data_crc_, bytes);
+  write_all(fd_, bytes, "", path_, offset_);
+  offset_ += bytes.size();
 }
 
 uint16_t McapWriter::add_schema(std::string_view name, std::string_view encoding,
@@ -259,8 +296,25 @@ void McapWriter::write_chunk() {
   write_out(out_);  // chunk + its message indexes in one write
   if (options_.fsync_chunks) ::fdatasync(fd_);
 
-  chunk_indexes_.push_back(std::move(idx));
-  stats_.chunk_count = static_cast<uint32_t>(chunk_indexes_.size());
+  index_out_.clear();
+  {
+    Out io(index_out_);
+    const auto iat = io.begin_record(op::kChunkIndex);
+    io.u64(idx.message_start_time);
+    io.u64(idx.message_end_time);
+    io.u64(idx.chunk_start_offset);
+    io.u64(idx.chunk_length);
+    io.u16_u64_map(idx.message_index_offsets);
+    io.u64(idx.message_index_length);
+    io.str(idx.compression);
+    io.u64(idx.compressed_size);
+    io.u64(idx.uncompressed_size);
+    io.end_record(iat);
+  }
+  write_all(index_fd_, index_out_, "the chunk-index spill file of ", path_, index_bytes_);
+  index_bytes_ += index_out_.size();
+  last_chunk_ = std::move(idx);
+  ++stats_.chunk_count;
   chunk_records_.clear();
   chunk_message_index_.clear();
   chunk_messages_ = 0;
@@ -291,16 +345,23 @@ void McapWriter::close() {
   }
   write_out(out_);
 
+  // The summary is written in three pieces (the records held in memory, the Chunk Index records
+  // copied from the spill file, then the rest); its CRC runs over all of them.
   const uint64_t summary_start = offset_;
+  uint32_t summary_crc = 0;
   std::vector<uint8_t> s;
-  Out o(s);
+  auto emit = [&](std::span<const uint8_t> bytes) {
+    summary_crc = crc32_update(summary_crc, bytes);
+    write_out(bytes);
+  };
   struct Group {
     uint8_t opcode;
     uint64_t start;
     uint64_t length;
   };
   std::vector<Group> groups;
-  auto group = [&](uint8_t opcode, auto&& body) {
+  Out o(s);
+  auto group = [&](uint8_t opcode, auto&& body) {  // a group of records built in `s`
     const std::size_t before = s.size();
     body();
     if (s.size() > before) groups.push_back({opcode, summary_start + before, s.size() - before});
@@ -339,22 +400,39 @@ void McapWriter::close() {
     o.u16_u64_map(stats_.channel_message_counts);
     o.end_record(at);
   });
-  group(op::kChunkIndex, [&] {
-    for (const auto& c : chunk_indexes_) {
-      const auto at = o.begin_record(op::kChunkIndex);
-      o.u64(c.message_start_time);
-      o.u64(c.message_end_time);
-      o.u64(c.chunk_start_offset);
-      o.u64(c.chunk_length);
-      o.u16_u64_map(c.message_index_offsets);
-      o.u64(c.message_index_length);
-      o.str(c.compression);
-      o.u64(c.compressed_size);
-      o.u64(c.uncompressed_size);
-      o.end_record(at);
+  emit(s);
+
+  // Chunk Indexes, straight from the spill file.
+  if (index_bytes_ > 0) {
+    groups.push_back({op::kChunkIndex, offset_, index_bytes_});
+    if (::lseek(index_fd_, 0, SEEK_SET) != 0) {
+      throw McapWriteError("mcap writer: cannot rewind the chunk-index spill file of " +
+                           path_.string() + ": " + std::strerror(errno));
     }
-  });
-  group(op::kMetadataIndex, [&] {
+    std::vector<uint8_t> block(std::size_t{1} << 16);
+    uint64_t left = index_bytes_;
+    while (left > 0) {
+      const ssize_t n = ::read(index_fd_, block.data(), std::min<uint64_t>(left, block.size()));
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) {
+        throw McapWriteError("mcap writer: cannot read back the chunk-index spill file of " +
+                             path_.string() + " (" + std::to_string(left) + " bytes missing)" +
+                             (n < 0 ? std::string(": ") + std::strerror(errno) : std::string()));
+      }
+      emit(std::span<const uint8_t>(block.data(), static_cast<std::size_t>(n)));
+      left -= static_cast<uint64_t>(n);
+    }
+  }
+  close_index_spill();
+
+  s.clear();
+  const uint64_t rest_start = offset_;
+  auto rest_group = [&](uint8_t opcode, auto&& body) {
+    const std::size_t before = s.size();
+    body();
+    if (s.size() > before) groups.push_back({opcode, rest_start + before, s.size() - before});
+  };
+  rest_group(op::kMetadataIndex, [&] {
     for (const auto& m : metadata_indexes_) {
       const auto at = o.begin_record(op::kMetadataIndex);
       o.u64(m.offset);
@@ -363,7 +441,7 @@ void McapWriter::close() {
       o.end_record(at);
     }
   });
-  const uint64_t summary_offset_start = summary_start + s.size();
+  const uint64_t summary_offset_start = rest_start + s.size();
   for (const auto& g : groups) {
     const auto at = o.begin_record(op::kSummaryOffset);
     o.u8(g.opcode);
@@ -377,7 +455,8 @@ void McapWriter::close() {
   o.u64(20);
   o.u64(summary_start);
   o.u64(summary_offset_start);
-  o.u32(crc32(s));
+  summary_crc = crc32_update(summary_crc, s);
+  o.u32(summary_crc);
   o.bytes(kMcapMagic);
   write_out(s);
   if (::fsync(fd_) != 0 && errno != EINVAL) {

@@ -13,6 +13,12 @@
 // readable (McapReader scans it linearly when the footer is missing). Chunks close when
 // their uncompressed size reaches chunk_size_bytes or their time span reaches chunk_duration_ns.
 //
+// Memory: the writer's memory does not grow with the recording. Each chunk's Chunk Index record
+// is serialized when the chunk is written and appended to an anonymous temporary file in the
+// recording's directory (O_TMPFILE, or a file unlinked as soon as it is created); close() copies
+// those records into the summary. A two-hour session writes thousands of chunks; holding their
+// indexes in memory (about 1 KB each with a 22-channel offset map) grew the recorder by megabytes.
+//
 // Errors (cannot open, disk full, oversized record) throw McapWriteError naming the file.
 
 #include <cstdint>
@@ -116,15 +122,16 @@ class McapWriter {
   void close();
 
   [[nodiscard]] const McapStatistics& statistics() const noexcept { return stats_; }
-  [[nodiscard]] const std::vector<McapChunkIndex>& chunk_indexes() const noexcept {
-    return chunk_indexes_;
-  }
+  // The index of the chunk written last (valid once statistics().chunk_count > 0).
+  [[nodiscard]] const McapChunkIndex& last_chunk_index() const noexcept { return last_chunk_; }
   [[nodiscard]] uint64_t bytes_written() const noexcept { return offset_; }
   [[nodiscard]] const std::filesystem::path& path() const noexcept { return path_; }
 
  private:
   void write_out(std::span<const uint8_t> bytes);
   void write_chunk();
+  void open_index_spill();
+  void close_index_spill() noexcept;
 
   std::filesystem::path path_;
   McapWriterOptions options_;
@@ -135,7 +142,10 @@ class McapWriter {
 
   std::vector<McapSchema> schemas_;
   std::vector<McapChannel> channels_;
-  std::vector<McapChunkIndex> chunk_indexes_;
+  McapChunkIndex last_chunk_;
+  int index_fd_ = -1;         // the spilled Chunk Index records (see "Memory" above)
+  uint64_t index_bytes_ = 0;  // bytes in it
+  std::vector<uint8_t> index_out_;
   struct MetadataIndex {
     uint64_t offset;
     uint64_t length;

@@ -90,12 +90,13 @@ WrittenSession write_session(const std::filesystem::path& path, double seconds,
       const uint64_t log = static_cast<uint64_t>(t) + ch * 1000;  // distinct per channel
       McapMessage msg{ch, static_cast<uint32_t>(k), log, static_cast<uint64_t>(t), bytes};
       w.write(msg);
+      if (w.statistics().chunk_count != s.chunks.size()) s.chunks.push_back(w.last_chunk_index());
       s.messages.push_back({ch, msg.sequence, msg.log_time_ns, msg.publish_time_ns, bytes});
     }
   }
   w.close();
+  if (w.statistics().chunk_count != s.chunks.size()) s.chunks.push_back(w.last_chunk_index());
   s.statistics = w.statistics();
-  s.chunks = w.chunk_indexes();
   return s;
 }
 
