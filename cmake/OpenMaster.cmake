@@ -4,6 +4,13 @@ set(OPENMASTER_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
 if(OPENMASTER_WERROR)
   list(APPEND OPENMASTER_WARNINGS -Werror)
 endif()
+# GCC 12 at -O3 reports -Wrestrict/-Warray-bounds/-Wstringop-overflow inside libstdc++'s own
+# std::string and std::vector code for ordinary concatenations and inserts (false positives fixed
+# in GCC 13). They only appear in Release builds; the -O2 -Werror test build keeps them on.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13
+   AND CMAKE_BUILD_TYPE STREQUAL "Release")
+  list(APPEND OPENMASTER_WARNINGS -Wno-restrict -Wno-array-bounds -Wno-stringop-overflow)
+endif()
 
 if(OPENMASTER_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
