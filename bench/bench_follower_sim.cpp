@@ -39,3 +39,5 @@ void BM_FollowerWorldStep(benchmark::State& state) {
 BENCHMARK(BM_FollowerWorldStep)->Arg(1)->Arg(0)->ArgName("trocar")->Unit(benchmark::kMicrosecond);
 
 }  // namespace
+
+BENCHMARK_MAIN();
