@@ -70,6 +70,10 @@ SessionAnalysis analyze_session(const SessionData& data, const AnalysisOptions& 
     a.has_master = hand.has_master();
     a.has_follower = hand.has_follower();
     a.has_wrist = hand.has_wrist();
+    a.has_received = hand.has_received();
+    if (a.has_received) {
+      a.received_timing = stream_timing(hand.received.received_ns, &hand.received.seq);
+    }
     if (a.has_follower) {
       const Trajectory commanded = engaged_targets(hand.target);
       a.tracking = analyze_tracking(commanded, hand.follower.tip_F, options.tracking);
@@ -240,6 +244,9 @@ nlohmann::json to_json(const SessionAnalysis& analysis, const ReferenceCompariso
                        {"grip_movements_per_engaged_min", o.grip_movements_per_engaged_min},
                        {"handle_angular_speed_deg_s", o.handle_angular_speed_rad_s * kRadToDeg}};
     }
+    // Packet accounting of what the follower side received (after the link and any injected
+    // faults); the console's published stream is timing.master_state.
+    if (a.has_received) h["timing"]["master_state_received"] = timing_json(a.received_timing);
     if (a.has_wrist) {
       h["wrist"] = {{"duty", a.wrist.duty},
                     {"copper_loss_w", a.wrist.copper_loss_w},
@@ -301,10 +308,17 @@ std::string render_table(const SessionAnalysis& analysis) {
           "re-engage jump {:6.2f} um (medians)\n",
           valid, median(repos), median(drift), median(jumps));
       out += fmt::format(
-          "  timing              largest gap {:5.1f} ms   gaps>20ms {}   lost {}   dead time p50 "
+          "  timing published    largest gap {:5.1f} ms   gaps>20ms {}   lost {}   dead time p50 "
           "{:5.2f} ms max {:5.2f} ms\n",
           a.master_timing.largest_gap_s * 1e3, a.master_timing.gaps_over_20ms, a.master_timing.lost,
           a.dead_time.median * 1e3, a.dead_time.max * 1e3);
+    }
+    if (a.has_received) {
+      const StreamTiming& rx = a.received_timing;
+      out += fmt::format(
+          "  timing received     largest gap {:5.1f} ms   gaps>20ms {}   lost {}   duplicated {}   "
+          "reordered {}\n",
+          rx.largest_gap_s * 1e3, rx.gaps_over_20ms, rx.lost, rx.duplicated, rx.reordered);
     }
     if (a.has_wrist) {
       out += fmt::format(

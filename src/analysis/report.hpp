@@ -35,7 +35,9 @@ struct HandAnalysis {
   ErrorStats rcm_deviation_m;
   double rcm_deviation_p99_m = 0.0;
   std::vector<ReleaseEvent> releases;
-  StreamTiming master_timing;
+  StreamTiming master_timing;    // the console's published MasterState stream
+  bool has_received = false;     // the follower side recorded what it received
+  StreamTiming received_timing;  // MasterStates the follower side received (after the link)
   StreamTiming target_timing;
   StreamTiming follower_timing;
   std::vector<double> dead_time_s;

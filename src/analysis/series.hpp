@@ -36,6 +36,15 @@ struct TargetSeries {
   std::vector<double> roll_rad;
 };
 
+// What the follower side received: one timing record per MasterState it decoded (after the link
+// and any fault stage), in the order it was received.
+struct ReceivedSeries {
+  std::vector<int64_t> received_ns;   // when it was received (follower clock)
+  std::vector<int64_t> published_ns;  // its publication time (sender clock)
+  std::vector<uint32_t> seq;          // MasterState.seq
+  [[nodiscard]] std::size_t size() const { return received_ns.size(); }
+};
+
 // Follower state (measured).
 struct FollowerSeries {
   Trajectory tip_F;              // measured instrument tip in F
@@ -72,6 +81,7 @@ struct HandData {
   std::string side;  // "right" / "left"
   MasterSeries master;
   TargetSeries target;
+  ReceivedSeries received;
   FollowerSeries follower;
   WristSeries wrist;
   PedalSeries pedal;
@@ -81,6 +91,7 @@ struct HandData {
   [[nodiscard]] bool has_follower() const {
     return follower.tip_F.size() > 1 && target.tip_F.size() > 1;
   }
+  [[nodiscard]] bool has_received() const { return received.size() > 1; }
   [[nodiscard]] bool has_wrist() const { return wrist.t_ns.size() > 1; }
 };
 

@@ -16,7 +16,7 @@ namespace {
 
 namespace ses = record::session;
 
-enum class Kind { kIgnored, kMaster, kTarget, kFollower, kWrist, kClutch, kTruth };
+enum class Kind { kIgnored, kMaster, kTarget, kReceived, kFollower, kWrist, kClutch, kTruth };
 
 struct Route {
   std::size_t hand = 0;
@@ -76,6 +76,7 @@ SessionData read_session(const std::filesystem::path& path, SessionFileInfo* inf
     Route r{hand_index.find(side)->second, Kind::kIgnored};
     if (suffix == ses::kMasterState.suffix) r.kind = Kind::kMaster;
     if (suffix == ses::kToolTarget.suffix) r.kind = Kind::kTarget;
+    if (suffix == ses::kTiming.suffix) r.kind = Kind::kReceived;
     if (suffix == ses::kFollowerState.suffix) r.kind = Kind::kFollower;
     if (suffix == ses::kWrist.suffix) r.kind = Kind::kWrist;
     if (suffix == ses::kClutch.suffix) r.kind = Kind::kClutch;
@@ -123,6 +124,18 @@ SessionData read_session(const std::filesystem::path& path, SessionFileInfo* inf
             tg.hold.push_back(t.hold ? 1 : 0);
             tg.tip_F.push(t.stamp_ns, Eigen::Vector3d(t.tip_F_m[0], t.tip_F_m[1], t.tip_F_m[2]));
             tg.roll_rad.push_back(t.roll_rad);
+            break;
+          }
+          case Kind::kReceived: {
+            record::TimingMsg t;
+            if (!decode_cdr(msg.data, t)) {
+              ++undecodable;
+              return;
+            }
+            auto& rx = hand.received;
+            rx.received_ns.push_back(t.received_ns);
+            rx.published_ns.push_back(t.published_ns);
+            rx.seq.push_back(t.seq);
             break;
           }
           case Kind::kFollower: {

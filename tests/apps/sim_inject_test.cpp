@@ -14,53 +14,20 @@
 #include <string>
 
 #include "analysis/session_reader.hpp"
+#include "app_test_support.hpp"
 #include "link/messages.hpp"
 
 namespace openmaster {
 namespace {
 
 namespace fs = std::filesystem;
-
-struct Result {
-  int exit_code = -1;
-  std::string output;
-};
-
-Result run(const std::string& command) {
-  Result r;
-  FILE* p = popen((command + " 2>&1").c_str(), "r");
-  if (p == nullptr) return r;
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), buf.size(), p) != nullptr) r.output += buf.data();
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using app_test::digests;
+using app_test::load;
+using app_test::Result;
+using app_test::run;
 
 fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("openmaster_injecttest_" + name);
-  fs::remove_all(d);
-  return d;
-}
-
-nlohmann::json load(const fs::path& p) {
-  std::ifstream in(p);
-  return nlohmann::json::parse(in);
-}
-
-std::string digests(const fs::path& mcap) {
-  const Result r = run(std::string(OPENMASTER_EXE) + " inspect '" + mcap.string() + "'");
-  EXPECT_EQ(r.exit_code, 0) << r.output;
-  std::string out;
-  std::size_t pos = 0;
-  while (pos < r.output.size()) {
-    const std::size_t end = r.output.find('\n', pos);
-    const std::string line = r.output.substr(pos, end - pos);
-    if (line.find("/openmaster/") != std::string::npos) out += line + "\n";
-    if (end == std::string::npos) break;
-    pos = end + 1;
-  }
-  return out;
+  return app_test::fresh_dir("openmaster_injecttest", name);
 }
 
 constexpr auto kFault = static_cast<uint8_t>(link::AdapterState::kFault);
@@ -93,6 +60,21 @@ TEST(SimInject, LossBurstHoldsRequiresReengagementAndLosesNothingFromTheRecordin
   // Bursts at 2.5, 5, 7.5, 10 and 12.5 s of the 13 s session, 30 samples each, both hands.
   EXPECT_EQ(f["lost_burst"], 5 * 30 * 2) << f.dump();
   EXPECT_EQ(f["lost"], f["lost_burst"]);
+  // The analysis accounts packets on both sides of the fault stage: the console published every
+  // sample, the follower side received all but the bursts (5 gaps of 30 samples, 150 ms each).
+  for (const char* side : {"right", "left"}) {
+    SCOPED_TRACE(side);
+    const auto& t = s[side]["timing"];
+    EXPECT_EQ(t["master_state"]["lost"], 0) << t.dump();
+    EXPECT_EQ(t["master_state"]["gaps_over_20ms"], 0);
+    EXPECT_EQ(t["master_state_received"]["lost"], 5 * 30) << t.dump();
+    EXPECT_EQ(t["master_state_received"]["gaps_over_20ms"], 5);
+    EXPECT_NEAR(t["master_state_received"]["largest_gap_ms"].get<double>(), 155.0, 0.5);
+    EXPECT_EQ(t["master_state_received"]["duplicated"], 0);
+  }
+  EXPECT_NE(r.output.find("timing received     largest gap 155.0 ms   gaps>20ms 5   lost 150"),
+            std::string::npos)
+      << r.output;
 
   analysis::SessionFileInfo info;
   const analysis::SessionData d = analysis::read_session(out / "session.mcap", &info);
