@@ -42,6 +42,10 @@ OperatorModel::OperatorModel(LeaderWorld& world, const OperatorConfig& config)
   if (!(config.hand_speed_m_s > 0.0) || !(config.duration_s > 0.0)) {
     throw core::ConfigError("operator: hand_speed_m_s and duration_s must be > 0");
   }
+  if (!(config.instrument_radius_m > 0.0)) {
+    throw core::ConfigError("operator: instrument_radius_m must be > 0, got " +
+                            std::to_string(config.instrument_radius_m));
+  }
   Rng rng(config.seed);
   for (int a = 0; a < kRigArms; ++a) {
     Rng arm_rng = rng.split(static_cast<uint64_t>(a));
@@ -143,11 +147,23 @@ void OperatorModel::build_procedure(int arm, Plan& p, Rng& rng) {
   const double rho = config_.reengage_fraction;
   const double s_rho = min_jerk(rho);
   const double R = config_.workspace_radius_m;
+  const double B = config_.instrument_radius_m;
   const double end = config_.duration_s;
   double t = config_.pedal_press_at_s + 0.5;
-  core::Vec3 pos = core::Vec3::Zero();
+  core::Vec3 pos = core::Vec3::Zero();  // hand offset from its start, m
+  // Instrument offset from its start, in hand metres (the follower moves it by scale × this):
+  // the sum of the hand's engaged displacements. Kept within B so long sessions do not drift.
+  core::Vec3 instr = core::Vec3::Zero();
   double roll = 0.0;
   const double mean_phase_s = 60.0 / std::max(config_.clutch_rate_per_min, 1e-3);
+  // Largest s in [0, 1] with |x + s·d| <= B (|x| <= B): how much of an engaged displacement d
+  // the instrument bound allows.
+  auto allowed = [B](const core::Vec3& x, const core::Vec3& d) {
+    if ((x + d).norm() <= B) return 1.0;
+    if (d.squaredNorm() < 1e-18) return 0.0;
+    const double a = d.squaredNorm(), b = x.dot(d), c = x.squaredNorm() - B * B;
+    return std::clamp((-b + std::sqrt(std::max(0.0, b * b - a * c))) / a, 0.0, 1.0);
+  };
   while (t < end - 3.0) {
     // Engaged phase: point-to-point moves with wrist rolls.
     // Engaged time between releases: mean_phase_s minus the release/re-centre overhead.
@@ -155,22 +171,37 @@ void OperatorModel::build_procedure(int arm, Plan& p, Rng& rng) {
     while (t < std::min(phase_end, end - 3.0)) {
       core::Vec3 dir(rng.normal(), rng.normal(), 0.5 * rng.normal());
       dir.normalize();
+      // Past half the bound the operator works back toward where the instrument started: the
+      // direction blends toward −instr, fully at the bound.
+      const double far = std::clamp(2.0 * instr.norm() / B - 1.0, 0.0, 1.0);
+      if (far > 0.0) {
+        const core::Vec3 back = -instr.normalized();
+        dir = (1.0 - far) * dir + far * back;
+        dir = dir.norm() > 1e-9 ? core::Vec3(dir.normalized()) : back;
+      }
       core::Vec3 target = pos + rng.uniform(0.01, 0.05) * dir;
       if (target.norm() > 2.0 * R) target *= 2.0 * R / target.norm();
+      target = pos + allowed(instr, target - pos) * (target - pos);
       const double new_roll = rng.uniform(-config_.roll_amplitude_rad, config_.roll_amplitude_rad);
       const double T = std::max(0.4, (target - pos).norm() / config_.hand_speed_m_s);
       p.moves.push_back({t, t + T, pos, target, roll, new_roll});
+      instr += target - pos;
       pos = target;
       roll = new_roll;
       t += T + rng.uniform(0.0, 0.8);
     }
     if (t >= end - 3.0) break;
     // Clutch: release, re-centre toward the workspace centre, press while still moving.
-    const double d = std::clamp(config_.recentre_median_m * std::exp(0.5 * rng.normal()), 0.01,
-                                3.0 * config_.recentre_median_m);
+    double d = std::clamp(config_.recentre_median_m * std::exp(0.5 * rng.normal()), 0.01,
+                          3.0 * config_.recentre_median_m);
     core::Vec3 dir = pos.norm() > 0.01 ? core::Vec3(-pos.normalized())
                                        : core::Vec3(rng.normal(), rng.normal(), 0.0).normalized();
-    const double D = d / s_rho;
+    double D = d / s_rho;
+    // The move's last (1 − s_rho)·D happens engaged and moves the instrument: shorten the
+    // re-centring where that would take the instrument out of its bound.
+    const double keep = allowed(instr, (1.0 - s_rho) * D * dir);
+    D *= keep;
+    d *= keep;
     const double release = t;
     p.pedal.push_back({release, false});
     t += 0.25;
@@ -179,6 +210,7 @@ void OperatorModel::build_procedure(int arm, Plan& p, Rng& rng) {
     const double engage = t + rho * T;
     p.pedal.push_back({engage, true});
     recentres_.push_back({arm, release, engage, d});
+    instr += (1.0 - s_rho) * D * dir;
     pos += D * dir;
     t += T + 0.5;
   }

@@ -19,6 +19,9 @@
 //   procedure     — long mixed session: engaged point-to-point moves at hand_speed_m_s with
 //                   wrist rolls, grip movements at grip_rate_per_min, clutch releases at
 //                   clutch_rate_per_min with log-normal re-centring (median recentre_median_m).
+//                   The instrument (the sum of engaged hand moves, including the engaged end of
+//                   each re-centring) stays within instrument_radius_m of its start: past half
+//                   of it the moves turn back toward the start, and no move crosses it.
 // Ground truth (target pose, engaged intention, holding, lever angle) is available per arm.
 // update() allocates nothing; plans are built at construction.
 
@@ -88,7 +91,9 @@ struct OperatorConfig {
   double clutch_rate_per_min = 2.0;   // 1/min, releases
   double grip_rate_per_min = 8.0;     // 1/min, close–open cycles
   double hand_speed_m_s = 0.03;       // m/s, mean speed of engaged moves
-  double workspace_radius_m = 0.06;   // m, engaged targets within this of the centre
+  double workspace_radius_m = 0.06;   // m, engaged hand targets within 2× this of the centre
+  double instrument_radius_m = 0.09;  // m of hand motion: the instrument (the sum of engaged hand
+                                      // moves) stays within this of its start (× scale at the tip)
   double recentre_median_m = 0.0565;  // m
   double roll_amplitude_rad = 0.75;   // rad (≈43°), per engaged move
   template <class V>
@@ -131,6 +136,7 @@ struct OperatorConfig {
     v("grip_rate_per_min", grip_rate_per_min);
     v("hand_speed_m_s", hand_speed_m_s);
     v("workspace_radius_m", workspace_radius_m);
+    v("instrument_radius_m", instrument_radius_m);
     v("recentre_median_m", recentre_median_m);
     v("roll_amplitude_rad", roll_amplitude_rad);
   }

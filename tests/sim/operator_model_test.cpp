@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <vector>
 
@@ -140,6 +141,68 @@ TEST(OperatorModel, ProcedureHasTheConfiguredClutchAndGripRates) {
   EXPECT_NEAR(median_request, c.recentre_median_m, 0.4 * c.recentre_median_m);
 }
 
+// The instrument follows the hand only while engaged: over a long procedure its offset from the
+// start is the sum of the engaged hand displacements. Two hours of plan (sampled through the
+// truth channel, no physics stepped) keep it inside the configured bound, and the plan is the
+// same for the same seed.
+TEST(OperatorModel, LongProcedureKeepsTheInstrumentInsideItsBound) {
+  LeaderWorld world(LeaderWorldConfig{}, OPENMASTER_SOURCE_DIR);
+  OperatorConfig c;
+  c.script = OperatorScript::kProcedure;
+  c.duration_s = 7200.0;
+  c.seed = 11;
+  OperatorModel op(world, c);
+  OperatorModel same(world, c);
+  op.start(0);
+  same.start(0);
+  constexpr int64_t kStepNs = 20'000'000;
+  std::array<core::Vec3, kRigArms> instr{core::Vec3::Zero(), core::Vec3::Zero()};
+  std::array<core::Vec3, kRigArms> prev{};
+  std::array<double, kRigArms> max_instr{0, 0}, max_hand{0, 0};
+  std::array<core::Vec3, kRigArms> p0{};
+  for (int a = 0; a < kRigArms; ++a) p0[a] = op.target(a, 0.0).translation();
+  prev = p0;
+  int engaged_samples = 0;
+  for (int64_t t = kStepNs; t < core::s_to_ns(c.duration_s); t += kStepNs) {
+    op.update(t);
+    for (int a = 0; a < kRigArms; ++a) {
+      const auto i = static_cast<std::size_t>(a);
+      const core::Vec3 p = op.truth(a).X_WH.translation();
+      if (op.truth(a).engaged_intent) {
+        instr[i] += p - prev[i];
+        ++engaged_samples;
+      }
+      prev[i] = p;
+      max_instr[i] = std::max(max_instr[i], instr[i].norm());
+      max_hand[i] = std::max(max_hand[i], (p - p0[i]).norm());
+    }
+    if (t % core::s_to_ns(600.0) == 0) {
+      for (int a = 0; a < kRigArms; ++a) {
+        const double ts = core::ns_to_s(t);
+        ASSERT_EQ(op.target(a, ts).translation(), same.target(a, ts).translation()) << ts;
+      }
+    }
+  }
+  std::printf(
+      "procedure 2 h: largest instrument offset %.1f / %.1f mm (hand), bound %.0f mm; "
+      "largest hand offset %.1f / %.1f mm\n",
+      1e3 * max_instr[0], 1e3 * max_instr[1], 1e3 * c.instrument_radius_m, 1e3 * max_hand[0],
+      1e3 * max_hand[1]);
+  EXPECT_GT(engaged_samples, 0.6 * 2 * 7200 / 0.02);  // mostly engaged, as a procedure is
+  for (int a = 0; a < kRigArms; ++a) {
+    // The sampled sum overshoots the plan by at most one step of hand motion at an engagement.
+    EXPECT_LE(max_instr[static_cast<std::size_t>(a)], c.instrument_radius_m + 1e-3);
+    // Not trivially bounded: the instrument explores its work volume.
+    EXPECT_GT(max_instr[static_cast<std::size_t>(a)], 0.6 * c.instrument_radius_m);
+    EXPECT_LT(max_hand[static_cast<std::size_t>(a)], 0.25);
+  }
+  // Another seed plans other moves.
+  c.seed = 12;
+  OperatorModel other(world, c);
+  other.start(0);
+  EXPECT_NE(other.target(0, 600.0).translation(), op.target(0, 600.0).translation());
+}
+
 TEST(OperatorModel, LettingGoRemovesTheHandWrench) {
   test::ControlledRig::Options o;
   o.op.script = OperatorScript::kLine;
@@ -187,6 +250,9 @@ TEST(OperatorModel, RejectsInconsistentConfig) {
   c.recentre_min_m = 0.2;
   c.recentre_max_m = 0.1;
   EXPECT_THROW(OperatorModel(world, c), core::ConfigError);
+  OperatorConfig d;
+  d.instrument_radius_m = 0.0;
+  EXPECT_THROW(OperatorModel(world, d), core::ConfigError);
 }
 
 }  // namespace
