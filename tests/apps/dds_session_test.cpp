@@ -28,107 +28,15 @@
 #include <thread>
 #include <vector>
 
+#include "app_test_support.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
-
-struct Result {
-  int exit_code = -1;
-  std::string output;
-};
-
-Result run(const std::string& command) {
-  Result r;
-  FILE* p = popen((command + " 2>&1").c_str(), "r");
-  if (p == nullptr) return r;
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), buf.size(), p) != nullptr) r.output += buf.data();
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-nlohmann::json load(const fs::path& p) {
-  std::ifstream in(p);
-  return nlohmann::json::parse(in);
-}
-
-// A child `openmaster` process with stdout and stderr in `log`.
-class Proc {
- public:
-  Proc(const std::vector<std::string>& args, const fs::path& log) : log_(log) {
-    pid_ = fork();
-    if (pid_ == 0) {
-      const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      if (fd < 0) _exit(126);
-      dup2(fd, STDOUT_FILENO);
-      dup2(fd, STDERR_FILENO);
-      std::vector<std::string> all{OPENMASTER_EXE};
-      all.insert(all.end(), args.begin(), args.end());
-      std::vector<char*> argv;
-      for (auto& a : all) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      execv(argv[0], argv.data());
-      _exit(127);
-    }
-  }
-  ~Proc() {
-    if (running()) {
-      kill(pid_, SIGKILL);
-      (void)wait_exit(5.0);
-    }
-  }
-  Proc(const Proc&) = delete;
-  Proc& operator=(const Proc&) = delete;
-
-  [[nodiscard]] bool running() const { return pid_ > 0 && !exited_; }
-  void signal(int sig) const { kill(pid_, sig); }
-  // Exit code; -1 if killed by a signal; -2 if still running after timeout_s (then killed).
-  int wait_exit(double timeout_s) {
-    const auto deadline =
-        std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-    int status = 0;
-    while (true) {
-      if (waitpid(pid_, &status, WNOHANG) == pid_) break;
-      if (std::chrono::steady_clock::now() > deadline) {
-        kill(pid_, SIGKILL);
-        waitpid(pid_, &status, 0);
-        exited_ = true;
-        return -2;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    exited_ = true;
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  }
-  [[nodiscard]] std::string log() const { return slurp(log_); }
-  // Waits until the log contains every one of `needles` after offset `from`.
-  bool wait_for(const std::vector<std::string>& needles, double timeout_s,
-                std::size_t from = 0) const {
-    const auto deadline =
-        std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-    while (std::chrono::steady_clock::now() < deadline) {
-      const std::string l = log();
-      bool all = l.size() > from;
-      for (const auto& n : needles) all = all && l.find(n, from) != std::string::npos;
-      if (all) return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    return false;
-  }
-
- private:
-  fs::path log_;
-  pid_t pid_ = -1;
-  bool exited_ = false;
-};
+using openmaster::app_test::load;
+using openmaster::app_test::Proc;
+using openmaster::app_test::Result;
+using openmaster::app_test::run;
 
 // One follower event line: "event t_s=… hand=… state=… reason=… since_rx_ms=… jump_mm=… …".
 struct Event {

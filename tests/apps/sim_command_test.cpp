@@ -12,46 +12,15 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "app_test_support.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
-
-struct Result {
-  int exit_code = -1;
-  std::string output;
-};
-
-Result run(const std::string& command) {
-  Result r;
-  FILE* p = popen((command + " 2>&1").c_str(), "r");
-  if (p == nullptr) return r;
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), buf.size(), p) != nullptr) r.output += buf.data();
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-nlohmann::json load(const fs::path& p) {
-  std::ifstream in(p);
-  return nlohmann::json::parse(in);
-}
-
-// Digest lines of `openmaster inspect` (topic, count, payload CRC per channel).
-std::string digests(const fs::path& mcap) {
-  const Result r = run(std::string(OPENMASTER_EXE) + " inspect '" + mcap.string() + "'");
-  EXPECT_EQ(r.exit_code, 0) << r.output;
-  std::string out;
-  std::size_t pos = 0;
-  while (pos < r.output.size()) {
-    const std::size_t end = r.output.find('\n', pos);
-    const std::string line = r.output.substr(pos, end - pos);
-    if (line.find("/openmaster/") != std::string::npos) out += line + "\n";
-    if (end == std::string::npos) break;
-    pos = end + 1;
-  }
-  return out;
-}
+using openmaster::app_test::digests;
+using openmaster::app_test::load;
+using openmaster::app_test::Result;
+using openmaster::app_test::run;
 
 class SimCommand : public ::testing::Test {
  protected:

@@ -28,6 +28,7 @@
 
 #include "../record/live_fixture_test.hpp"
 #include "analysis/session_reader.hpp"
+#include "app_test_support.hpp"
 #include "link/messages.hpp"
 
 namespace openmaster {
@@ -113,10 +114,7 @@ std::string page_dir(std::string& why) {
   return out.string();
 }
 
-json load(const fs::path& p) {
-  std::ifstream in(p);
-  return json::parse(in);
-}
+using app_test::load;
 
 std::vector<double> numbers(const json& v) {
   std::vector<double> out;
