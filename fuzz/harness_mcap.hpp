@@ -4,11 +4,11 @@
 // (fuzz/run.sh) and by the corpus replay test in the normal build, which runs every file of
 // fuzz/corpus/<target>/.
 
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <cstddef>
 #include <cstdint>
-#include <cstdio>
 #include <cstdlib>
 #include <string>
 
@@ -26,13 +26,16 @@ inline void check_data(bool ok) {
 // MCAP reader: never crashes on any file; fatal errors leave nothing to read; otherwise every
 // message reported was delivered, offsets stay inside the file.
 inline int run_mcap(const uint8_t* data, std::size_t n) {
-  static const std::string path =
-      "/tmp/openmaster_fuzz_mcap_" + std::to_string(static_cast<long>(::getpid())) + ".mcap";
-  {
-    std::FILE* f = std::fopen(path.c_str(), "wb");
-    check_data(f != nullptr);
-    if (n > 0) check_data(std::fwrite(data, 1, n, f) == n);
-    std::fclose(f);
+  // The input lives in an anonymous in-memory file (memfd), opened by path through /proc: the
+  // reader gets a real file and nothing is left on disk, however the run ends.
+  static const int fd = ::memfd_create("openmaster_fuzz_mcap", MFD_CLOEXEC);
+  check_data(fd >= 0);
+  static const std::string path = "/proc/self/fd/" + std::to_string(fd);
+  check_data(::ftruncate(fd, 0) == 0);
+  for (std::size_t done = 0; done < n;) {
+    const ssize_t w = ::pwrite(fd, data + done, n - done, static_cast<off_t>(done));
+    check_data(w > 0);
+    done += static_cast<std::size_t>(w);
   }
   record::McapReader reader;
   const record::McapStatus st = reader.open(path);

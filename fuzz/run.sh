@@ -9,6 +9,7 @@
 #   fuzz/run.sh --seconds 60 piper_feedback   # one target
 #   fuzz/run.sh --list                        # target names
 #   FUZZ_OUT=/tmp/fuzz fuzz/run.sh            # keep objects/binaries/corpora/crashes there
+#                                             # (else a scratch dir, removed when all pass)
 #   FUZZ_CXX="ccache clang++" fuzz/run.sh     # compiler (objects are built one per command, so
 #                                             # ccache can cache them)
 set -euo pipefail
@@ -45,7 +46,8 @@ while [ $# -gt 0 ]; do
   esac
 done
 [ ${#targets[@]} -gt 0 ] || targets=("${all[@]}")
-[ -n "$out" ] || out="$(mktemp -d /tmp/openmaster-fuzz.XXXXXX)"
+own_out=0  # a scratch directory of this run: removed when every target passed
+if [ -z "$out" ]; then out="$(mktemp -d /tmp/openmaster-fuzz.XXXXXX)"; own_out=1; fi
 mkdir -p "$out/obj"
 
 flags=(-std=c++20 -O1 -g -fno-omit-frame-pointer -fno-sanitize-recover=undefined
@@ -80,5 +82,9 @@ for t in "${targets[@]}"; do
     echo "   $t corpus now $(find "$out/corpus_$t" -type f | wc -l) scratch inputs"
   fi
 done
-echo "fuzz output in $out"
+if [ "$own_out" -eq 1 ] && [ "$status" -eq 0 ]; then
+  rm -rf "$out"  # nothing to look at: no crash; FUZZ_OUT=DIR keeps a run's output
+else
+  echo "fuzz output in $out"
+fi
 exit $status
