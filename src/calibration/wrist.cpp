@@ -295,9 +295,10 @@ WristBreakawayResult calibrate_wrist_breakaway(Session& s, const WristBreakawayO
   const auto postures = o.postures.empty() ? default_wrist_postures() : o.postures;
   for (const auto& q : postures) {
     for (double v : q) {
-      if (!(std::abs(v) <= std::numbers::pi / 2.0 + 1e-9)) {
+      // 1e-4 rad of slack: tables write π/2 as 1.5708 (the shipped one does).
+      if (!(std::abs(v) <= std::numbers::pi / 2.0 + 1e-4)) {
         throw std::invalid_argument(
-            fmt::format("wrist-breakaway: posture {:.3f} rad outside ±π/2", v));
+            fmt::format("wrist-breakaway: posture {:.5f} rad outside ±π/2", v));
       }
     }
   }

@@ -3,8 +3,12 @@
 // rig as plant): the fitted values are compared with the truth the world was built from.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
+#include <stdexcept>
+#include <string>
 
 #include "calibration/arm_gravity.hpp"
 #include "calibration/grasp_pedal.hpp"
@@ -90,6 +94,31 @@ TEST(CalibrateWristKt, RecoversTheTorqueConstant) {
   EXPECT_NEAR(r.kt_nm_per_a, truth, 0.05 * truth);
   EXPECT_GT(r.kt_sigma_nm_per_a, 0.0);
   EXPECT_LT(r.kt_sigma_nm_per_a, 0.1 * truth);
+}
+
+// The shipped table writes ±π/2 as ±1.5708 rad (3.7 µrad past it): the step must accept its own
+// default postures (`openmaster calibrate wrist-breakaway` without --postures refused them).
+TEST(CalibrateWristBreakaway, AcceptsTheShippedTablesPosturesAtPlusMinusHalfPi) {
+  test::SimRig sim(test::SimRig::default_config());
+  Session s(sim.rig(), base_config(), {}, OPENMASTER_SOURCE_DIR);
+  WristBreakawayOptions o;
+  for (const auto& q : default_wrist_postures()) {
+    if (std::max(std::abs(q[0]), std::abs(q[1])) > std::numbers::pi / 2.0) o.postures.push_back(q);
+  }
+  ASSERT_GE(o.postures.size(), 2U) << "the shipped table has postures at ±1.5708 rad";
+  o.postures.resize(2);
+  o.breakaway.ramp_a_per_s = 0.4;
+  WristBreakawayResult r;
+  ASSERT_NO_THROW(r = calibrate_wrist_breakaway(s, o));
+  EXPECT_EQ(r.rows.size(), 2U);
+  // Past the slack (1e-4 rad) a posture is still refused, naming it.
+  o.postures = {{std::numbers::pi / 2.0 + 2e-4, 0.0}};
+  try {
+    (void)calibrate_wrist_breakaway(s, o);
+    ADD_FAILURE() << "a posture 0.2 mrad past pi/2 was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("1.57100 rad outside"), std::string::npos) << e.what();
+  }
 }
 
 TEST(CalibrateWristBreakaway, SeparatesGravityAndFrictionPerPosture) {
