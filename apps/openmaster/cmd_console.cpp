@@ -12,6 +12,12 @@
 // FollowerState (counted, recorded, its longest silence reported); it then always runs paced to
 // the wall clock (as --realtime). `openmaster follower` is the
 // other process. DDS settings: section `dds` of --config (link::DdsConfig: loopback by default).
+// --ui [ADDR:PORT] serves the live view of this side (app::LiveUi): the channels it records
+// (same ids, schemas and CDR bytes), and the page's pedal commands per hand, applied at the
+// start of each 200 Hz cycle through PagePedal (below): engage = the page holds the pedal down,
+// release = the page lets go (the console's own pedal decides again), disable = the pedal reads
+// up whatever is pressed until the next engage, estop = disabled and latched (engage refused)
+// until disable. Scale and hands-on input are refused: the adapters live on the follower.
 
 #include <fmt/core.h>
 
@@ -19,6 +25,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -36,7 +43,9 @@
 #include "link/messages.hpp"
 #include "openmaster/command.hpp"
 #include "openmaster/follower_side.hpp"
+#include "openmaster/live_ui.hpp"
 #include "openmaster/session_recorder.hpp"
+#include "openmaster/sim_session.hpp"
 #include "record/ros_msgs.hpp"
 #include "record/session_msgs.hpp"
 #include "sim/emulated_rig.hpp"
@@ -51,6 +60,64 @@ namespace fs = std::filesystem;
 using namespace openmaster;
 
 constexpr int64_t kCyclePeriodNs = 5'000'000;  // 200 Hz
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_console_signal(int /*sig*/) { g_stop.store(true); }
+
+// A hand's clutch pedal as the live page sees it: the device's own transitions pass through
+// until the page takes the pedal (held or up); a change of who decides is one edge, stamped at
+// the command. Runs on the console cycle's thread (the ConsoleHand polls it); never allocates.
+class PagePedal final : public devices::ClutchPedal {
+ public:
+  enum class Mode : uint8_t { kDevice, kHeld, kUp };
+  explicit PagePedal(devices::ClutchPedal& device) : device_(device) {}
+  const char* name() const noexcept override { return device_.name(); }
+  void configure() override { device_.configure(); }
+  void activate() override {
+    device_.activate();
+    device_level_ = device_.pressed();
+  }
+  void deactivate() noexcept override { device_.deactivate(); }
+  [[nodiscard]] devices::DeviceState state() const noexcept override { return device_.state(); }
+  [[nodiscard]] devices::Fault fault() const noexcept override { return device_.fault(); }
+  bool clear_fault() noexcept override { return device_.clear_fault(); }
+  [[nodiscard]] bool pressed() const noexcept override { return level_; }
+  [[nodiscard]] bool poll(devices::PedalEvent& out) noexcept override {
+    devices::PedalEvent e;
+    while (device_.poll(e)) {
+      device_level_ = e.pressed;
+      if (mode_ == Mode::kDevice && e.pressed != level_) {
+        level_ = e.pressed;
+        out = e;
+        return true;
+      }
+    }
+    const bool want = mode_ == Mode::kHeld ? true : mode_ == Mode::kUp ? false : device_level_;
+    if (want == level_) return false;
+    level_ = want;
+    out = devices::PedalEvent{mode_ns_, want};
+    return true;
+  }
+  void set_mode(Mode mode, int64_t now_ns) noexcept {
+    mode_ = mode;
+    mode_ns_ = now_ns;
+  }
+  [[nodiscard]] Mode mode() const noexcept { return mode_; }
+
+ private:
+  devices::ClutchPedal& device_;
+  Mode mode_ = Mode::kDevice;
+  int64_t mode_ns_ = 0;
+  bool device_level_ = false;  // the device's level, from its own transitions
+  bool level_ = false;         // the level reported to the hand
+};
+
+// Page commands applied on the console, per hand.
+struct PageHandStats {
+  uint64_t engage = 0, release = 0, disable = 0, estop = 0;
+  uint64_t refused_estopped = 0;  // engage while the e-stop is latched
+  bool estopped = false;
+};
 
 enum class ConsoleDevicesKind { kSim, kEmulated };
 enum class ArmCalibrationSource { kOracle, kConfig };
@@ -110,6 +177,7 @@ struct ConsoleRunOptions {
   bool dds = false;         // --transport dds
   double dds_wait_s = 0.0;  // wait this long for a follower to match before starting
   int rt_priority = 0;      // SCHED_FIFO priority of the cycle and the DDS threads (0: off)
+  app::LiveUiOptions ui;    // --ui
   ConsoleRunConfig config;
 };
 
@@ -165,6 +233,15 @@ int run_console(const ConsoleRunOptions& o, const MasterSink& sink) {
   ConsoleRunConfig cfg = o.config;
   if (o.realtime) cfg.console.scheduler.pacing = sim::Pacing::kWallClock;
   const std::string source_dir = OPENMASTER_SOURCE_DIR;
+  std::unique_ptr<app::LiveUi> live;
+  if (o.ui.enabled) {
+    try {
+      live = std::make_unique<app::LiveUi>(o.ui, source_dir, "openmaster console");
+    } catch (const std::invalid_argument& e) {  // non-loopback without --allow-remote, --web
+      fmt::print(stderr, "openmaster console: {}\n", e.what());
+      return 2;
+    }
+  }
   core::SimClock clock;
   std::unique_ptr<sim::SimConsole> sim_console;
   std::unique_ptr<sim::EmulatedConsole> emu_console;
@@ -186,37 +263,29 @@ int run_console(const ConsoleRunOptions& o, const MasterSink& sink) {
     dev = emu_console->devices();
   }
   sim::LockstepScheduler scheduler(clock, cfg.console.scheduler);
-  // Operator segments: the same plan (scripts, seeds, lengths) as `openmaster sim`.
+  // Operator segments: bench and clutch are `openmaster sim`'s plan (scripts, seeds, lengths);
+  // procedure runs the configured script for the whole session. --seed 0 keeps the config's seed.
+  std::vector<app::OperatorSegment> plan;
+  if (o.scenario == ConsoleScenario::kProcedure) {
+    app::OperatorSegment p{"procedure", cfg.operator_model};
+    p.config.duration_s = std::max(cfg.operator_model.duration_s, o.duration_s);
+    if (o.seed != 0) p.config.seed = o.seed * 1000;
+    plan.push_back(p);
+  } else {
+    plan = app::plan_operator_segments(
+        o.scenario == ConsoleScenario::kBench ? app::Scenario::kBench : app::Scenario::kClutch,
+        o.duration_s, o.seed, cfg.operator_model, o.duration_s / 4.0);
+    if (o.seed == 0) {
+      for (auto& p : plan) p.config.seed = cfg.operator_model.seed;
+    }
+  }
   std::vector<std::unique_ptr<sim::OperatorModel>> ops;
   std::vector<int64_t> segment_start_ns;
-  {
-    int64_t total = 0;
-    auto add = [&](sim::OperatorScript script, double seg_s) {
-      sim::OperatorConfig c = cfg.operator_model;
-      if (o.seed != 0) c.seed = o.seed * 1000 + ops.size();
-      c.script = script;
-      c.duration_s = seg_s;
-      if (!ops.empty()) c.pedal_press_at_s = 0.0;  // stays engaged across segment boundaries
-      ops.push_back(std::make_unique<sim::OperatorModel>(*world, c));
-      segment_start_ns.push_back(total);
-      total += core::s_to_ns(seg_s);
-    };
-    switch (o.scenario) {
-      case ConsoleScenario::kProcedure:
-        add(cfg.operator_model.script, std::max(cfg.operator_model.duration_s, o.duration_s));
-        break;
-      case ConsoleScenario::kClutch:
-        add(sim::OperatorScript::kClutchTrials, o.duration_s);
-        break;
-      case ConsoleScenario::kBench: {
-        const double seg = o.duration_s / 4.0;
-        add(sim::OperatorScript::kLine, seg);
-        add(sim::OperatorScript::kCircle, seg);
-        add(sim::OperatorScript::kFree, seg);
-        add(sim::OperatorScript::kClutchTrials, seg);
-        break;
-      }
-    }
+  int64_t planned_ns = 0;
+  for (const auto& p : plan) {
+    ops.push_back(std::make_unique<sim::OperatorModel>(*world, p.config));
+    segment_start_ns.push_back(planned_ns);
+    planned_ns += core::s_to_ns(p.config.duration_s);
   }
   std::size_t current = 0;
   const int64_t session_start_ns = clock.now_ns();
@@ -233,11 +302,17 @@ int run_console(const ConsoleRunOptions& o, const MasterSink& sink) {
 
   const auto lc = leader_configs(cfg, *world);
   std::vector<std::unique_ptr<leader::ConsoleHand>> hands;
+  std::array<std::unique_ptr<PagePedal>, 2> page_pedal;
   for (std::size_t a = 0; a < 2; ++a) {
+    devices::ClutchPedal* pedal = dev.pedal[a];
+    if (o.ui.enabled) {
+      page_pedal[a] = std::make_unique<PagePedal>(*dev.pedal[a]);
+      pedal = page_pedal[a].get();
+    }
     hands.push_back(std::make_unique<leader::ConsoleHand>(
         lc[a], source_dir,
         leader::ConsoleHandDevices{
-            dev.arm[a], {dev.wrist[a][0], dev.wrist[a][1]}, dev.grasp[a], dev.pedal[a]}));
+            dev.arm[a], {dev.wrist[a][0], dev.wrist[a][1]}, dev.grasp[a], pedal}));
   }
   for (auto& h : hands) h->activate();
   for (std::size_t a = 0; a < 2; ++a) {
@@ -262,6 +337,60 @@ int run_console(const ConsoleRunOptions& o, const MasterSink& sink) {
                           {"command", "console"}},
         /*lossless=*/!o.realtime);
   }
+  if (live) {
+    live->accept_only({record::LiveCommandKind::kEngage, record::LiveCommandKind::kRelease,
+                       record::LiveCommandKind::kDisable, record::LiveCommandKind::kEstop},
+                      "the adapters and their scale are on the follower; hands-on input is "
+                      "`openmaster sim --scenario hands-on`");
+    rec->attach_live(live->server());  // before any producer (the cycle, DDS callbacks) runs
+    live->start();
+    std::signal(SIGINT, on_console_signal);
+    std::signal(SIGTERM, on_console_signal);
+  }
+  std::array<PageHandStats, 2> page{};
+  // Page commands, at the start of a cycle (before the hands read their pedals).
+  auto apply_live = [&](int64_t now) {
+    record::LiveCommand cmd;
+    while (live && live->poll(cmd)) {
+      for (std::size_t a = 0; a < 2; ++a) {
+        const bool mine =
+            cmd.side == record::LiveSide::kBoth ||
+            (a == 0 ? cmd.side == record::LiveSide::kRight : cmd.side == record::LiveSide::kLeft);
+        if (!mine) continue;
+        PagePedal& pedal = *page_pedal[a];
+        PageHandStats& st = page[a];
+        switch (cmd.kind) {
+          case record::LiveCommandKind::kEngage:
+            if (st.estopped) {
+              ++st.refused_estopped;
+              break;
+            }
+            ++st.engage;
+            pedal.set_mode(PagePedal::Mode::kHeld, now);
+            break;
+          case record::LiveCommandKind::kRelease:
+            ++st.release;
+            if (pedal.mode() == PagePedal::Mode::kHeld) {
+              pedal.set_mode(PagePedal::Mode::kDevice, now);
+            }
+            break;
+          case record::LiveCommandKind::kDisable:
+            ++st.disable;
+            st.estopped = false;
+            pedal.set_mode(PagePedal::Mode::kUp, now);
+            break;
+          case record::LiveCommandKind::kEstop:
+            ++st.estop;
+            st.estopped = true;
+            pedal.set_mode(PagePedal::Mode::kUp, now);
+            break;
+          case record::LiveCommandKind::kScale:
+          case record::LiveCommandKind::kHand:
+            break;  // refused by LiveUi::accept_only before they reach the ring
+        }
+      }
+    }
+  };
   std::array<record::ros::JointState, 2> js{joint_state("right_base"), joint_state("left_base")};
 
   std::unique_ptr<ConsoleDdsLink> dds;
@@ -330,6 +459,7 @@ int run_console(const ConsoleRunOptions& o, const MasterSink& sink) {
   scheduler.add_node("console", kCyclePeriodNs, [&](int64_t now) {
     if (last_cycle >= 0 && now - last_cycle != kCyclePeriodNs) ++missed_deadlines;
     last_cycle = now;
+    apply_live(now);
     for (std::size_t a = 0; a < 2; ++a) {
       leader::ConsoleHand& hand = *hands[a];
       const leader::MasterSample& s = hand.cycle(now);
@@ -402,7 +532,15 @@ int run_console(const ConsoleRunOptions& o, const MasterSink& sink) {
   if (o.rt_priority > 0) app::set_realtime_priority("openmaster console", o.rt_priority);
   core::SteadyClock wall;
   const int64_t wall0 = wall.now_ns();
-  scheduler.run_for(core::s_to_ns(o.duration_s));
+  if (live) {
+    // In 100 ms pieces, so SIGINT/SIGTERM end a --ui session cleanly (recording closed).
+    const int64_t total = core::s_to_ns(o.duration_s);
+    for (int64_t done = 0; done < total && !g_stop.load(); done += 100'000'000) {
+      scheduler.run_for(std::min<int64_t>(100'000'000, total - done));
+    }
+  } else {
+    scheduler.run_for(core::s_to_ns(o.duration_s));
+  }
   const double wall_s = static_cast<double>(wall.now_ns() - wall0) * 1e-9;
   for (auto& h : hands) h->deactivate();
   const double sim_s = core::ns_to_s(clock.now_ns() - t0);
@@ -457,12 +595,27 @@ int run_console(const ConsoleRunOptions& o, const MasterSink& sink) {
     ok = ok && dds->write_failures.load() == 0;
     for (auto& f : dds->follower) f.reset();  // no callback after this
   }
+  if (live) {
+    fmt::print("{}\n", live->summary_line());
+    for (std::size_t a = 0; a < 2; ++a) {
+      const PageHandStats& p = page[a];
+      fmt::print(
+          "page   {}: engage {}, release {}, disable {}, estop {}, engage refused (e-stopped) {}, "
+          "pedal {}\n",
+          a == 0 ? "right" : "left", p.engage, p.release, p.disable, p.estop, p.refused_estopped,
+          p.estopped                                        ? "e-stopped"
+          : page_pedal[a]->mode() == PagePedal::Mode::kHeld ? "held by the page"
+          : page_pedal[a]->mode() == PagePedal::Mode::kUp   ? "disabled by the page"
+                                                            : "the console's");
+    }
+  }
   if (rec) {
     const record::RecorderStats st = rec->stop();
     fmt::print("record {} messages written, {} dropped: {}\n", st.written, st.dropped(),
                rec->path().string());
     ok = ok && st.dropped() == 0;
   }
+  if (live) live->stop();
   return ok ? 0 : 1;
 }
 
@@ -481,6 +634,7 @@ void setup(CLI::App& app) {
     int domain = -2;
     std::string ns;
     int rt_priority = 0;
+    app::LiveUiOptions ui;
   };
   auto args = std::make_shared<Args>();
   app.add_option("--devices", args->devices,
@@ -510,7 +664,9 @@ void setup(CLI::App& app) {
   app.add_option("--rt-priority", args->rt_priority,
                  "SCHED_FIFO priority of the 200 Hz cycle and CycloneDDS's threads (0: off)")
       ->check(CLI::Range(0, 99));
-  app.callback([args] {
+  CLI::Option* ui = app::add_live_ui_options(app, args->ui);
+  app.callback([args, ui] {
+    app::finish_live_ui_options(ui, args->ui);
     ConsoleRunOptions o;
     o.devices = args->devices == "sim" ? ConsoleDevicesKind::kSim : ConsoleDevicesKind::kEmulated;
     o.duration_s = args->duration_s;
@@ -533,6 +689,11 @@ void setup(CLI::App& app) {
     if (!args->ns.empty()) o.config.dds.topic_namespace = args->ns;
     o.rt_priority = args->rt_priority;
     if (o.rt_priority > 0) o.config.dds.realtime_priority = o.rt_priority;
+    o.ui = args->ui;
+    if (o.ui.enabled) {
+      o.realtime = true;  // a person watches: paced to the wall clock
+      if (o.out.empty()) o.out = app::default_ui_out_dir("console").string();
+    }
     if (args->dump_config) {
       fmt::print("{}", core::to_yaml(o.config));
       return;

@@ -17,6 +17,12 @@
 //         reason=<hold reason, spaces as _> since_rx_ms=<since the last sample arrived>
 //         jump_mm=<target change at this tick> resyncs=<new streams adopted>
 // (At a hold the target jumps to the measured tip — where the instrument is — by design.)
+//
+// --ui [ADDR:PORT] serves the live view of this side (app::LiveUi): the channels it records
+// (same ids, schemas and CDR bytes) and the page's adapter commands, polled by the 1 kHz loop at
+// the start of each cycle: engage = enable a disabled adapter (engaging itself is the console's
+// pedal), disable, estop (latched until disable), scale (refused unless released). Release and
+// hands-on input are refused: the pedal and the handles are on the console.
 
 #include <fmt/core.h>
 #include <signal.h>
@@ -41,6 +47,7 @@
 #include "link/dds_transport.hpp"
 #include "openmaster/command.hpp"
 #include "openmaster/follower_side.hpp"
+#include "openmaster/live_ui.hpp"
 #include "openmaster/session_recorder.hpp"
 #include "record/ros_msgs.hpp"
 #include "record/session_msgs.hpp"
@@ -74,7 +81,8 @@ struct Options {
   std::string out;
   double duration_s = 0.0;  // 0: until SIGINT/SIGTERM
   double follower_tau_s = -1.0;
-  int rt_priority = 0;  // SCHED_FIFO priority of the 1 kHz loop and the DDS threads (0: off)
+  int rt_priority = 0;    // SCHED_FIFO priority of the 1 kHz loop and the DDS threads (0: off)
+  app::LiveUiOptions ui;  // --ui
   FollowerRunConfig config;
 };
 
@@ -123,6 +131,18 @@ int run_follower(const Options& o) {
     cfg.follower.rcm.tau_s = o.follower_tau_s;
   }
   const std::string source_dir = OPENMASTER_SOURCE_DIR;
+  std::unique_ptr<app::LiveUi> live;
+  if (o.ui.enabled) {
+    try {
+      live = std::make_unique<app::LiveUi>(o.ui, source_dir, "openmaster follower");
+    } catch (const std::invalid_argument& e) {  // non-loopback without --allow-remote, --web
+      fmt::print(stderr, "openmaster follower: {}\n", e.what());
+      return 2;
+    }
+    live->accept_only({record::LiveCommandKind::kEngage, record::LiveCommandKind::kDisable,
+                       record::LiveCommandKind::kEstop, record::LiveCommandKind::kScale},
+                      "the clutch pedal and the handles are on the console");
+  }
 
   sim::FollowerWorld world(cfg.follower_world);
   const follower::FollowerConfig fcfg = sim::follower_config_for(cfg.follower, world);
@@ -145,6 +165,14 @@ int run_follower(const Options& o) {
                     {"follower_lag_s", fmt::format("{}", lag_s)}},
                 /*lossless=*/false);
   }
+  if (live) {
+    rec->attach_live(live->server());  // before the 1 kHz loop (the only producer) starts
+    live->start();
+  }
+  struct PageHandStats {
+    uint64_t engage = 0, disable = 0, estop = 0, scale = 0, scale_refused = 0;
+  };
+  std::array<PageHandStats, 2> page{};
 
   // --- DDS. ---
   link::DdsParticipant participant(cfg.dds);
@@ -249,6 +277,38 @@ int run_follower(const Options& o) {
         last_slot_ns < 0 ? 1 : std::max<int64_t>(1, (now - last_slot_ns) / kPeriodNs);
     last_slot_ns = now;
     if (now >= end_ns) break;
+    record::LiveCommand cmd;
+    while (live && live->poll(cmd)) {
+      for (std::size_t a = 0; a < 2; ++a) {
+        const bool mine =
+            cmd.side == record::LiveSide::kBoth ||
+            (a == 0 ? cmd.side == record::LiveSide::kRight : cmd.side == record::LiveSide::kLeft);
+        if (!mine) continue;
+        follower::EndpointAdapter& adapter = arms[a]->adapter();
+        PageHandStats& st = page[a];
+        switch (cmd.kind) {
+          case record::LiveCommandKind::kEngage:
+            ++st.engage;
+            if (adapter.state() == link::AdapterState::kDisabled) adapter.enable(now);
+            break;
+          case record::LiveCommandKind::kDisable:
+            ++st.disable;
+            adapter.disable();
+            break;
+          case record::LiveCommandKind::kEstop:
+            ++st.estop;
+            adapter.estop();
+            break;
+          case record::LiveCommandKind::kScale:
+            ++st.scale;
+            if (!adapter.set_scale(cmd.value)) ++st.scale_refused;
+            break;
+          case record::LiveCommandKind::kRelease:
+          case record::LiveCommandKind::kHand:
+            break;  // refused by LiveUi::accept_only before they reach the ring
+        }
+      }
+    }
     for (std::size_t a = 0; a < 2; ++a) {
       follower::FollowerArm& arm = *arms[a];
       const app::HandChannels* ch = rec ? &rec->channels(static_cast<int>(a)) : nullptr;
@@ -354,11 +414,22 @@ int run_follower(const Options& o) {
   }
   fmt::print("  robot failures {}, follower_state write failures {}\n", robot_failures,
              publish_failures.load());
+  if (live) {
+    fmt::print("{}\n", live->summary_line());
+    for (std::size_t a = 0; a < 2; ++a) {
+      const PageHandStats& p = page[a];
+      fmt::print(
+          "page   {}: engage {}, disable {}, estop {}, scale {} ({} refused), scale {:.3f}\n",
+          a == 0 ? "right" : "left", p.engage, p.disable, p.estop, p.scale, p.scale_refused,
+          arms[a]->adapter().scale());
+    }
+  }
   if (rec) {
     const record::RecorderStats st = rec->stop();
     fmt::print("record {} messages written, {} dropped: {}\n", st.written, st.dropped(),
                rec->path().string());
   }
+  if (live) live->stop();
   return ok ? 0 : 1;
 }
 
@@ -372,6 +443,7 @@ void setup(CLI::App& app) {
     int domain = -2;
     std::string ns;
     bool dump_config = false;
+    app::LiveUiOptions ui;
   };
   auto args = std::make_shared<Args>();
   app.add_option("--config", args->config, "YAML overrides (see --dump-config)");
@@ -386,12 +458,16 @@ void setup(CLI::App& app) {
                  "SCHED_FIFO priority of the 1 kHz loop and CycloneDDS's threads (0: off)")
       ->check(CLI::Range(0, 99));
   app.add_flag("--dump-config", args->dump_config, "print the effective configuration and exit");
-  app.callback([args] {
+  CLI::Option* ui = app::add_live_ui_options(app, args->ui);
+  app.callback([args, ui] {
+    app::finish_live_ui_options(ui, args->ui);
     Options o;
     o.rt_priority = args->rt_priority;
     o.out = args->out;
     o.duration_s = args->duration_s;
     o.follower_tau_s = args->follower_tau_s;
+    o.ui = args->ui;
+    if (o.ui.enabled && o.out.empty()) o.out = app::default_ui_out_dir("follower").string();
     if (!args->config.empty()) core::apply_file(o.config, args->config);
     if (args->domain != -2) o.config.dds.domain_id = args->domain;
     if (!args->ns.empty()) o.config.dds.topic_namespace = args->ns;

@@ -16,6 +16,7 @@
 #include "core/config.hpp"
 #include "link/fault_stage.hpp"
 #include "openmaster/command.hpp"
+#include "openmaster/follower_side.hpp"
 #include "openmaster/live_ui.hpp"
 #include "openmaster/sim_session.hpp"
 
@@ -34,6 +35,7 @@ struct SimArgs {
   double follower_tau_s = -1.0;
   bool dump_config = false;
   std::string inject;
+  int rt_priority = 0;  // SCHED_FIFO priority of the session thread (0: off)
   app::LiveUiOptions ui;
 };
 
@@ -102,6 +104,9 @@ int run(const SimArgs& args) {
              args.realtime || live ? "paced to wall clock" : "headless",
              o.config.link_fault.any() ? ", link faults " + link::to_fault_spec(o.config.link_fault)
                                        : std::string());
+  // The session's control thread (both loops) on SCHED_FIFO; the live server's thread puts
+  // itself back to time-sharing when it starts.
+  if (args.rt_priority > 0) app::set_realtime_priority("openmaster sim", args.rt_priority);
   const app::SimSessionResult r = app::run_sim_session(o);
   record::LiveServerStats live_stats;
   app::LiveUiStats page_stats;
@@ -121,6 +126,12 @@ int run(const SimArgs& args) {
   doc["simulated_s"] = r.simulated_s;
   doc["wall_s"] = r.wall_s;
   doc["missed_deadlines"] = r.missed_deadlines;
+  for (std::size_t k = 0; k < 2; ++k) {
+    doc["loops"][k == 0 ? "console_200hz" : "follower_1khz"] = {
+        {"missed_deadlines", r.missed_by_loop[k]},
+        {"overruns", r.overruns_by_loop[k]},
+        {"max_late_ms", r.max_late_ms_by_loop[k]}};
+  }
   doc["recording"] = {{"file", r.recording.string()},
                       {"messages", r.recorded},
                       {"dropped", r.record_dropped},
@@ -190,6 +201,13 @@ int run(const SimArgs& args) {
       "outputs   {}/summary.json, report.html\n",
       r.simulated_s, r.wall_s, r.realtime_factor, r.missed_deadlines, r.recorded, r.record_dropped,
       info.messages, r.recording.string(), r.link_published, r.link_delivered, o.out_dir.string());
+  if (args.realtime || live) {
+    fmt::print(
+        "loops     console 200 Hz: {} missed ({} overruns, max late {:.2f} ms); follower 1 kHz: "
+        "{} missed ({} overruns, max late {:.2f} ms)\n",
+        r.missed_by_loop[0], r.overruns_by_loop[0], r.max_late_ms_by_loop[0], r.missed_by_loop[1],
+        r.overruns_by_loop[1], r.max_late_ms_by_loop[1]);
+  }
   if (live) {
     fmt::print(
         "live      {} messages streamed, {} dropped in the ring, {} connection(s), {} page "
@@ -233,6 +251,10 @@ const openmaster::cli::Registration kRegistration{
       sub.add_option("--inject", args->inject,
                      "link faults between console and follower, e.g. "
                      "'burst=40@2.5s,loss=0.01,seed=3' (README: fault spec)");
+      sub.add_option("--rt-priority", args->rt_priority,
+                     "SCHED_FIFO priority of the session thread (console and follower loops; "
+                     "0: off)")
+          ->check(CLI::Range(0, 99));
       sub.add_flag("--dump-config", args->dump_config,
                    "print the effective configuration and exit");
       CLI::Option* ui = app::add_live_ui_options(sub, args->ui);

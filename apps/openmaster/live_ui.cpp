@@ -3,8 +3,11 @@
 #include <fmt/core.h>
 #include <CLI/CLI.hpp>
 
+#include <array>
 #include <cstdio>
+#include <ctime>
 #include <stdexcept>
+#include <utility>
 
 namespace openmaster::app {
 
@@ -28,6 +31,15 @@ CLI::Option* add_live_ui_options(CLI::App& sub, LiveUiOptions& o) {
 void finish_live_ui_options(const CLI::Option* ui, LiveUiOptions& o) {
   o.enabled = ui != nullptr && ui->count() > 0;
   if (o.listen.empty()) o.listen = "127.0.0.1:8765";  // a bare --ui
+}
+
+fs::path default_ui_out_dir(const std::string& command) {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  std::array<char, 32> buf{};
+  std::strftime(buf.data(), buf.size(), "%Y%m%dT%H%M%SZ", &tm);
+  return fs::path("runs") / (std::string(buf.data()) + "-" + command);
 }
 
 fs::path default_web_dir() {
@@ -67,6 +79,13 @@ LiveUi::LiveUi(const LiveUiOptions& options, const std::string& source_dir, cons
       server_->send_status(1, "refused " + std::string(m.topic) + ": " + r.error);
       return;
     }
+    const uint32_t bit = 1U << static_cast<unsigned>(r.command.kind);
+    if ((accepted_kinds_ & bit) == 0) {
+      refused_.fetch_add(1, std::memory_order_relaxed);
+      server_->send_status(1, "refused " + std::string(record::live_command_name(r.command.kind)) +
+                                  ": not applied by " + name_ + " (" + refuse_why_ + ")");
+      return;
+    }
     if (!commands_.try_push(r.command)) {
       ring_full_.fetch_add(1, std::memory_order_relaxed);
       return;
@@ -76,6 +95,12 @@ LiveUi::LiveUi(const LiveUiOptions& options, const std::string& source_dir, cons
 }
 
 LiveUi::~LiveUi() { stop(); }
+
+void LiveUi::accept_only(std::initializer_list<record::LiveCommandKind> kinds, std::string why) {
+  accepted_kinds_ = 0;
+  for (const record::LiveCommandKind k : kinds) accepted_kinds_ |= 1U << static_cast<unsigned>(k);
+  refuse_why_ = std::move(why);
+}
 
 void LiveUi::start() {
   server_->start();
@@ -92,6 +117,18 @@ std::string LiveUi::url() const {
   const std::string& a = server_->config().address;
   const std::string host = a.find(':') != std::string::npos ? "[" + a + "]" : a;
   return fmt::format("http://{}:{}/", host, server_->port());
+}
+
+std::string LiveUi::summary_line() const {
+  const record::LiveServerStats s = server_->stats();
+  uint64_t client_drops = 0;
+  for (const auto& c : s.clients) client_drops += c.frames_dropped;
+  const LiveUiStats p = stats();
+  return fmt::format(
+      "live   {} messages streamed, {} dropped in the ring, {} connection(s), {} page commands "
+      "({} refused, {} not polled), {} frames dropped for slow clients",
+      s.published, s.dropped_producer, s.connections, p.commands, p.refused, p.ring_full,
+      client_drops);
 }
 
 LiveUiStats LiveUi::stats() const {

@@ -9,6 +9,7 @@
 //   std::unique_ptr<app::LiveUi> live;
 //   if (ui.enabled) live = std::make_unique<app::LiveUi>(ui, source_dir, "openmaster console");
 //   if (live) { rec.attach_live(live->server()); live->start(); }   // prints the URL
+//   (live->accept_only({...}, "why") first, where a side applies only some page commands)
 //   ... control loop: rec.push(...) also streams; while (live && live->poll(cmd)) apply(cmd);
 //
 // The server thread parses client messages; refused ones are answered with a status message
@@ -17,6 +18,7 @@
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
+#include <initializer_list>
 #include <memory>
 #include <string>
 
@@ -45,6 +47,9 @@ struct LiveUiOptions {
 CLI::Option* add_live_ui_options(CLI::App& sub, LiveUiOptions& options);
 void finish_live_ui_options(const CLI::Option* ui, LiveUiOptions& options);
 
+// Where `console --ui` / `follower --ui` record when no --out is given: runs/<UTC>-<command>.
+std::filesystem::path default_ui_out_dir(const std::string& command);
+
 // <build>/web next to <build>/apps/openmaster (cmake/OpenMasterWeb.cmake), or "" when not built.
 std::filesystem::path default_web_dir();
 
@@ -69,15 +74,25 @@ class LiveUi {
   void stop();
   [[nodiscard]] std::string url() const;
 
+  // The commands this side applies (default: all). Any other is refused on the server thread
+  // with a status message "refused <cmd>: not applied by <name> (<why>)" and counted. Call
+  // before start().
+  void accept_only(std::initializer_list<record::LiveCommandKind> kinds, std::string why);
+
   // Control side (one thread): the next page command, if any.
   bool poll(record::LiveCommand& out) noexcept { return commands_.try_pop(out); }
   [[nodiscard]] LiveUiStats stats() const;
+  // One line for the end of a session: "live   N messages streamed, D dropped in the ring,
+  // C connection(s), P page commands (R refused), F frames dropped for slow clients".
+  [[nodiscard]] std::string summary_line() const;
 
  private:
   std::unique_ptr<record::LiveServer> server_;
   core::SpscRing<record::LiveCommand, 256> commands_;
   std::atomic<uint64_t> accepted_{0}, refused_{0}, ring_full_{0};
   std::string name_;
+  uint32_t accepted_kinds_ = ~0U;  // bit per record::LiveCommandKind
+  std::string refuse_why_;
 };
 
 }  // namespace openmaster::app

@@ -31,50 +31,6 @@ namespace {
 constexpr int64_t kConsolePeriodNs = 5'000'000;   // 200 Hz
 constexpr int64_t kFollowerPeriodNs = 1'000'000;  // 1 kHz
 
-struct SegmentPlan {
-  std::string label;
-  sim::OperatorConfig config;
-};
-
-std::vector<SegmentPlan> plan_segments(const SimSessionOptions& o, const SimSessionConfig& cfg) {
-  std::vector<SegmentPlan> plan;
-  auto make = [&](const char* label, sim::OperatorScript script, double duration_s, bool first) {
-    SegmentPlan p;
-    p.label = label;
-    p.config = cfg.operator_model;
-    p.config.seed = o.seed * 1000 + plan.size();
-    p.config.script = script;
-    p.config.duration_s = duration_s;
-    if (!first) p.config.pedal_press_at_s = 0.0;  // stays engaged across segment boundaries
-    plan.push_back(p);
-  };
-  switch (o.scenario) {
-    case Scenario::kBench: {
-      const double seg = o.duration_s > 0 ? o.duration_s / 4.0 : cfg.bench_segment_s;
-      make("line", sim::OperatorScript::kLine, seg, true);
-      make("circle", sim::OperatorScript::kCircle, seg, false);
-      make("free", sim::OperatorScript::kFree, seg, false);
-      make("clutch", sim::OperatorScript::kClutchTrials, seg, false);
-      break;
-    }
-    case Scenario::kClutch:
-      make("clutch", sim::OperatorScript::kClutchTrials, o.duration_s > 0 ? o.duration_s : 40.0,
-           true);
-      break;
-    case Scenario::kProcedure:
-      make("procedure", sim::OperatorScript::kProcedure, o.duration_s > 0 ? o.duration_s : 600.0,
-           true);
-      break;
-    case Scenario::kHandsOn:
-      make("hands-on", sim::OperatorScript::kHold, o.duration_s > 0 ? o.duration_s : 3600.0, true);
-      plan.back().config.pedal_press_at_s = 1e9;  // pedals up: the page presses them
-      plan.back().config.hold_twist_interval_s = 0.0;
-      plan.back().config.bench_grip_period_s = 0.0;
-      break;
-  }
-  return plan;
-}
-
 record::ros::JointState make_joint_state(const char* prefix, int n) {
   record::ros::JointState js;
   for (int i = 0; i < n; ++i) js.name.push_back(fmt::format("{}{}", prefix, i + 1));
@@ -98,6 +54,45 @@ const char* scenario_name(Scenario s) {
       return "hands-on";
   }
   return "?";
+}
+
+std::vector<OperatorSegment> plan_operator_segments(Scenario scenario, double duration_s,
+                                                    uint64_t seed, const sim::OperatorConfig& base,
+                                                    double bench_segment_s) {
+  std::vector<OperatorSegment> plan;
+  auto make = [&](const char* label, sim::OperatorScript script, double length_s) {
+    OperatorSegment p;
+    p.label = label;
+    p.config = base;
+    p.config.seed = seed * 1000 + plan.size();
+    p.config.script = script;
+    p.config.duration_s = length_s;
+    if (!plan.empty()) p.config.pedal_press_at_s = 0.0;  // stays engaged across the boundary
+    plan.push_back(p);
+  };
+  switch (scenario) {
+    case Scenario::kBench: {
+      const double seg = duration_s > 0 ? duration_s / 4.0 : bench_segment_s;
+      make("line", sim::OperatorScript::kLine, seg);
+      make("circle", sim::OperatorScript::kCircle, seg);
+      make("free", sim::OperatorScript::kFree, seg);
+      make("clutch", sim::OperatorScript::kClutchTrials, seg);
+      break;
+    }
+    case Scenario::kClutch:
+      make("clutch", sim::OperatorScript::kClutchTrials, duration_s > 0 ? duration_s : 40.0);
+      break;
+    case Scenario::kProcedure:
+      make("procedure", sim::OperatorScript::kProcedure, duration_s > 0 ? duration_s : 600.0);
+      break;
+    case Scenario::kHandsOn:
+      make("hands-on", sim::OperatorScript::kHold, duration_s > 0 ? duration_s : 3600.0);
+      plan.back().config.pedal_press_at_s = 1e9;  // pedals up: the page presses them
+      plan.back().config.hold_twist_interval_s = 0.0;
+      plan.back().config.bench_grip_period_s = 0.0;
+      break;
+  }
+  return plan;
 }
 
 SimSessionResult run_sim_session(const SimSessionOptions& o) {
@@ -191,7 +186,8 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
   record::RecordLane& follower_lane = rec.lane(1);
 
   // --- Operator segments. ---
-  const std::vector<SegmentPlan> plan = plan_segments(o, cfg);
+  const std::vector<OperatorSegment> plan = plan_operator_segments(
+      o.scenario, o.duration_s, o.seed, cfg.operator_model, cfg.bench_segment_s);
   std::vector<std::unique_ptr<sim::OperatorModel>> ops;
   std::vector<int64_t> segment_start_ns;
   int64_t total_ns = 0;
@@ -228,14 +224,20 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
   std::array<std::array<uint8_t, link::kMasterStateWireSize>, 2> wire{};
   int64_t missed = 0;
   std::array<int64_t, 2> last_cycle_ns{-1, -1};  // console, follower
+  std::array<int64_t, 2> missed_loop{0, 0}, overruns_loop{0, 0}, max_late_ns{0, 0};
+  std::array<bool, 2> was_late{false, false};
   core::SteadyClock wall;
   const int64_t wall_start = wall.now_ns();
   const int64_t sim_start = clock.now_ns();
   int64_t pace_wall0_ns = -1, pace_sim0_ns = 0;
 
   auto check_slot = [&](int which, int64_t now, int64_t period) {
-    int64_t& last = last_cycle_ns[static_cast<std::size_t>(which)];
-    if (last >= 0 && now - last != period) ++missed;
+    const auto w = static_cast<std::size_t>(which);
+    int64_t& last = last_cycle_ns[w];
+    if (last >= 0 && now - last != period) {
+      ++missed;
+      ++missed_loop[w];
+    }
     last = now;
     if (realtime) {
       // Reference: the first cycle after the first paced tick (the scheduler's pacing starts
@@ -248,9 +250,15 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
       }
       const double rtf = cfg.console.scheduler.real_time_factor;
       const auto sim_elapsed = static_cast<double>(now - pace_sim0_ns) / rtf;
-      if (static_cast<double>(wall_now - pace_wall0_ns) - sim_elapsed >
-          static_cast<double>(period)) {
+      const double late_ns = static_cast<double>(wall_now - pace_wall0_ns) - sim_elapsed;
+      max_late_ns[w] = std::max(max_late_ns[w], static_cast<int64_t>(late_ns));
+      if (late_ns > static_cast<double>(period)) {
         ++missed;  // the wall clock is more than one period ahead: this cycle is late
+        ++missed_loop[w];
+        if (!was_late[w]) ++overruns_loop[w];  // a new episode of lateness
+        was_late[w] = true;
+      } else {
+        was_late[w] = false;
       }
     }
   };
@@ -502,6 +510,10 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
   r.simulated_s = core::ns_to_s(clock.now_ns() - sim_start);
   r.realtime_factor = r.wall_s > 0 ? r.simulated_s / r.wall_s : 0.0;
   r.missed_deadlines = missed;
+  r.missed_by_loop = missed_loop;
+  r.overruns_by_loop = overruns_loop;
+  r.max_late_ms_by_loop = {static_cast<double>(max_late_ns[0]) * 1e-6,
+                           static_cast<double>(max_late_ns[1]) * 1e-6};
   r.recorded = stats.written;
   r.record_dropped = stats.dropped();
   for (const auto& c : channel) {

@@ -30,6 +30,24 @@ class LiveUi;
 enum class Scenario { kBench, kClutch, kProcedure, kHandsOn };
 enum class Calibration { kOracle, kConfig };
 
+// One segment of the simulated operator's plan: its label (the recording's segment name) and the
+// operator model's configuration (script, seed, length).
+struct OperatorSegment {
+  std::string label;
+  sim::OperatorConfig config;
+};
+
+// The operator's plan for a scenario, shared by `openmaster sim` and `openmaster console` so both
+// move the hands the same way for the same seed: segment k gets seed·1000 + k, every segment after
+// the first starts with the pedal already pressed (it stays engaged across the boundary).
+// bench = line, circle, free, clutch trials, each duration_s / 4 (bench_segment_s when
+// duration_s <= 0); clutch = clutch trials (40 s); procedure = one procedure segment (600 s);
+// hands-on = the operator holds the handles still, pedals up (3600 s). `base` is the rest of the
+// operator's configuration.
+std::vector<OperatorSegment> plan_operator_segments(Scenario scenario, double duration_s,
+                                                    uint64_t seed, const sim::OperatorConfig& base,
+                                                    double bench_segment_s);
+
 // Everything a session can be told in YAML (`--config FILE`); every section optional.
 struct SimSessionConfig {
   sim::SimConsoleConfig console;
@@ -93,6 +111,12 @@ struct SimSessionResult {
   double wall_s = 0.0;
   double realtime_factor = 0.0;
   int64_t missed_deadlines = 0;  // console 200 Hz and follower 1 kHz cycles that ran off-slot
+  // The same per loop (console 200 Hz, follower 1 kHz); overruns = episodes of lateness (a run
+  // of consecutive late cycles counts once); max_late_ms = the largest wall-clock lag behind
+  // the paced schedule (paced sessions only).
+  std::array<int64_t, 2> missed_by_loop{};
+  std::array<int64_t, 2> overruns_by_loop{};
+  std::array<double, 2> max_late_ms_by_loop{};
   uint64_t recorded = 0;
   uint64_t record_dropped = 0;
   uint64_t link_published = 0;

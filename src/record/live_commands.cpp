@@ -117,4 +117,22 @@ LiveCommandResult parse_live_command(std::string_view topic, std::span<const uin
   return r;
 }
 
+const char* live_command_name(LiveCommandKind kind) {
+  switch (kind) {
+    case LiveCommandKind::kEngage:
+      return "engage";
+    case LiveCommandKind::kRelease:
+      return "release";
+    case LiveCommandKind::kDisable:
+      return "disable";
+    case LiveCommandKind::kEstop:
+      return "estop";
+    case LiveCommandKind::kScale:
+      return "scale";
+    case LiveCommandKind::kHand:
+      return "hand";
+  }
+  return "?";
+}
+
 }  // namespace openmaster::record

@@ -43,6 +43,9 @@ struct LiveCommandResult {
   std::string error;  // why not (names the field), when !ok
 };
 
+// "engage", "release", "disable", "estop", "scale", "hand" (the JSON "cmd" value).
+const char* live_command_name(LiveCommandKind kind);
+
 // Parses one client message (topic + JSON payload). Never throws: malformed input, unknown
 // commands, a hand command on the control topic (or the reverse), a side other than
 // right/left (both only for control), non-finite numbers, scale outside (0, 1], twist outside

@@ -15,6 +15,9 @@
 #include <boost/beast/websocket.hpp>
 #include <nlohmann/json.hpp>
 
+#include <pthread.h>
+#include <sched.h>
+
 #include <charconv>
 #include <chrono>
 #include <deque>
@@ -540,7 +543,14 @@ void LiveServer::Impl::start() {
   running.store(true);
   accept();
   drain_tick();
-  thread = std::thread([this] { io.run(); });
+  thread = std::thread([this] {
+    // Time-shared whatever the creator's policy: a session that put its control thread on
+    // SCHED_FIFO before starting the live view must not have the view compete with its loops.
+    sched_param sp{};
+    sp.sched_priority = 0;
+    (void)pthread_setschedparam(pthread_self(), SCHED_OTHER, &sp);
+    io.run();
+  });
 }
 
 void LiveServer::Impl::accept() {

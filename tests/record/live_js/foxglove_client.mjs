@@ -2,9 +2,14 @@
 // given subprotocol through @foxglove/ws-protocol's FoxgloveClient (over the `ws` package),
 // subscribes to every advertised channel, decodes each message with a reader built from the
 // channel's advertised ros2msg schema (@foxglove/rosmsg + @foxglove/rosmsg2-serialization),
-// publishes one JSON message on a client channel, and prints a JSON summary on stdout.
+// publishes JSON messages on client channels, and prints a JSON summary on stdout.
 //
-//   node foxglove_client.mjs ws://127.0.0.1:PORT foxglove.sdk.v1 MIN_PER_TOPIC TIMEOUT_MS
+//   node foxglove_client.mjs ws://127.0.0.1:PORT foxglove.sdk.v1 MIN_PER_TOPIC TIMEOUT_MS \
+//        [COMMANDS_JSON [REQUIRED_TOPICS]]
+// COMMANDS_JSON: an array of messages to publish once the server is known, each
+//   {"topic": "/openmaster/control", ...the message}; default: engage the right hand.
+// REQUIRED_TOPICS: comma-separated topics that must reach MIN_PER_TOPIC messages before the run
+//   ends (default: every advertised channel); every channel is subscribed and decoded either way.
 import wsProtocol from "@foxglove/ws-protocol";
 import { parse } from "@foxglove/rosmsg";
 import { MessageReader } from "@foxglove/rosmsg2-serialization";
@@ -12,9 +17,13 @@ import WebSocket from "ws";
 
 const { FoxgloveClient } = wsProtocol;
 
-const [url, subprotocol, minArg, timeoutArg] = process.argv.slice(2);
+const [url, subprotocol, minArg, timeoutArg, commandsArg, requiredArg] = process.argv.slice(2);
 const minPerTopic = Number(minArg ?? 50);
 const timeoutMs = Number(timeoutArg ?? 10000);
+const commands = commandsArg
+  ? JSON.parse(commandsArg)
+  : [{ topic: "/openmaster/control", cmd: "engage", side: "right", from: subprotocol }];
+const required = requiredArg ? requiredArg.split(",").filter((t) => t) : null;
 
 // The library checks the negotiated name against this constant; both names denote the same
 // protocol, so set it to the one this run offers.
@@ -51,12 +60,14 @@ function finish(code, error) {
   process.exit(code);
 }
 
+let ending = false;
 const timer = setTimeout(() => finish(1, "timeout"), timeoutMs);
 
 function done() {
   if (channels.size === 0) return false;
-  for (const c of channels.values()) {
-    if ((topics[c.topic]?.count ?? 0) < minPerTopic) return false;
+  const need = required ?? [...channels.values()].map((c) => c.topic);
+  for (const topic of need) {
+    if ((topics[topic]?.count ?? 0) < minPerTopic) return false;
   }
   return true;
 }
@@ -65,9 +76,11 @@ client.on("error", (e) => finish(1, `client error: ${e?.message ?? e}`));
 client.on("serverInfo", (info) => {
   serverInfo = info;
   if (info.capabilities?.includes("clientPublish")) {
-    const id = client.advertise({ topic: "/openmaster/control", encoding: "json", schemaName: "" });
-    const msg = { cmd: "engage", side: "right", from: subprotocol };
-    client.sendMessage(id, new TextEncoder().encode(JSON.stringify(msg)));
+    const ids = new Map(); // topic → client channel id
+    for (const { topic, ...msg } of commands) {
+      if (!ids.has(topic)) ids.set(topic, client.advertise({ topic, encoding: "json", schemaName: "" }));
+      client.sendMessage(ids.get(topic), new TextEncoder().encode(JSON.stringify(msg)));
+    }
   }
 });
 client.on("status", (s) => statuses.push(s));
@@ -101,8 +114,10 @@ client.on("message", ({ subscriptionId, timestamp, data }) => {
   } catch (e) {
     t.errors.push(String(e.message));
   }
-  if (done()) {
+  if (!ending && done()) {
+    // A moment more for the server's answers (status) to the published commands.
+    ending = true;
     clearTimeout(timer);
-    finish(0);
+    setTimeout(() => finish(0), 300);
   }
 });
