@@ -13,3 +13,8 @@ foreach(source IN LISTS bench_sources)
   target_compile_definitions(${name} PRIVATE OPENMASTER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   openmaster_target_defaults(${name})
 endforeach()
+
+# The machine's own timer wake-up lateness (no Google Benchmark): the reference of the paced
+# sessions' missed-deadline counts in scripts/bench.
+add_executable(timer_jitter timer_jitter.cpp)
+openmaster_target_defaults(timer_jitter)

@@ -24,6 +24,7 @@ const finish = (code) => {
   process.exit(code);
 };
 setTimeout(() => finish(0), seconds * 1000);
+process.on("SIGTERM", () => finish(0)); // scripts/bench ends a client when its session ends
 
 if (mode === "read") {
   const { FoxgloveClient } = wsProtocol;
@@ -50,6 +51,7 @@ if (mode === "read") {
   let buf = Buffer.alloc(0);
   let upgraded = false;
   let subscribed = false;
+  let text = null; // the pieces of a fragmented text message
   const subscribe = (ids) => {
     const text = Buffer.from(
       JSON.stringify({ op: "subscribe", subscriptions: ids.map((id) => ({ id, channelId: id })) }),
@@ -100,11 +102,18 @@ if (mode === "read") {
         off = 10;
       }
       if (buf.length < off + len) return;
+      const fin = (buf[0] & 0x80) !== 0;
       const opcode = buf[0] & 0x0f;
       const payload = buf.subarray(off, off + len);
       buf = buf.subarray(off + len);
-      if (opcode !== 1) continue;
-      const msg = JSON.parse(payload.toString());
+      // A text message may come fragmented (the server writes long ones in pieces): opcode 1,
+      // then continuation frames (opcode 0) up to the one with FIN set.
+      if (opcode === 1) text = [payload];
+      else if (opcode === 0 && text !== null) text.push(payload);
+      else continue;
+      if (!fin) continue;
+      const msg = JSON.parse(Buffer.concat(text).toString());
+      text = null;
       if (msg.op === "advertise") subscribe(msg.channels.map((c) => c.id));
     }
   });
