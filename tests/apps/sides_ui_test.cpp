@@ -60,9 +60,16 @@ json foxglove_client(const std::string& url, const std::string& subprotocol, con
       "node '" + (record::live_test::kLiveJsDir / "foxglove_client.mjs").string() + "' " + url +
       " " + subprotocol + " 20 30000 '" + commands.dump() + "' '" + req + "'");
   output = r.output;
-  const auto brace = r.output.rfind("{\"subprotocol\"");
-  if (brace == std::string::npos) return json::value_t::discarded;
-  return json::parse(r.output.substr(brace), nullptr, false);
+  // The summary is the client's last output line (a line of its own: the serverInfo inside it
+  // holds {"subprotocol": …} too).
+  const auto brace = r.output.rfind("\n{\"subprotocol\"");
+  const std::size_t at = brace != std::string::npos                   ? brace + 1
+                         : r.output.rfind("{\"subprotocol\"", 0) == 0 ? 0
+                                                                      : std::string::npos;
+  if (at == std::string::npos) return json::value_t::discarded;
+  const std::size_t end = r.output.find('\n', at);
+  return json::parse(r.output.substr(at, end == std::string::npos ? end : end - at), nullptr,
+                     false);
 }
 
 // The client saw the recording's channels, decoded every required topic without errors, and got
@@ -184,8 +191,8 @@ TEST_F(SidesUi, ConsoleAndFollowerServeTheirChannelsAndApplyTheirPageCommands) {
   EXPECT_NE(clog.find("page   right: engage 1,"), std::string::npos) << clog;
   EXPECT_NE(clog.find("page   left: engage 0,"), std::string::npos) << clog;
   EXPECT_NE(flog.find("page   right: engage 0, disable 0, estop 1,"), std::string::npos) << flog;
-  EXPECT_NE(clog.find(", 1 refused,"), std::string::npos) << clog;
-  EXPECT_NE(flog.find(", 1 refused,"), std::string::npos) << flog;
+  EXPECT_NE(clog.find("1 page commands (1 refused,"), std::string::npos) << clog;
+  EXPECT_NE(flog.find("1 page commands (1 refused,"), std::string::npos) << flog;
 
   constexpr auto kEngaged = static_cast<uint8_t>(link::AdapterState::kEngaged);
   constexpr auto kFault = static_cast<uint8_t>(link::AdapterState::kFault);

@@ -155,27 +155,50 @@ TEST(OperatorModel, LongProcedureKeepsTheInstrumentInsideItsBound) {
   OperatorModel same(world, c);
   op.start(0);
   same.start(0);
+  // Sampled every 20 ms; a step in which a pedal changes is walked again in 10 µs steps, so the
+  // displacement of a re-centring that continues after the pedal press is split where it engages.
   constexpr int64_t kStepNs = 20'000'000;
+  constexpr int64_t kFineNs = 10'000;
   std::array<core::Vec3, kRigArms> instr{core::Vec3::Zero(), core::Vec3::Zero()};
   std::array<core::Vec3, kRigArms> prev{};
+  std::array<bool, kRigArms> prev_engaged{false, false};
   std::array<double, kRigArms> max_instr{0, 0}, max_hand{0, 0};
   std::array<core::Vec3, kRigArms> p0{};
   for (int a = 0; a < kRigArms; ++a) p0[a] = op.target(a, 0.0).translation();
   prev = p0;
-  int engaged_samples = 0;
-  for (int64_t t = kStepNs; t < core::s_to_ns(c.duration_s); t += kStepNs) {
+  std::array<core::Vec3, kRigArms> p{};
+  std::array<bool, kRigArms> engaged{};
+  auto sample = [&](int64_t t) {
     op.update(t);
     for (int a = 0; a < kRigArms; ++a) {
-      const auto i = static_cast<std::size_t>(a);
-      const core::Vec3 p = op.truth(a).X_WH.translation();
-      if (op.truth(a).engaged_intent) {
-        instr[i] += p - prev[i];
-        ++engaged_samples;
-      }
-      prev[i] = p;
-      max_instr[i] = std::max(max_instr[i], instr[i].norm());
-      max_hand[i] = std::max(max_hand[i], (p - p0[i]).norm());
+      p[a] = op.truth(a).X_WH.translation();
+      engaged[a] = op.truth(a).engaged_intent;
     }
+  };
+  auto accumulate = [&] {
+    for (int a = 0; a < kRigArms; ++a) {
+      const auto i = static_cast<std::size_t>(a);
+      if (engaged[i]) instr[i] += p[i] - prev[i];
+      prev[i] = p[i];
+      max_instr[i] = std::max(max_instr[i], instr[i].norm());
+      max_hand[i] = std::max(max_hand[i], (p[i] - p0[i]).norm());
+    }
+  };
+  int engaged_samples = 0;
+  int transitions = 0;
+  for (int64_t t = kStepNs; t < core::s_to_ns(c.duration_s); t += kStepNs) {
+    sample(t);
+    if (engaged != prev_engaged) {
+      ++transitions;
+      for (int64_t tf = t - kStepNs + kFineNs; tf <= t; tf += kFineNs) {
+        sample(tf);
+        accumulate();
+      }
+    } else {
+      accumulate();
+    }
+    prev_engaged = engaged;
+    for (int a = 0; a < kRigArms; ++a) engaged_samples += engaged[static_cast<std::size_t>(a)];
     if (t % core::s_to_ns(600.0) == 0) {
       for (int a = 0; a < kRigArms; ++a) {
         const double ts = core::ns_to_s(t);
@@ -183,6 +206,7 @@ TEST(OperatorModel, LongProcedureKeepsTheInstrumentInsideItsBound) {
       }
     }
   }
+  EXPECT_GT(transitions, 2 * 2 * 100);  // both hands released and re-engaged many times
   std::printf(
       "procedure 2 h: largest instrument offset %.1f / %.1f mm (hand), bound %.0f mm; "
       "largest hand offset %.1f / %.1f mm\n",
@@ -190,7 +214,7 @@ TEST(OperatorModel, LongProcedureKeepsTheInstrumentInsideItsBound) {
       1e3 * max_hand[1]);
   EXPECT_GT(engaged_samples, 0.6 * 2 * 7200 / 0.02);  // mostly engaged, as a procedure is
   for (int a = 0; a < kRigArms; ++a) {
-    // The sampled sum overshoots the plan by at most one step of hand motion at an engagement.
+    // Within the bound, up to the 10 µs split of each engagement (≤ 2 µm each).
     EXPECT_LE(max_instr[static_cast<std::size_t>(a)], c.instrument_radius_m + 1e-3);
     // Not trivially bounded: the instrument explores its work volume.
     EXPECT_GT(max_instr[static_cast<std::size_t>(a)], 0.6 * c.instrument_radius_m);

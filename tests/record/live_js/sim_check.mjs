@@ -89,6 +89,19 @@ try {
   await page.mouse.up();
   step("dragged");
   await page.waitForTimeout(3000); // the hand moves at ≤ 0.1 m/s; the follower lags ≈ 0.23 s
+  // On a loaded machine the page may draw (and update its readouts) late: wait up to 20 s more
+  // for the shown leader joints to differ from the first frame's (the test asserts by how much).
+  await page
+    .waitForFunction(
+      (q0) => {
+        const a = (document.body.dataset.leaderQRight ?? "").split(",").map(Number);
+        const b = q0.split(",").map(Number);
+        return a.length === b.length && a.some((v, i) => Math.abs(v - b[i]) > 5e-3);
+      },
+      out.first.leaderQRight,
+      { timeout: 20000 },
+    )
+    .catch(() => {});
   out.second = await read();
   out.sent = (out.second.handsOnSentRight ?? "").split(",").map(Number);
   step("settled");
