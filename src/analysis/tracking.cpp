@@ -60,13 +60,14 @@ bool sample_at(const Trajectory& tr, double t_ns, Eigen::Vector3d& p, double& sp
 
 // Mean of aligned_errors() without storing the errors (same samples, same summation order, so
 // the same value); +inf when no sample counts. The delay search evaluates it ~130 times.
+// `stride` > 1 evaluates every stride-th measured sample only (the coarse delay grid).
 double mean_aligned_error(const Trajectory& commanded, const Trajectory& measured, double delay_s,
-                          const TrackingOptions& options) {
+                          const TrackingOptions& options, std::size_t stride = 1) {
   double sum = 0.0;
   std::size_t count = 0;
   std::size_t hint = 0;
   const double delay_ns = delay_s * 1e9;
-  for (std::size_t i = 0; i < measured.size(); ++i) {
+  for (std::size_t i = 0; i < measured.size(); i += stride) {
     const int64_t t = measured.t_ns[i];
     if (t < options.t_begin_ns || t > options.t_end_ns) continue;
     Eigen::Vector3d p;
@@ -110,16 +111,20 @@ TrackingResult analyze_tracking(const Trajectory& commanded, const Trajectory& m
   // The sample set depends on the delay (speed mask, overlap); to compare delays fairly, the
   // objective is the mean over the samples valid at that delay.
   auto objective = [&](double d) { return mean_aligned_error(commanded, measured, d, options); };
+  // The coarse grid on a subsample (the objective is a mean over thousands of samples: every
+  // fifth of a 1 kHz stream ranks the grid points the same), then all samples from here on.
+  const auto stride = static_cast<std::size_t>(std::max(1, options.coarse_stride));
   double best_d = options.min_delay_s;
-  double best_v = std::numeric_limits<double>::infinity();
+  double best_coarse = std::numeric_limits<double>::infinity();
   for (double d = options.min_delay_s; d <= options.max_delay_s + 1e-12;
        d += options.coarse_step_s) {
-    const double v = objective(d);
-    if (v < best_v) {
-      best_v = v;
+    const double v = mean_aligned_error(commanded, measured, d, options, stride);
+    if (v < best_coarse) {
+      best_coarse = v;
       best_d = d;
     }
   }
+  const double best_v = stride == 1 ? best_coarse : objective(best_d);
   // Golden-section refinement within ±1 coarse step.
   double lo = std::max(options.min_delay_s, best_d - options.coarse_step_s);
   double hi = std::min(options.max_delay_s, best_d + options.coarse_step_s);

@@ -37,6 +37,8 @@ struct TrackingOptions {
   double min_delay_s = 0.0;      // delay search range
   double max_delay_s = 0.6;
   double coarse_step_s = 0.005;    // coarse grid, then golden-section refinement to 0.05 ms
+  int coarse_stride = 5;           // the coarse grid uses every n-th measured sample (a 1 kHz
+                                   // follower at 200 Hz, the commanded rate); refinement uses all
   int64_t t_begin_ns = INT64_MIN;  // evaluation window on the measured time axis
   int64_t t_end_ns = INT64_MAX;
 };
