@@ -234,14 +234,7 @@ int run_console(const ConsoleRunOptions& o, const MasterSink& sink) {
   if (o.realtime) cfg.console.scheduler.pacing = sim::Pacing::kWallClock;
   const std::string source_dir = OPENMASTER_SOURCE_DIR;
   std::unique_ptr<app::LiveUi> live;
-  if (o.ui.enabled) {
-    try {
-      live = std::make_unique<app::LiveUi>(o.ui, source_dir, "openmaster console");
-    } catch (const std::invalid_argument& e) {  // non-loopback without --allow-remote, --web
-      fmt::print(stderr, "openmaster console: {}\n", e.what());
-      return 2;
-    }
-  }
+  if (!app::open_live_ui(o.ui, source_dir, "openmaster console", live)) return 2;
   core::SimClock clock;
   std::unique_ptr<sim::SimConsole> sim_console;
   std::unique_ptr<sim::EmulatedConsole> emu_console;
@@ -353,10 +346,7 @@ int run_console(const ConsoleRunOptions& o, const MasterSink& sink) {
     record::LiveCommand cmd;
     while (live && live->poll(cmd)) {
       for (std::size_t a = 0; a < 2; ++a) {
-        const bool mine =
-            cmd.side == record::LiveSide::kBoth ||
-            (a == 0 ? cmd.side == record::LiveSide::kRight : cmd.side == record::LiveSide::kLeft);
-        if (!mine) continue;
+        if (!record::for_hand(cmd.side, a)) continue;
         PagePedal& pedal = *page_pedal[a];
         PageHandStats& st = page[a];
         switch (cmd.kind) {

@@ -132,13 +132,8 @@ int run_follower(const Options& o) {
   }
   const std::string source_dir = OPENMASTER_SOURCE_DIR;
   std::unique_ptr<app::LiveUi> live;
-  if (o.ui.enabled) {
-    try {
-      live = std::make_unique<app::LiveUi>(o.ui, source_dir, "openmaster follower");
-    } catch (const std::invalid_argument& e) {  // non-loopback without --allow-remote, --web
-      fmt::print(stderr, "openmaster follower: {}\n", e.what());
-      return 2;
-    }
+  if (!app::open_live_ui(o.ui, source_dir, "openmaster follower", live)) return 2;
+  if (live) {
     live->accept_only({record::LiveCommandKind::kEngage, record::LiveCommandKind::kDisable,
                        record::LiveCommandKind::kEstop, record::LiveCommandKind::kScale},
                       "the clutch pedal and the handles are on the console");
@@ -169,10 +164,7 @@ int run_follower(const Options& o) {
     rec->attach_live(live->server());  // before the 1 kHz loop (the only producer) starts
     live->start();
   }
-  struct PageHandStats {
-    uint64_t engage = 0, disable = 0, estop = 0, scale = 0, scale_refused = 0;
-  };
-  std::array<PageHandStats, 2> page{};
+  std::array<app::LiveHandStats, 2> page{};
 
   // --- DDS. ---
   link::DdsParticipant participant(cfg.dds);
@@ -280,32 +272,9 @@ int run_follower(const Options& o) {
     record::LiveCommand cmd;
     while (live && live->poll(cmd)) {
       for (std::size_t a = 0; a < 2; ++a) {
-        const bool mine =
-            cmd.side == record::LiveSide::kBoth ||
-            (a == 0 ? cmd.side == record::LiveSide::kRight : cmd.side == record::LiveSide::kLeft);
-        if (!mine) continue;
-        follower::EndpointAdapter& adapter = arms[a]->adapter();
-        PageHandStats& st = page[a];
-        switch (cmd.kind) {
-          case record::LiveCommandKind::kEngage:
-            ++st.engage;
-            if (adapter.state() == link::AdapterState::kDisabled) adapter.enable(now);
-            break;
-          case record::LiveCommandKind::kDisable:
-            ++st.disable;
-            adapter.disable();
-            break;
-          case record::LiveCommandKind::kEstop:
-            ++st.estop;
-            adapter.estop();
-            break;
-          case record::LiveCommandKind::kScale:
-            ++st.scale;
-            if (!adapter.set_scale(cmd.value)) ++st.scale_refused;
-            break;
-          case record::LiveCommandKind::kRelease:
-          case record::LiveCommandKind::kHand:
-            break;  // refused by LiveUi::accept_only before they reach the ring
+        // Release and hand input are refused by LiveUi::accept_only before they reach the ring.
+        if (record::for_hand(cmd.side, a)) {
+          app::apply_adapter_command(cmd, arms[a]->adapter(), now, page[a]);
         }
       }
     }
@@ -417,7 +386,7 @@ int run_follower(const Options& o) {
   if (live) {
     fmt::print("{}\n", live->summary_line());
     for (std::size_t a = 0; a < 2; ++a) {
-      const PageHandStats& p = page[a];
+      const app::LiveHandStats& p = page[a];
       fmt::print(
           "page   {}: engage {}, disable {}, estop {}, scale {} ({} refused), scale {:.3f}\n",
           a == 0 ? "right" : "left", p.engage, p.disable, p.estop, p.scale, p.scale_refused,

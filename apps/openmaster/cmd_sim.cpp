@@ -88,13 +88,8 @@ int run(const SimArgs& args) {
   o.out_dir = args.out.empty() ? fs::path("runs") / timestamp_dir() : fs::path(args.out);
 
   std::unique_ptr<app::LiveUi> live;
-  if (args.ui.enabled) {
-    try {
-      live = std::make_unique<app::LiveUi>(args.ui, o.source_dir, "openmaster sim");
-    } catch (const std::invalid_argument& e) {
-      fmt::print(stderr, "openmaster sim: {}\n", e.what());
-      return 2;
-    }
+  if (!app::open_live_ui(args.ui, o.source_dir, "openmaster sim", live)) return 2;
+  if (live) {
     o.live = live.get();
     o.stop = &g_stop;
     std::signal(SIGINT, on_sim_signal);

@@ -33,6 +33,44 @@ void finish_live_ui_options(const CLI::Option* ui, LiveUiOptions& o) {
   if (o.listen.empty()) o.listen = "127.0.0.1:8765";  // a bare --ui
 }
 
+bool open_live_ui(const LiveUiOptions& options, const std::string& source_dir,
+                  const std::string& name, std::unique_ptr<LiveUi>& out) {
+  out.reset();
+  if (!options.enabled) return true;
+  try {
+    out = std::make_unique<LiveUi>(options, source_dir, name);
+  } catch (const std::invalid_argument& e) {  // non-loopback without --allow-remote, --web
+    fmt::print(stderr, "{}: {}\n", name, e.what());
+    return false;
+  }
+  return true;
+}
+
+void apply_adapter_command(const record::LiveCommand& cmd, follower::EndpointAdapter& adapter,
+                           int64_t now_ns, LiveHandStats& stats) noexcept {
+  switch (cmd.kind) {
+    case record::LiveCommandKind::kEngage:
+      ++stats.engage;
+      if (adapter.state() == link::AdapterState::kDisabled) adapter.enable(now_ns);
+      break;
+    case record::LiveCommandKind::kDisable:
+      ++stats.disable;
+      adapter.disable();
+      break;
+    case record::LiveCommandKind::kEstop:
+      ++stats.estop;
+      adapter.estop();
+      break;
+    case record::LiveCommandKind::kScale:
+      ++stats.scale;
+      if (!adapter.set_scale(cmd.value)) ++stats.scale_refused;
+      break;
+    case record::LiveCommandKind::kRelease:
+    case record::LiveCommandKind::kHand:
+      break;
+  }
+}
+
 fs::path default_ui_out_dir(const std::string& command) {
   const std::time_t t = std::time(nullptr);
   std::tm tm{};

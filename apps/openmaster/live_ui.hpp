@@ -7,7 +7,7 @@
 //   app::LiveUiOptions ui;                    // filled by add_live_ui_options(sub, ui)
 //   SessionRecorder rec(...);
 //   std::unique_ptr<app::LiveUi> live;
-//   if (ui.enabled) live = std::make_unique<app::LiveUi>(ui, source_dir, "openmaster console");
+//   if (!app::open_live_ui(ui, source_dir, "openmaster console", live)) return 2;
 //   if (live) { rec.attach_live(live->server()); live->start(); }   // prints the URL
 //   (live->accept_only({...}, "why") first, where a side applies only some page commands)
 //   ... control loop: rec.push(...) also streams; while (live && live->poll(cmd)) apply(cmd);
@@ -23,6 +23,7 @@
 #include <string>
 
 #include "core/spsc_ring.hpp"
+#include "follower/endpoint_adapter.hpp"
 #include "record/live_commands.hpp"
 #include "record/live_server.hpp"
 
@@ -94,5 +95,23 @@ class LiveUi {
   uint32_t accepted_kinds_ = ~0U;  // bit per record::LiveCommandKind
   std::string refuse_why_;
 };
+
+// The live view of a command: nullptr in `out` when --ui was not given. A bad address (not
+// loopback without --allow-remote) or --web directory is printed as "NAME: why" on stderr and
+// returns false (the command exits 2, before it opens any device or DDS participant).
+bool open_live_ui(const LiveUiOptions& options, const std::string& source_dir,
+                  const std::string& name, std::unique_ptr<LiveUi>& out);
+
+// Page commands applied on one hand, counted.
+struct LiveHandStats {
+  uint64_t engage = 0, release = 0, disable = 0, estop = 0, scale = 0, scale_refused = 0, hand = 0;
+};
+
+// The page commands an endpoint adapter carries out (`sim` and `follower`): engage = enable a
+// disabled adapter (engaging itself is the pedal's), disable, estop, scale (refused unless
+// released, counted in scale_refused). Other kinds are left to the caller. Control thread;
+// allocates nothing.
+void apply_adapter_command(const record::LiveCommand& cmd, follower::EndpointAdapter& adapter,
+                           int64_t now_ns, LiveHandStats& stats) noexcept;
 
 }  // namespace openmaster::app

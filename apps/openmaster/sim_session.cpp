@@ -283,17 +283,14 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
     record::LiveCommand cmd;
     while (o.live != nullptr && o.live->poll(cmd)) {
       for (std::size_t a = 0; a < 2; ++a) {
-        const bool mine =
-            cmd.side == record::LiveSide::kBoth ||
-            (a == 0 ? cmd.side == record::LiveSide::kRight : cmd.side == record::LiveSide::kLeft);
-        if (!mine) continue;
+        if (!record::for_hand(cmd.side, a)) continue;
         HandsOn& h = hands_on[a];
         LiveHandStats& st = r.live[a];
         follower::EndpointAdapter& adapter = arms[a]->adapter();
+        apply_adapter_command(cmd, adapter, now, st);  // engage, disable, estop, scale
+        // And the simulated operator's pedal and handle, which the page drives here.
         switch (cmd.kind) {
           case record::LiveCommandKind::kEngage:
-            ++st.engage;
-            if (adapter.state() == link::AdapterState::kDisabled) adapter.enable(now);
             h.input.pedal = 1;
             break;
           case record::LiveCommandKind::kRelease:
@@ -301,17 +298,10 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
             h.input.pedal = 0;
             break;
           case record::LiveCommandKind::kDisable:
-            ++st.disable;
             h.input.pedal = 0;
-            adapter.disable();
             break;
           case record::LiveCommandKind::kEstop:
-            ++st.estop;
-            adapter.estop();
-            break;
           case record::LiveCommandKind::kScale:
-            ++st.scale;
-            if (!adapter.set_scale(cmd.value)) ++st.scale_refused;
             break;
           case record::LiveCommandKind::kHand: {
             ++st.hand;

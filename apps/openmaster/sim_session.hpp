@@ -17,6 +17,7 @@
 #include "follower/follower_config.hpp"
 #include "leader/config.hpp"
 #include "link/fault_stage.hpp"
+#include "openmaster/live_ui.hpp"
 #include "sim/follower_world.hpp"
 #include "sim/operator_model.hpp"
 #include "sim/sim_devices.hpp"
@@ -101,10 +102,6 @@ struct SimSessionOptions {
 };
 
 // What the page did to one hand (counts), reported in the summary.
-struct LiveHandStats {
-  uint64_t engage = 0, release = 0, disable = 0, estop = 0, scale = 0, scale_refused = 0, hand = 0;
-};
-
 struct SimSessionResult {
   std::filesystem::path recording;
   double simulated_s = 0.0;

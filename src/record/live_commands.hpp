@@ -14,6 +14,7 @@
 //     (= the console world frame W), m; twist: wrist twist command, −1 … 1 (sign = direction);
 //     grasp: 0 open … 1 closed; clutch: pedal held.
 
+#include <cstddef>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -26,6 +27,11 @@ inline constexpr std::string_view kLiveHandsOnTopic = "/openmaster/hands_on";
 
 enum class LiveCommandKind : uint8_t { kEngage, kRelease, kDisable, kEstop, kScale, kHand };
 enum class LiveSide : uint8_t { kRight, kLeft, kBoth };
+
+// Whether a command for `side` addresses hand `hand` (0 right, 1 left).
+constexpr bool for_hand(LiveSide side, std::size_t hand) noexcept {
+  return side == LiveSide::kBoth || side == (hand == 0 ? LiveSide::kRight : LiveSide::kLeft);
+}
 
 struct LiveCommand {
   LiveCommandKind kind = LiveCommandKind::kEstop;

@@ -361,10 +361,11 @@ void McapWriter::close() {
   };
   std::vector<Group> groups;
   Out o(s);
+  uint64_t s_start = summary_start;                // file offset of s[0]
   auto group = [&](uint8_t opcode, auto&& body) {  // a group of records built in `s`
     const std::size_t before = s.size();
     body();
-    if (s.size() > before) groups.push_back({opcode, summary_start + before, s.size() - before});
+    if (s.size() > before) groups.push_back({opcode, s_start + before, s.size() - before});
   };
   group(op::kSchema, [&] {
     for (const auto& sc : schemas_) {
@@ -426,13 +427,8 @@ void McapWriter::close() {
   close_index_spill();
 
   s.clear();
-  const uint64_t rest_start = offset_;
-  auto rest_group = [&](uint8_t opcode, auto&& body) {
-    const std::size_t before = s.size();
-    body();
-    if (s.size() > before) groups.push_back({opcode, rest_start + before, s.size() - before});
-  };
-  rest_group(op::kMetadataIndex, [&] {
+  s_start = offset_;
+  group(op::kMetadataIndex, [&] {
     for (const auto& m : metadata_indexes_) {
       const auto at = o.begin_record(op::kMetadataIndex);
       o.u64(m.offset);
@@ -441,7 +437,7 @@ void McapWriter::close() {
       o.end_record(at);
     }
   });
-  const uint64_t summary_offset_start = rest_start + s.size();
+  const uint64_t summary_offset_start = s_start + s.size();
   for (const auto& g : groups) {
     const auto at = o.begin_record(op::kSummaryOffset);
     o.u8(g.opcode);
