@@ -75,6 +75,8 @@ class EndpointAdapter {
   [[nodiscard]] uint32_t lost_samples() const { return lost_; }
   // New streams adopted after a run of old-looking samples (publisher restarts).
   [[nodiscard]] uint32_t resyncs() const { return resyncs_; }
+  // The time (ns) of the last valid sample (or of enable()); the stale window runs from it.
+  [[nodiscard]] int64_t last_valid_rx_ns() const { return last_valid_rx_ns_; }
 
   // Unbroken run of samples behind the accepted sequence that is taken as a restarted publisher
   // (10 samples = 50 ms at 200 Hz).

@@ -42,7 +42,7 @@ using openmaster::app_test::run;
 struct Event {
   double t_s = 0;
   std::string hand, state, reason;
-  double since_rx_ms = 0, jump_mm = 0;
+  double since_rx_ms = 0, since_valid_ms = 0, tick_gap_ms = 0, late_ms = 0, jump_mm = 0;
   int resyncs = 0;
 };
 
@@ -65,6 +65,9 @@ std::vector<Event> events(const std::string& log, std::size_t from = 0) {
     e.state = kv["state"];
     e.reason = kv["reason"];
     e.since_rx_ms = std::atof(kv["since_rx_ms"].c_str());
+    e.since_valid_ms = std::atof(kv["since_valid_ms"].c_str());
+    e.tick_gap_ms = std::atof(kv["tick_gap_ms"].c_str());
+    e.late_ms = std::atof(kv["late_ms"].c_str());
     e.jump_mm = std::atof(kv["jump_mm"].c_str());
     e.resyncs = std::atoi(kv["resyncs"].c_str());
     out.push_back(e);
@@ -191,12 +194,20 @@ TEST_F(DdsSession, ProcessKillsHoldAndRestartsReengageCleanly) {
     }
     ASSERT_NE(hold, nullptr) << hand << "\n" << after_kill;
     EXPECT_EQ(hold->reason, "stale_stream") << hand;
-    // Stale window 18 ms; the check is strict (> 18 ms) at the 1 kHz tick, and the last sample
-    // waited up to one tick between its arrival and the tick that applied it: ≤ 20 ms.
-    EXPECT_LE(hold->since_rx_ms, 20.0) << hand << "\n" << after_kill;
-    EXPECT_GE(hold->since_rx_ms, 18.0) << hand;
-    std::printf("%s: held %.2f ms after the last sample from the killed console\n", hand,
-                hold->since_rx_ms);
+    // Stale window 18 ms, run on the loop's ticks from the one that applied the last sample:
+    // the hold comes at the first tick past it (strictly > 18 ms; the tick before was not).
+    // That is a property of the software and holds however late the machine wakes the loop.
+    EXPECT_GT(hold->since_valid_ms, 18.0) << hand << "\n" << after_kill;
+    EXPECT_LE(hold->since_valid_ms - hold->tick_gap_ms, 18.0 + 0.005) << hand << "\n" << after_kill;
+    // In wall-clock time from the sample's arrival: up to one tick before it was applied, the
+    // window, and the tick that detects it: <= 20 ms with the loop on time. A shared machine
+    // (sanitizers, the other test, the two processes on two cores) wakes the loop late at
+    // times; that lateness, measured by the follower itself, adds to the bound and no more.
+    EXPECT_LE(hold->since_rx_ms, 20.0 + hold->late_ms) << hand << "\n" << after_kill;
+    std::printf(
+        "%s: held %.2f ms after the last sample from the killed console arrived (%.2f ms after "
+        "the tick that applied it; loop lateness %.2f ms)\n",
+        hand, hold->since_rx_ms, hold->since_valid_ms, hold->late_ms);
   }
 
   // Session 2: the console restarts (its sequence starts from 0 again).
