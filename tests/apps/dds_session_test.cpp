@@ -103,7 +103,8 @@ class DdsSession : public ::testing::Test {
     return a;
   }
   [[nodiscard]] std::vector<std::string> follower_args(const fs::path& out) const {
-    std::vector<std::string> a{"follower", "--out", out.string(), "--duration", "150"};
+    // Runs until the test signals it (--duration 0): no session length to race on a slow run.
+    std::vector<std::string> a{"follower", "--out", out.string(), "--duration", "0"};
     for (const auto& x : dds_args()) a.push_back(x);
     return a;
   }
@@ -180,10 +181,14 @@ TEST_F(DdsSession, ProcessKillsHoldAndRestartsReengageCleanly) {
     ASSERT_TRUE(follower.wait_for({"hand=right state=engaged", "hand=left state=engaged"}, 90.0))
         << follower.log() << console.log();
     std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    const std::size_t kill_mark = follower.log().size();
     console.signal(SIGKILL);
     EXPECT_EQ(console.wait_exit(10.0), -1);
+    EXPECT_TRUE(follower.wait_for(
+        {"hand=right state=fault reason=stale_stream", "hand=left state=fault reason=stale_stream"},
+        20.0, kill_mark))
+        << follower.log().substr(kill_mark);
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
   const std::string after_kill = follower.log();
   const std::size_t mark = after_kill.size();
   for (const char* hand : {"right", "left"}) {

@@ -53,12 +53,13 @@ std::string ws_url(const std::string& line) {
 
 // Runs the npm Foxglove client; its JSON summary (discarded json on failure).
 json foxglove_client(const std::string& url, const std::string& subprotocol, const json& commands,
-                     const std::vector<std::string>& required, std::string& output) {
+                     const std::vector<std::string>& required, std::string& output,
+                     const std::string& until_true = "") {
   std::string req;
   for (const auto& t : required) req += (req.empty() ? "" : ",") + t;
   const auto r = run_command(
       "node '" + (record::live_test::kLiveJsDir / "foxglove_client.mjs").string() + "' " + url +
-      " " + subprotocol + " 20 30000 '" + commands.dump() + "' '" + req + "'");
+      " " + subprotocol + " 20 30000 '" + commands.dump() + "' '" + req + "' '" + until_true + "'");
   output = r.output;
   // The summary is the client's last output line (a line of its own: the serverInfo inside it
   // holds {"subprotocol": …} too).
@@ -130,8 +131,10 @@ TEST_F(SidesUi, ConsoleAndFollowerServeTheirChannelsAndApplyTheirPageCommands) {
   Proc follower({"follower", "--out", fdir.string(), "--duration", "90", "--ui", "127.0.0.1:0",
                  "--domain", domain_, "--namespace", ns_, "--rt-priority", "10"},
                 dir_ / "follower.log");
+  // The console runs until the test has seen everything happen (SIGTERM ends it cleanly, its
+  // recording closed): no step races a fixed session length on a loaded machine.
   Proc console(
-      {"console", "--devices",   "sim",         "--duration",    "10",          "--seed",
+      {"console", "--devices",   "sim",         "--duration",    "120",         "--seed",
        "3",       "--config",    cfg.string(),  "--transport",   "dds",         "--dds-wait",
        "60",      "--ui",        "127.0.0.1:0", "--out",         cdir.string(), "--domain",
        domain_,   "--namespace", ns_,           "--rt-priority", "10"},
@@ -153,7 +156,7 @@ TEST_F(SidesUi, ConsoleAndFollowerServeTheirChannelsAndApplyTheirPageCommands) {
       foxglove_client(curl, "foxglove.sdk.v1",
                       json::parse(R"([{"topic":"/openmaster/control","cmd":"engage","side":"right"},
                       {"topic":"/openmaster/control","cmd":"scale","side":"right","value":0.5}])"),
-                      console_topics, output);
+                      console_topics, output, "/openmaster/right/clutch:engaged");
   ASSERT_FALSE(c.is_discarded()) << output;
   expect_decoded(c, console_topics, "foxglove.sdk.v1",
                  "refused scale: not applied by openmaster console");
@@ -175,10 +178,16 @@ TEST_F(SidesUi, ConsoleAndFollowerServeTheirChannelsAndApplyTheirPageCommands) {
                  "refused release: not applied by openmaster follower");
   EXPECT_FALSE(follower.wait_line("hand=right state=fault reason=e-stop", 10.0).empty())
       << follower.log();
-  // What the client decoded from the console: the clutch of the engaged hand.
-  EXPECT_TRUE(c["topics"]["/openmaster/right/clutch"]["last"]["msg"]["engaged"].get<bool>());
+  // What the client decoded from the console: the clutch of the engaged hand engaged, the
+  // other's never.
+  EXPECT_TRUE(c["topics"]["/openmaster/right/clutch"]["everTrue"].contains("engaged"));
+  EXPECT_FALSE(c["topics"]["/openmaster/left/clutch"]["everTrue"].contains("engaged"));
   EXPECT_FALSE(c["topics"]["/openmaster/left/clutch"]["last"]["msg"]["engaged"].get<bool>());
 
+  // The console receives the e-stopped FollowerState back over DDS (200 Hz): give it a second
+  // of them, then end it.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  console.signal(SIGTERM);
   ASSERT_EQ(console.wait_exit(60.0), 0) << console.log();
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   follower.signal(SIGTERM);
@@ -203,7 +212,7 @@ TEST_F(SidesUi, ConsoleAndFollowerServeTheirChannelsAndApplyTheirPageCommands) {
   ASSERT_EQ(cd.hands.size(), 2u);
   const auto& cm_r = cd.hands[0].master.engaged;
   const auto& cm_l = cd.hands[1].master.engaged;
-  ASSERT_GT(cm_r.size(), 1000u);
+  ASSERT_GT(cm_r.size(), 200u);  // over 1 s of the console at 200 Hz
   EXPECT_EQ(cm_r.front(), 0);
   EXPECT_NE(std::find(cm_r.begin(), cm_r.end(), 1), cm_r.end()) << "right never engaged";
   EXPECT_EQ(std::find(cm_l.begin(), cm_l.end(), 1), cm_l.end()) << "left engaged";
@@ -216,7 +225,7 @@ TEST_F(SidesUi, ConsoleAndFollowerServeTheirChannelsAndApplyTheirPageCommands) {
   ASSERT_EQ(fd.hands.size(), 2u);
   const auto& fr = fd.hands[0].follower;
   const auto& fl = fd.hands[1].follower;
-  ASSERT_GT(fr.adapter_state.size(), 1000u);
+  ASSERT_GT(fr.adapter_state.size(), 200u);
   const auto first_engaged = std::find(fr.adapter_state.begin(), fr.adapter_state.end(), kEngaged);
   EXPECT_NE(first_engaged, fr.adapter_state.end());
   EXPECT_NE(std::find(first_engaged, fr.adapter_state.end(), kFault), fr.adapter_state.end());

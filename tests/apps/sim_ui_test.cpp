@@ -275,6 +275,9 @@ TEST(SimUi, PageEngagesAHandAndItsDragMovesTheFollowerByTheScaledAmount) {
   // s·A·Δp_master (Eq. 4). Measured from just before the hand target first moved to the end.
   const auto sent = page_out["sent"].get<std::vector<double>>();
   ASSERT_EQ(sent.size(), 3u);
+  std::printf("page steps: %s; session time at the drag's end %.3f s, read at %.3f s\n",
+              page_out["steps"].dump().c_str(), page_out["dragEndStreamS"].get<double>(),
+              page_out["settledStreamS"].get<double>());
   const Eigen::Vector3d D(sent[0], sent[1], sent[2]);
   ASSERT_GT(D.norm(), 0.01) << "the drag sent less than 10 mm";
   const auto& truth = R.truth_hand_W;

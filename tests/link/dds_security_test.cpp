@@ -153,8 +153,11 @@ class DdsSecurity : public ::testing::Test {
     child_ = -1;
     return WIFEXITED(st) ? WEXITSTATUS(st) : 128;
   }
-  // A publisher of MasterState (right hand, 200 Hz for `seconds`) in a child process.
-  void fork_publisher(const DdsConfig& cfg, double seconds) {
+  // A publisher of MasterState (right hand, 200 Hz for `seconds`) in a child process. With
+  // `match_timeout_s` > 0 it first waits that long for a matched reader (authentication and
+  // discovery of two sanitized processes on a loaded machine take seconds) and fails (exit 4)
+  // if none comes.
+  void fork_publisher(const DdsConfig& cfg, double seconds, double match_timeout_s = 0.0) {
     child_ = fork();
     ASSERT_GE(child_, 0);
     if (child_ == 0) {
@@ -162,6 +165,10 @@ class DdsSecurity : public ::testing::Test {
       try {
         DdsParticipant p(cfg);
         MasterStatePublisher pub(p, Side::kRight);
+        if (match_timeout_s > 0.0 &&
+            !pub.wait_for_subscribers(1, static_cast<int64_t>(match_timeout_s * 1e9))) {
+          _exit(4);
+        }
         const auto n = static_cast<uint32_t>(seconds * 200);
         for (uint32_t k = 0; k < n; ++k) {
           MasterState s;
@@ -187,7 +194,7 @@ class DdsSecurity : public ::testing::Test {
 TEST_F(DdsSecurity, TwoSecuredProcessesExchangeMasterState) {
   DdsConfig pub_cfg = config_;
   pub_cfg.security = pki_->security("console");
-  fork_publisher(pub_cfg, 6.0);
+  fork_publisher(pub_cfg, 6.0, 60.0);
   DdsConfig sub_cfg = config_;
   sub_cfg.security = pki_->security("follower");
   const std::string xml = dds_config_xml(sub_cfg);
@@ -201,7 +208,8 @@ TEST_F(DdsSecurity, TwoSecuredProcessesExchangeMasterState) {
     last_seq = s.seq;
     got.fetch_add(1);
   });
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  // The publisher sends 6 s (1200 samples) once it has matched this reader.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (got.load() < 100 && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }

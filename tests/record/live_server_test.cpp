@@ -6,6 +6,7 @@
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -13,6 +14,7 @@
 
 #include <array>
 #include <chrono>
+#include <ctime>
 #include <fstream>
 #include <random>
 #include <stdexcept>
@@ -25,6 +27,20 @@
 
 namespace openmaster::record {
 namespace {
+
+// This thread's voluntary context switches so far (it gave up the CPU: a wait or a sleep).
+long voluntary_switches() {
+  rusage ru{};
+  getrusage(RUSAGE_THREAD, &ru);
+  return ru.ru_nvcsw;
+}
+
+// This thread's CPU time so far (ns).
+int64_t thread_cpu_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
 
 using Clock = std::chrono::steady_clock;
 
@@ -284,11 +300,15 @@ TEST(LiveServerBackpressure, StalledClientNeverBlocksA1kHzProducer) {
   int refused = 0;
   int missed_deadlines = 0;
   int64_t worst_publish_ns = 0;
+  int64_t worst_tick_cpu_ns = 0;
   int64_t allocations = 0;
+  long blocking_switches = 0;
   auto next = Clock::now();
   for (int k = 0; k < kTicks; ++k) {
     next += kPeriod;
     const auto tick_start = Clock::now();
+    const long switches_before = voluntary_switches();
+    const int64_t cpu_before = thread_cpu_ns();
     {
       openmaster::test::AllocGuard guard;
       for (const uint16_t ch : channels) {
@@ -300,21 +320,32 @@ TEST(LiveServerBackpressure, StalledClientNeverBlocksA1kHzProducer) {
       }
       allocations += guard.allocations();
     }
-    // The producer's own work this tick (the scheduler's wake-up latency is not ours to test).
+    // Never blocking, as the kernel counts it: a publish that waited on a lock, the socket or
+    // the disk would have given up the CPU (a voluntary context switch). Being preempted by
+    // another process is involuntary and not counted; the wall-clock figures, which include
+    // it, are printed, not asserted (a shared 2-core machine preempts at will).
+    worst_tick_cpu_ns = std::max(worst_tick_cpu_ns, thread_cpu_ns() - cpu_before);
+    blocking_switches += voluntary_switches() - switches_before;
     if (Clock::now() - tick_start > kPeriod) ++missed_deadlines;
     std::this_thread::sleep_until(next);
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  // The server thread drains the producer ring on its own schedule.
+  const auto drained_by = Clock::now() + std::chrono::seconds(10);
+  while (Clock::now() < drained_by && s.stats().drained < s.stats().published) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
   const LiveServerStats st = s.stats();
   ASSERT_EQ(st.clients.size(), 1u);
   const LiveClientStats& cl = st.clients[0];
   std::printf(
       "stalled client: %llu frames queued, %llu dropped, backlog %llu B; producer: worst "
-      "publish %.1f us, %d missed 1 ms deadlines, %d refused\n",
+      "publish %.1f us wall, worst tick %.1f us CPU, %d ticks over 1 ms wall (preemption "
+      "included), %ld blocking context switches, %d refused\n",
       static_cast<unsigned long long>(cl.frames_sent),
       static_cast<unsigned long long>(cl.frames_dropped),
-      static_cast<unsigned long long>(cl.queued_bytes), worst_publish_ns * 1e-3, missed_deadlines,
-      refused);
+      static_cast<unsigned long long>(cl.queued_bytes),
+      static_cast<double>(worst_publish_ns) * 1e-3, static_cast<double>(worst_tick_cpu_ns) * 1e-3,
+      missed_deadlines, blocking_switches, refused);
   EXPECT_EQ(refused, 0);
   EXPECT_EQ(st.dropped_producer, 0u);
   EXPECT_EQ(st.published, static_cast<uint64_t>(kTicks) * channels.size());
@@ -325,8 +356,8 @@ TEST(LiveServerBackpressure, StalledClientNeverBlocksA1kHzProducer) {
   EXPECT_EQ(cl.frames_sent + cl.frames_dropped, st.published);
   EXPECT_GT(cl.frames_dropped, st.published / 2);
   EXPECT_LE(cl.queued_bytes, c.client_queue_bytes);
-  EXPECT_LT(worst_publish_ns, 1'000'000);  // one publish well inside a 1 ms period
-  EXPECT_EQ(missed_deadlines, 0);
+  EXPECT_EQ(blocking_switches, 0);
+  EXPECT_LT(worst_tick_cpu_ns, 1'000'000);  // a tick's publishing well inside a 1 ms period
   s.stop();
 }
 

@@ -26,6 +26,7 @@ const hands = Object.fromEntries(
   SIDES.map((s) => [s, { leaderQ: null, followerQ: null, state: null, grasp: null, wrist: null }]),
 );
 let messageCount = 0;
+let streamTimeNs = 0n; // the newest message's log time (ns), the session's clock as streamed
 
 // ---------------------------------------------------------------------------------------------
 // Scene
@@ -215,6 +216,8 @@ function onBinary(buf) {
     return;
   }
   messageCount += 1;
+  const stamp = view.getBigUint64(5, true);
+  if (stamp > streamTimeNs) streamTimeNs = stamp;
   const h = hands[m[1]];
   switch (m[2]) {
     case "leader/measured_js": h.leaderQ = { name: msg.name, position: Array.from(msg.position) }; break;
@@ -383,6 +386,7 @@ function frame(now) {
   }
   body.dataset.frames = String(frames);
   body.dataset.messages = String(messageCount);
+  body.dataset.streamTimeS = (Number(streamTimeNs) * 1e-9).toFixed(3);
   body.dataset.meshes = String(countMeshes());
   requestAnimationFrame(frame);
 }

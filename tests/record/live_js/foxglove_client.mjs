@@ -5,11 +5,15 @@
 // publishes JSON messages on client channels, and prints a JSON summary on stdout.
 //
 //   node foxglove_client.mjs ws://127.0.0.1:PORT foxglove.sdk.v1 MIN_PER_TOPIC TIMEOUT_MS \
-//        [COMMANDS_JSON [REQUIRED_TOPICS]]
+//        [COMMANDS_JSON [REQUIRED_TOPICS [UNTIL_TRUE]]]
 // COMMANDS_JSON: an array of messages to publish once the server is known, each
 //   {"topic": "/openmaster/control", ...the message}; default: engage the right hand.
 // REQUIRED_TOPICS: comma-separated topics that must reach MIN_PER_TOPIC messages before the run
 //   ends (default: every advertised channel); every channel is subscribed and decoded either way.
+// UNTIL_TRUE: "TOPIC:FIELD" — the run also waits (within TIMEOUT_MS) until a message on TOPIC
+//   has the boolean FIELD true (an effect of the published commands, however late it comes).
+// Per topic the summary has count, first, last, whether stamps were monotonic, decode errors and
+// everTrue: the top-level boolean fields that were true in at least one message.
 import wsProtocol from "@foxglove/ws-protocol";
 import { parse } from "@foxglove/rosmsg";
 import { MessageReader } from "@foxglove/rosmsg2-serialization";
@@ -17,13 +21,19 @@ import WebSocket from "ws";
 
 const { FoxgloveClient } = wsProtocol;
 
-const [url, subprotocol, minArg, timeoutArg, commandsArg, requiredArg] = process.argv.slice(2);
+const [url, subprotocol, minArg, timeoutArg, commandsArg, requiredArg, untilArg] =
+  process.argv.slice(2);
 const minPerTopic = Number(minArg ?? 50);
 const timeoutMs = Number(timeoutArg ?? 10000);
 const commands = commandsArg
   ? JSON.parse(commandsArg)
   : [{ topic: "/openmaster/control", cmd: "engage", side: "right", from: subprotocol }];
 const required = requiredArg ? requiredArg.split(",").filter((t) => t) : null;
+const untilColon = (untilArg ?? "").lastIndexOf(":");
+const until =
+  untilColon > 0
+    ? { topic: untilArg.slice(0, untilColon), field: untilArg.slice(untilColon + 1) }
+    : null;
 
 // The library checks the negotiated name against this constant; both names denote the same
 // protocol, so set it to the one this run offers.
@@ -33,7 +43,7 @@ const client = new FoxgloveClient({ ws });
 
 const channels = new Map(); // channel id → {topic, schemaName, reader}
 const subs = new Map(); // subscription id → channel id
-const topics = {}; // topic → {count, first, last, monotonic, lastTime, errors}
+const topics = {}; // topic → {count, first, last, monotonic, lastTime, errors, everTrue}
 let serverInfo = null;
 const statuses = [];
 
@@ -69,6 +79,7 @@ function done() {
   for (const topic of need) {
     if ((topics[topic]?.count ?? 0) < minPerTopic) return false;
   }
+  if (until && !topics[until.topic]?.everTrue[until.field]) return false;
   return true;
 }
 
@@ -92,7 +103,9 @@ client.on("advertise", (list) => {
       }
       const reader = new MessageReader(parse(ch.schema, { ros2: true }));
       channels.set(ch.id, { id: ch.id, topic: ch.topic, schemaName: ch.schemaName, reader });
-      topics[ch.topic] = { count: 0, first: null, last: null, monotonic: true, lastTime: 0, errors: [] };
+      topics[ch.topic] = {
+        count: 0, first: null, last: null, monotonic: true, lastTime: 0, errors: [], everTrue: {},
+      };
       subs.set(client.subscribe(ch.id), ch.id);
     } catch (e) {
       finish(1, `advertise ${ch.topic}: ${e.message}`);
@@ -111,6 +124,7 @@ client.on("message", ({ subscriptionId, timestamp, data }) => {
     if (t.count === 0) t.first = { time, msg };
     t.last = { time, msg };
     t.count += 1;
+    for (const [k, v] of Object.entries(msg)) if (v === true) t.everTrue[k] = true;
   } catch (e) {
     t.errors.push(String(e.message));
   }

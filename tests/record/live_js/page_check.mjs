@@ -47,7 +47,20 @@ try {
   );
   const read = () => page.evaluate(() => ({ ...document.body.dataset }));
   out.first = await read();
-  await page.waitForTimeout(400);
+  // The page updates its readouts when it draws; a loaded machine (software rendering on two
+  // shared cores) can take longer than a frame's worth. Wait up to 20 s for the shown leader
+  // joints to differ from the first read (the test asserts by how much).
+  await page
+    .waitForFunction(
+      (q0) => {
+        const a = (document.body.dataset.leaderQRight ?? "").split(",").map(Number);
+        const b = q0.split(",").map(Number);
+        return a.length === b.length && a.some((v, i) => Math.abs(v - b[i]) > 2e-3);
+      },
+      out.first.leaderQRight,
+      { timeout: 20000 },
+    )
+    .catch(() => {});
   out.second = await read();
   out.scene = await page.evaluate(() => {
     const src = document.querySelector("#scene canvas");

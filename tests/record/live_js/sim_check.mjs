@@ -88,7 +88,17 @@ try {
   }
   await page.mouse.up();
   step("dragged");
-  await page.waitForTimeout(3000); // the hand moves at ≤ 0.1 m/s; the follower lags ≈ 0.23 s
+  // 3 s of the session's own time after the drag (the hand moves at ≤ 0.1 m/s, the follower
+  // lags ≈ 0.23 s), however slowly a loaded machine runs the paced simulation.
+  const streamTime = async () => Number((await read()).streamTimeS ?? 0);
+  const dragEnd = await streamTime();
+  out.dragEndStreamS = dragEnd;
+  await page.waitForFunction(
+    (t) => Number(document.body.dataset.streamTimeS ?? 0) >= t,
+    dragEnd + 3.0,
+    { timeout: 60000 },
+  );
+  out.settledStreamS = await streamTime();
   // On a loaded machine the page may draw (and update its readouts) late: wait up to 20 s more
   // for the shown leader joints to differ from the first frame's (the test asserts by how much).
   await page
