@@ -188,6 +188,22 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "reader creation failed\n");
     return 1;
   }
+  // Ready: every reader has matched a writer (the publisher's writers matching us is the other
+  // half of discovery). With OPENMASTER_INTEROP_READY set, say so by creating that file; the
+  // test publisher waits for it before its first sample, so none is sent before we can take it.
+  if (const char* ready = std::getenv("OPENMASTER_INTEROP_READY"); ready != nullptr) {
+    const dds_time_t match_deadline = dds_time() + DDS_SECS(timeout_s);
+    const auto matched = [](dds_entity_t reader) {
+      dds_subscription_matched_status_t st{};
+      return reader == 0 ||
+             (dds_get_subscription_matched_status(reader, &st) == 0 && st.current_count > 0);
+    };
+    while (!(matched(ms_reader) && matched(cp_reader) && matched(right_reader)) &&
+           dds_time() < match_deadline) {
+      dds_sleepfor(DDS_MSECS(5));
+    }
+    if (FILE* f = std::fopen(ready, "w"); f != nullptr) std::fclose(f);
+  }
   const dds_entity_t ws = dds_create_waitset(pp);
   dds_waitset_attach(ws, dds_create_readcondition(ms_reader, DDS_ANY_STATE), 0);
   dds_waitset_attach(ws, dds_create_readcondition(cp_reader, DDS_ANY_STATE), 1);

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <filesystem>
 #include <thread>
 
 #include "link/dds_transport.hpp"
@@ -32,7 +33,20 @@ int main(int argc, char** argv) {
     }
     // Our writers matching the readers does not yet mean the readers know our writers (discovery
     // runs in both directions); a volatile reader drops data from writers it has not matched.
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    // The subscriber says when its readers have matched ours (OPENMASTER_INTEROP_READY names the
+    // file it creates then); without it, allow discovery half a second.
+    if (const char* ready = std::getenv("OPENMASTER_INTEROP_READY"); ready != nullptr) {
+      const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+      while (!std::filesystem::exists(ready)) {
+        if (std::chrono::steady_clock::now() > until) {
+          std::fprintf(stderr, "publisher: the subscriber's readers did not match within 20 s\n");
+          return 1;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    }
     auto next = std::chrono::steady_clock::now();
     for (int k = 0; k < count; ++k) {
       MasterState s;

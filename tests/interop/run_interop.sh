@@ -8,6 +8,11 @@ COUNT=${3:-50}
 ROS_DOMAIN_ID=$(( ($$ % 200) + 21 ))
 export ROS_DOMAIN_ID
 NS="interop_$$"
+# The subscriber creates this file once its readers have matched the publisher's writers; the
+# publisher sends its first sample only then.
+OPENMASTER_INTEROP_READY=$(mktemp -u "${TMPDIR:-/tmp}/om_interop_ready.XXXXXX")
+export OPENMASTER_INTEROP_READY
+trap 'rm -f "$OPENMASTER_INTEROP_READY"' EXIT
 "$SUB" "$NS" "$COUNT" 30 &
 SUB_PID=$!
 if ! "$PUB" "$NS" "$COUNT"; then
