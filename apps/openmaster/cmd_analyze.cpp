@@ -14,6 +14,8 @@
 #include "analysis/session_reader.hpp"
 #include "openmaster/command.hpp"
 
+// In a namespace of its own: the commands are compiled several to a unit (apps/CMakeLists.txt).
+namespace openmaster::cmd_analyze {
 namespace {
 
 namespace fs = std::filesystem;
@@ -116,3 +118,4 @@ const openmaster::cli::Registration kRegistration{
     }};
 
 }  // namespace
+}  // namespace openmaster::cmd_analyze

@@ -28,6 +28,8 @@
 #include "openmaster/command.hpp"
 #include "sim/calibration_rig.hpp"
 
+// In a namespace of its own: the commands are compiled several to a unit (apps/CMakeLists.txt).
+namespace openmaster::cmd_calibrate {
 namespace {
 
 using namespace openmaster;
@@ -260,3 +262,4 @@ const openmaster::cli::Registration reg{
     "per-unit calibration steps (wrist current/K_t/break-away, arm gravity, grasp, pedal)", &setup};
 
 }  // namespace
+}  // namespace openmaster::cmd_calibrate

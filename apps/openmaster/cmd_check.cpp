@@ -14,6 +14,8 @@
 #include "devices/device_check.hpp"
 #include "openmaster/command.hpp"
 
+// In a namespace of its own: the commands are compiled several to a unit (apps/CMakeLists.txt).
+namespace openmaster::cmd_check {
 namespace {
 
 void setup(CLI::App& app) {
@@ -60,3 +62,4 @@ const openmaster::cli::Registration reg{
     "check", "open every configured device and report pass/fail", &setup};
 
 }  // namespace
+}  // namespace openmaster::cmd_check

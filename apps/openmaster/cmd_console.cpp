@@ -54,6 +54,8 @@
 #include "sim/scheduler.hpp"
 #include "sim/sim_devices.hpp"
 
+// In a namespace of its own: the commands are compiled several to a unit (apps/CMakeLists.txt).
+namespace openmaster::cmd_console {
 namespace {
 
 namespace fs = std::filesystem;
@@ -703,3 +705,4 @@ const openmaster::cli::Registration reg{
     "console", "run both hands' 200 Hz console cycle on simulated or emulated devices", &setup};
 
 }  // namespace
+}  // namespace openmaster::cmd_console

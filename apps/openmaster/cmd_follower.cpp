@@ -60,6 +60,8 @@
 #include "sim/follower_platform.hpp"
 #include "sim/follower_world.hpp"
 
+// In a namespace of its own: the commands are compiled several to a unit (apps/CMakeLists.txt).
+namespace openmaster::cmd_follower {
 namespace {
 
 namespace fs = std::filesystem;
@@ -487,3 +489,4 @@ const openmaster::cli::Registration reg{
     "patient side over DDS: adapters + RCM on the simulated dual FR3, FollowerState back", &setup};
 
 }  // namespace
+}  // namespace openmaster::cmd_follower

@@ -9,6 +9,8 @@
 #include "link/messages.hpp"
 #include "openmaster/command.hpp"
 
+// In a namespace of its own: the commands are compiled several to a unit (apps/CMakeLists.txt).
+namespace openmaster::cmd_info {
 namespace {
 
 using openmaster::link::MasterState;
@@ -76,3 +78,4 @@ const openmaster::cli::Registration kRegistration{
     }};
 
 }  // namespace
+}  // namespace openmaster::cmd_info

@@ -10,6 +10,8 @@
 #include "record/crc32.hpp"
 #include "record/mcap_reader.hpp"
 
+// In a namespace of its own: the commands are compiled several to a unit (apps/CMakeLists.txt).
+namespace openmaster::cmd_inspect {
 namespace {
 
 using namespace openmaster;
@@ -64,3 +66,4 @@ const openmaster::cli::Registration kRegistration{
     }};
 
 }  // namespace
+}  // namespace openmaster::cmd_inspect

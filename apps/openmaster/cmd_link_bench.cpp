@@ -56,6 +56,8 @@
 #include "link/fault_stage.hpp"
 #include "openmaster/command.hpp"
 
+// In a namespace of its own: the commands are compiled several to a unit (apps/CMakeLists.txt).
+namespace openmaster::cmd_link_bench {
 namespace {
 
 using openmaster::core::SteadyClock;
@@ -756,3 +758,4 @@ const openmaster::cli::Registration kRegistration{
     }};
 
 }  // namespace
+}  // namespace openmaster::cmd_link_bench

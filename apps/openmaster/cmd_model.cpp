@@ -17,6 +17,8 @@
 #include "model/model_config.hpp"
 #include "openmaster/command.hpp"
 
+// In a namespace of its own: the commands are compiled several to a unit (apps/CMakeLists.txt).
+namespace openmaster::cmd_model {
 namespace {
 
 using openmaster::model::Chain;
@@ -272,3 +274,4 @@ const openmaster::cli::Registration kRegistration{
     }};
 
 }  // namespace
+}  // namespace openmaster::cmd_model

@@ -17,6 +17,8 @@
 #include "record/live_server.hpp"
 #include "record/mcap_reader.hpp"
 
+// In a namespace of its own: the commands are compiled several to a unit (apps/CMakeLists.txt).
+namespace openmaster::cmd_replay {
 namespace {
 
 namespace fs = std::filesystem;
@@ -165,3 +167,4 @@ const openmaster::cli::Registration kRegistration{
     }};
 
 }  // namespace
+}  // namespace openmaster::cmd_replay

@@ -20,6 +20,8 @@
 #include "openmaster/live_ui.hpp"
 #include "openmaster/sim_session.hpp"
 
+// In a namespace of its own: the commands are compiled several to a unit (apps/CMakeLists.txt).
+namespace openmaster::cmd_sim {
 namespace {
 
 namespace fs = std::filesystem;
@@ -261,3 +263,4 @@ const openmaster::cli::Registration kRegistration{
     }};
 
 }  // namespace
+}  // namespace openmaster::cmd_sim
