@@ -24,6 +24,16 @@ struct MasterSeries {
   std::vector<uint8_t> engaged;  // clutch bit
   std::vector<uint8_t> flags;
   [[nodiscard]] std::size_t size() const { return t_ns.size(); }
+  void reserve(std::size_t n) {
+    t_ns.reserve(n);
+    publish_ns.reserve(n);
+    seq.reserve(n);
+    p_W_m.reserve(n);
+    q_W.reserve(n);
+    grasp.reserve(n);
+    engaged.reserve(n);
+    flags.reserve(n);
+  }
 };
 
 // Target updates (patient side) with the MasterState they came from.
@@ -34,6 +44,14 @@ struct TargetSeries {
   std::vector<uint8_t> hold;  // 1: target invalid, follower holds
   Trajectory tip_F;           // the target, m, in F (same stamps as t_ns)
   std::vector<double> roll_rad;
+  void reserve(std::size_t n) {
+    t_ns.reserve(n);
+    source_stamp_ns.reserve(n);
+    source_seq.reserve(n);
+    hold.reserve(n);
+    tip_F.reserve(n);
+    roll_rad.reserve(n);
+  }
 };
 
 // What the follower side received: one timing record per MasterState it decoded (after the link
@@ -43,6 +61,11 @@ struct ReceivedSeries {
   std::vector<int64_t> published_ns;  // its publication time (sender clock)
   std::vector<uint32_t> seq;          // MasterState.seq
   [[nodiscard]] std::size_t size() const { return received_ns.size(); }
+  void reserve(std::size_t n) {
+    received_ns.reserve(n);
+    published_ns.reserve(n);
+    seq.reserve(n);
+  }
 };
 
 // Follower state (measured).
@@ -52,6 +75,13 @@ struct FollowerSeries {
   std::vector<double> rcm_deviation_m;
   std::vector<uint8_t> adapter_state;  // link::AdapterState
   std::vector<uint8_t> reason;         // link::HoldReason
+  void reserve(std::size_t n) {
+    tip_F.reserve(n);
+    roll_rad.reserve(n);
+    rcm_deviation_m.reserve(n);
+    adapter_state.reserve(n);
+    reason.reserve(n);
+  }
 };
 
 // Wrist motors (both axes of one hand), 200 Hz.
@@ -61,6 +91,13 @@ struct WristSeries {
   std::vector<Eigen::Vector2d> temperature_c;  // case temperature per axis (measured or model), °C
   std::vector<Eigen::Vector2d> copper_loss_w;  // per axis, W
   std::vector<uint8_t> protection;             // 0 normal, 1 derating, 2 cut-off
+  void reserve(std::size_t n) {
+    t_ns.reserve(n);
+    current_a.reserve(n);
+    temperature_c.reserve(n);
+    copper_loss_w.reserve(n);
+    protection.reserve(n);
+  }
 };
 
 // Raw pedal transitions.

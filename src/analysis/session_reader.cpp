@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <map>
+#include <new>
 
 #include "record/cdr.hpp"
 #include "record/mcap_reader.hpp"
@@ -22,6 +24,33 @@ struct Route {
   std::size_t hand = 0;
   Kind kind = Kind::kIgnored;
 };
+
+// Room for n samples in the series that messages of `kind` fill.
+void reserve_series(HandData& hand, Kind kind, std::size_t n) {
+  switch (kind) {
+    case Kind::kMaster:
+      hand.master.reserve(n);
+      break;
+    case Kind::kTarget:
+      hand.target.reserve(n);
+      break;
+    case Kind::kReceived:
+      hand.received.reserve(n);
+      break;
+    case Kind::kFollower:
+      hand.follower.reserve(n);
+      break;
+    case Kind::kWrist:
+      hand.wrist.reserve(n);
+      break;
+    case Kind::kTruth:
+      hand.truth_hand_W.reserve(n);
+      break;
+    case Kind::kClutch:  // pedal transitions only: a handful
+    case Kind::kIgnored:
+      break;
+  }
+}
 
 template <typename Msg>
 bool decode_cdr(std::span<const uint8_t> data, Msg& out) {
@@ -82,6 +111,23 @@ SessionData read_session(const std::filesystem::path& path, SessionFileInfo* inf
     if (suffix == ses::kClutch.suffix) r.kind = Kind::kClutch;
     if (suffix == ses::kTruth.suffix) r.kind = Kind::kTruth;
     routes[id] = r;
+  }
+  // With a summary, every series is allocated once at its recorded size (growing by doubling
+  // would hold up to twice the data, three times while moving). A truncated file grows. The
+  // counts are the file's word: bounded by what the file could hold, and a count that cannot be
+  // allocated only means growing as it reads.
+  if (reader.has_summary()) {
+    const record::McapStatistics& stats = reader.statistics();
+    for (const auto& [id, r] : routes) {
+      const auto c = stats.channel_message_counts.find(id);
+      if (c == stats.channel_message_counts.end()) continue;
+      const auto n = static_cast<std::size_t>(
+          std::min<uint64_t>({c->second, stats.message_count, reader.file_size() / 4}));
+      try {
+        reserve_series(data.hands[r.hand], r.kind, n);
+      } catch (const std::bad_alloc&) {
+      }
+    }
   }
 
   uint64_t undecodable = 0;

@@ -18,6 +18,10 @@ struct Trajectory {
     t_ns.push_back(t);
     p_m.push_back(p);
   }
+  void reserve(std::size_t n) {
+    t_ns.reserve(n);
+    p_m.reserve(n);
+  }
 };
 
 struct ErrorStats {

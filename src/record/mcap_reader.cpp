@@ -510,6 +510,9 @@ McapScanReport McapReader::scan(const MessageCallback* on_message, Collected* co
 
   uint64_t pos = data_start_;
   uint32_t crc = crc32(file.subspan(0, static_cast<std::size_t>(data_start_)));
+  constexpr uint64_t kReleaseStep = uint64_t{64} << 20;
+  const auto page = static_cast<uint64_t>(::sysconf(_SC_PAGESIZE));
+  uint64_t released = 0;
   report.valid_end = pos;
   while (true) {
     const uint64_t left = size_ - pos;
@@ -635,6 +638,14 @@ McapScanReport McapReader::scan(const MessageCallback* on_message, Collected* co
     crc = crc32_update(crc, whole);
     pos += kRecordPrefixSize + len;
     report.valid_end = pos;
+    // The scan reads the file once, front to back: give back the mapped pages behind it every
+    // 64 MiB, so a long recording does not stay resident (a later read faults them in again).
+    if (pos - released >= kReleaseStep) {
+      const uint64_t upto = pos / page * page;
+      (void)::madvise(const_cast<uint8_t*>(map_) + released,
+                      static_cast<std::size_t>(upto - released), MADV_DONTNEED);
+      released = upto;
+    }
   }
 
   stats.chunk_count = static_cast<uint32_t>(report.chunks);
