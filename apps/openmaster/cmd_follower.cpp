@@ -15,8 +15,8 @@
 // Every adapter transition is printed as one line, for logs and tests:
 //   event t_s=<since start> hand=<right|left> state=<disabled|released|engaged|fault>
 //         reason=<hold reason, spaces as _> since_rx_ms=<since the last sample arrived>
-//         since_valid_ms=<since the tick that applied the last valid sample (the adapter's
-//         stale window runs on this)> tick_gap_ms=<since the previous cycle's tick>
+//         since_valid_ms=<since the tick that applied the last valid sample, or enabled the
+//         adapter (its stale window runs on this)> tick_gap_ms=<since the previous cycle's tick>
 //         late_ms=<the loop's lateness since the last sample arrived: how much later than one
 //         period after its arrival it was applied, plus the worst wake-up of any cycle since>
 //         jump_mm=<target change at this tick> resyncs=<new streams adopted>
@@ -256,9 +256,8 @@ int run_follower(const Options& o) {
   std::array<link::HoldReason, 2> last_reason{arms[0]->adapter().reason(),
                                               arms[1]->adapter().reason()};
   std::array<int64_t, 2> last_rx_ns{0, 0};
-  // For the event lines: the tick that applied the last valid sample, and the loop's lateness
-  // since that sample arrived (see the header).
-  std::array<int64_t, 2> last_valid_slot_ns{-1, -1};
+  // For the event lines: the loop's lateness since the last valid sample arrived (see the
+  // header).
   std::array<int64_t, 2> apply_late_ns{0, 0}, cycle_late_max_ns{0, 0};
   std::array<uint64_t, 2> received{0, 0}, malformed{0, 0}, engagements{0, 0};
   std::array<double, 2> max_step_mm{0.0, 0.0};
@@ -282,7 +281,6 @@ int run_follower(const Options& o) {
         last_slot_ns < 0 ? 1 : std::max<int64_t>(1, (now - last_slot_ns) / kPeriodNs);
     // This cycle's wake-up against the slot one period after the previous one (a skipped slot
     // counts as a period late).
-    const int64_t tick_gap_ns = last_slot_ns < 0 ? kPeriodNs : now - last_slot_ns;
     const int64_t cycle_late_ns =
         last_slot_ns < 0 ? 0 : std::max<int64_t>(0, woke_ns - last_slot_ns - kPeriodNs);
     for (int64_t& l : cycle_late_max_ns) l = std::max(l, cycle_late_ns);
@@ -313,7 +311,6 @@ int run_follower(const Options& o) {
         const follower::AdapterEvent ev = arm.on_master_state(in.state, now);
         if (ev == follower::AdapterEvent::kEngaged) ++engagements[a];
         if (ev != follower::AdapterEvent::kDropped && arm.adapter().last_valid_rx_ns() == now) {
-          last_valid_slot_ns[a] = now;
           apply_late_ns[a] = std::max<int64_t>(0, woke_ns - in.receive_ns - kPeriodNs);
           cycle_late_max_ns[a] = 0;
         }
@@ -352,9 +349,8 @@ int run_follower(const Options& o) {
             core::ns_to_s(now - t0), a == 0 ? "right" : "left", link::adapter_state_name(st),
             reason_token(why),
             last_rx_ns[a] > 0 ? static_cast<double>(now - last_rx_ns[a]) * 1e-6 : -1.0,
-            last_valid_slot_ns[a] >= 0 ? static_cast<double>(now - last_valid_slot_ns[a]) * 1e-6
-                                       : -1.0,
-            static_cast<double>(tick_gap_ns) * 1e-6,
+            static_cast<double>(now - arm.adapter().last_valid_rx_ns()) * 1e-6,
+            static_cast<double>(slots * kPeriodNs) * 1e-6,
             static_cast<double>(apply_late_ns[a] + cycle_late_max_ns[a]) * 1e-6, step_mm,
             arm.adapter().resyncs());
         std::fflush(stdout);

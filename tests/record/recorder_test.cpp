@@ -87,7 +87,8 @@ TEST(Recorder, NothingIsLostWhenTheRingKeepsUp) {
   std::atomic<int64_t> allocs_r{-1}, allocs_l{-1};
   std::thread pr(
       [&] { produce(lane_r, right, kSteps, std::chrono::microseconds(1000), &allocs_r); });
-  std::thread pl([&] { produce(lane_l, left, kSteps, std::chrono::microseconds(1000), &allocs_l); });
+  std::thread pl(
+      [&] { produce(lane_l, left, kSteps, std::chrono::microseconds(1000), &allocs_l); });
   pr.join();
   pl.join();
   rec.stop();

@@ -10,6 +10,8 @@ import fs from "node:fs";
 import os from "node:os";
 import path from "node:path";
 
+import { waitForJointChange } from "./page_wait.mjs";
+
 const [url, shot] = process.argv.slice(2);
 const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), "om-chromium-"));
 const out = { errors: [] };
@@ -47,20 +49,8 @@ try {
   );
   const read = () => page.evaluate(() => ({ ...document.body.dataset }));
   out.first = await read();
-  // The page updates its readouts when it draws; a loaded machine (software rendering on two
-  // shared cores) can take longer than a frame's worth. Wait up to 20 s for the shown leader
-  // joints to differ from the first read (the test asserts by how much).
-  await page
-    .waitForFunction(
-      (q0) => {
-        const a = (document.body.dataset.leaderQRight ?? "").split(",").map(Number);
-        const b = q0.split(",").map(Number);
-        return a.length === b.length && a.some((v, i) => Math.abs(v - b[i]) > 2e-3);
-      },
-      out.first.leaderQRight,
-      { timeout: 20000 },
-    )
-    .catch(() => {});
+  // The page draws late on a loaded machine: wait for the shown joints to move.
+  await waitForJointChange(page, out.first.leaderQRight, 2e-3);
   out.second = await read();
   out.scene = await page.evaluate(() => {
     const src = document.querySelector("#scene canvas");

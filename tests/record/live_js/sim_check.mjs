@@ -11,6 +11,8 @@ import fs from "node:fs";
 import os from "node:os";
 import path from "node:path";
 
+import { waitForJointChange } from "./page_wait.mjs";
+
 const [url, shot, dragX = "14", dragY = "-6"] = process.argv.slice(2);
 const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), "om-chromium-"));
 const out = { errors: [], steps: [] };
@@ -99,19 +101,8 @@ try {
     { timeout: 60000 },
   );
   out.settledStreamS = await streamTime();
-  // On a loaded machine the page may draw (and update its readouts) late: wait up to 20 s more
-  // for the shown leader joints to differ from the first frame's (the test asserts by how much).
-  await page
-    .waitForFunction(
-      (q0) => {
-        const a = (document.body.dataset.leaderQRight ?? "").split(",").map(Number);
-        const b = q0.split(",").map(Number);
-        return a.length === b.length && a.some((v, i) => Math.abs(v - b[i]) > 5e-3);
-      },
-      out.first.leaderQRight,
-      { timeout: 20000 },
-    )
-    .catch(() => {});
+  // The page draws late on a loaded machine: wait for the shown joints to move.
+  await waitForJointChange(page, out.first.leaderQRight, 5e-3);
   out.second = await read();
   out.sent = (out.second.handsOnSentRight ?? "").split(",").map(Number);
   step("settled");
