@@ -122,15 +122,35 @@ TEST_F(DdsSession, BenchOverDdsTracksAsInProcess) {
   ASSERT_EQ(s.exit_code, 0) << s.output;
   const nlohmann::json ref = load(inproc / "summary.json");
 
-  // Over DDS, two processes in real time.
-  const fs::path fdir = dir_ / "follower";
-  Proc follower(follower_args(fdir), dir_ / "follower.log");
-  Proc console(console_args(duration, seed), dir_ / "console.log");
-  ASSERT_EQ(console.wait_exit(120.0), 0) << console.log();
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  follower.signal(SIGTERM);
-  ASSERT_EQ(follower.wait_exit(30.0), 0) << follower.log();
-  const std::string clog = console.log();
+  // Over DDS, two processes in real time. A stale hold is the specified response when the
+  // follower's own loop did not run for longer than the stale window (the machine stalled it:
+  // tick_gap_ms > 18), and the held hand then stays held until the scenario's next clutch, so
+  // the tracking comparison would measure the stall. Such a run is reported and run once more;
+  // a hold without a stalled loop, or a second stalled run, fails as before.
+  fs::path fdir;
+  std::string clog, flog;
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    fdir = dir_ / ("follower" + std::to_string(attempt));
+    Proc follower(follower_args(fdir), dir_ / ("follower" + std::to_string(attempt) + ".log"));
+    Proc console(console_args(duration, seed),
+                 dir_ / ("console" + std::to_string(attempt) + ".log"));
+    ASSERT_EQ(console.wait_exit(120.0), 0) << console.log();
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    follower.signal(SIGTERM);
+    ASSERT_EQ(follower.wait_exit(30.0), 0) << follower.log();
+    clog = console.log();
+    flog = follower.log();
+    const Event* stalled = nullptr;
+    const std::vector<Event> ev = events(flog);
+    for (const auto& e : ev) {
+      if (e.reason == "stale_stream" && e.tick_gap_ms > 18.0) stalled = &e;
+    }
+    if (stalled == nullptr || attempt == 1) break;
+    std::printf(
+        "attempt 1: the follower's loop did not run for %.1f ms at t=%.3f s (%s held); "
+        "running the session again\n",
+        stalled->tick_gap_ms, stalled->t_s, stalled->hand.c_str());
+  }
   EXPECT_NE(clog.find("missed deadlines 0"), std::string::npos) << clog;
   EXPECT_NE(clog.find("dds    write failures 0"), std::string::npos) << clog;
   const fs::path an = dir_ / "analysis";
@@ -138,7 +158,6 @@ TEST_F(DdsSession, BenchOverDdsTracksAsInProcess) {
                        (fdir / "session.mcap").string() + "' --out '" + an.string() + "' --quiet");
   ASSERT_EQ(a.exit_code, 0) << a.output;
   const nlohmann::json got = load(an / "summary.json");
-  const std::string flog = follower.log();
   std::printf("follower log tail:\n%s\n",
               flog.substr(flog.size() > 1500 ? flog.size() - 1500 : 0).c_str());
 
