@@ -1,34 +1,23 @@
-// `openmaster follower`: the patient-side process — both hands' EndpointAdapter + RCM controller
-// (follower::FollowerArm) on the simulated dual-FR3 platform (sim::FollowerWorld), fed only by
-// MasterState samples received over DDS from `openmaster console --transport dds`, paced in real
-// time at 1 kHz. Publishes each hand's FollowerState back (200 Hz) and records its side to MCAP.
+// `openmaster follower`: the patient-side process — session::FollowerSide (both hands'
+// EndpointAdapter + RCM controller on the simulated dual-FR3 platform) fed only by MasterState
+// samples received over DDS from `openmaster console --transport dds`, paced in real time at
+// 1 kHz. Publishes each hand's FollowerState back (200 Hz) and records its side to MCAP.
 //
 //   openmaster follower [--out DIR] [--duration S] [--config FILE] [--domain N] [--namespace NS]
 //
-// Threads: CycloneDDS's receive thread runs the subscribers' handlers, which only push the
-// decoded sample (or "malformed") into a per-hand lock-free ring; the 1 kHz loop drains the
-// rings into the adapters, steps the arms and the platform, and pushes FollowerState into a
-// ring that a publisher thread writes to DDS (the 1 kHz loop never calls DDS and never
-// allocates). SIGINT/SIGTERM end the run cleanly (recording closed); a SIGKILL leaves a
+// Threads: CycloneDDS's receive thread runs the subscribers' handlers, which only offer the
+// decoded sample (or "malformed") to the side's per-hand lock-free ring; the 1 kHz loop steps the
+// side (drain, adapters, arms, recording, platform); a publisher thread writes the side's
+// FollowerState ring to DDS and an event printer thread prints its adapter events (the 1 kHz loop
+// never calls DDS, never prints and never allocates; event format: session/follower_side.hpp).
+// SIGINT/SIGTERM end the run cleanly (adapters disabled, recording closed); a SIGKILL leaves a
 // recording readable up to its last flush (at most 250 ms before the kill).
 //
-// Every adapter transition is printed as one line, for logs and tests:
-//   event t_s=<since start> hand=<right|left> state=<disabled|released|engaged|fault>
-//         reason=<hold reason, spaces as _> since_rx_ms=<since the last sample arrived>
-//         since_valid_ms=<since the tick that applied the last valid sample, or enabled the
-//         adapter (its stale window runs on this)> tick_gap_ms=<since the previous cycle's tick>
-//         late_ms=<the loop's lateness since the last sample arrived: how much later than one
-//         period after its arrival it was applied, plus the worst wake-up of any cycle since>
-//         jump_mm=<target change at this tick> resyncs=<new streams adopted>
-// With ticks on time (late_ms ~ 0), a stale stream holds at since_valid_ms in (18, 19] and
-// since_rx_ms <= 20; a late OS wake-up adds at most late_ms to the wall-clock figure.
-// (At a hold the target jumps to the measured tip — where the instrument is — by design.)
-//
-// --ui [ADDR:PORT] serves the live view of this side (app::LiveUi): the channels it records
-// (same ids, schemas and CDR bytes) and the page's adapter commands, polled by the 1 kHz loop at
-// the start of each cycle: engage = enable a disabled adapter (engaging itself is the console's
-// pedal), disable, estop (latched until disable), scale (refused unless released). Release and
-// hands-on input are refused: the pedal and the handles are on the console.
+// --ui [ADDR:PORT] serves the live view of this side: the channels it records and the page's
+// adapter commands, polled by the 1 kHz loop at the start of each cycle: engage = enable a
+// disabled adapter (engaging itself is the console's pedal), disable, estop (latched until
+// disable), scale (refused unless released). Release and hands-on input are refused: the pedal
+// and the handles are on the console.
 
 #include <fmt/core.h>
 #include <signal.h>
@@ -36,29 +25,22 @@
 #include <array>
 #include <atomic>
 #include <chrono>
-#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
 #include <thread>
-#include <vector>
 
 #include "core/clock.hpp"
 #include "core/config.hpp"
 #include "core/rate_loop.hpp"
-#include "core/spsc_ring.hpp"
+#include "core/realtime.hpp"
 #include "core/units.hpp"
-#include "follower/follower_arm.hpp"
 #include "link/dds_transport.hpp"
 #include "openmaster/command.hpp"
-#include "openmaster/follower_side.hpp"
 #include "openmaster/live_ui.hpp"
-#include "openmaster/session_recorder.hpp"
-#include "record/ros_msgs.hpp"
-#include "record/session_msgs.hpp"
-#include "sim/follower_platform.hpp"
-#include "sim/follower_world.hpp"
+#include "session/follower_side.hpp"
+#include "session/session_recorder.hpp"
 
 // In a namespace of its own: the commands are compiled several to a unit (apps/CMakeLists.txt).
 namespace openmaster::cmd_follower {
@@ -66,8 +48,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using namespace openmaster;
-
-constexpr int64_t kPeriodNs = 1'000'000;  // 1 kHz
 
 struct FollowerRunConfig {
   sim::FollowerWorldConfig follower_world;
@@ -89,333 +69,173 @@ struct Options {
   std::string out;
   double duration_s = 0.0;  // 0: until SIGINT/SIGTERM
   double follower_tau_s = -1.0;
-  int rt_priority = 0;    // SCHED_FIFO priority of the 1 kHz loop and the DDS threads (0: off)
-  app::LiveUiOptions ui;  // --ui
+  int rt_priority = 0;     // SCHED_FIFO priority of the 1 kHz loop and the DDS threads (0: off)
+  live::LiveUiOptions ui;  // --ui
   FollowerRunConfig config;
 };
-
-// One sample handed from the DDS thread to the 1 kHz loop.
-struct Incoming {
-  link::MasterState state;
-  int64_t receive_ns = 0;    // CLOCK_MONOTONIC at reception
-  int64_t published_ns = 0;  // publication time on this machine's CLOCK_MONOTONIC (same host)
-  bool malformed = false;
-};
-using IncomingRing = core::SpscRing<Incoming, 256>;
-
-struct OutgoingState {
-  int hand = 0;
-  link::FollowerState state;
-};
-using OutgoingRing = core::SpscRing<OutgoingState, 256>;
 
 std::atomic<bool> g_stop{false};
 void on_stop_signal(int /*sig*/) { g_stop.store(true); }
 
-record::ros::JointState make_joint_state(const char* frame) {
-  record::ros::JointState js;
-  for (int i = 0; i < 7; ++i) js.name.push_back(fmt::format("fr3_joint{}", i + 1));
-  js.position.assign(7, 0.0);
-  js.velocity.assign(7, 0.0);
-  js.effort.assign(7, 0.0);
-  js.header.frame_id = frame;
-  return js;
-}
-
-std::string reason_token(link::HoldReason r) {
-  std::string s = link::hold_reason_name(r);
-  for (char& c : s) {
-    if (c == ' ') c = '_';
+// The follower's end of the DDS link: per hand a MasterState subscriber that offers each sample
+// to the side, and a FollowerState publisher fed by a thread of its own from the side's ring.
+// Leaving scope stops the subscribers first (no handler runs after that), then joins the thread.
+class FollowerDdsLink {
+ public:
+  FollowerDdsLink(const link::DdsConfig& cfg, session::FollowerSide& side)
+      : participant_(cfg), side_(side) {
+    for (std::size_t a = 0; a < 2; ++a) {
+      const link::Side s = a == 0 ? link::Side::kRight : link::Side::kLeft;
+      const int h = static_cast<int>(a);
+      subs_[a] = std::make_unique<link::MasterStateSubscriber>(
+          participant_, s,
+          [this, h](const link::MasterState& st, const link::ReceiveInfo& info) {
+            // Same host: the writer's wall-clock source timestamp maps onto our monotonic clock.
+            const int64_t latency =
+                link::ros_time_from_steady_ns(info.receive_ns) - info.source_timestamp_ns;
+            side_.offer(h, st, info.receive_ns, info.receive_ns - std::max<int64_t>(0, latency));
+          },
+          [this, h, s](const link::SampleDrop& drop) {
+            side_.offer_malformed(h, drop.receive_ns);
+            fmt::print(stderr, "follower: {} master_state dropped: {} (field '{}', {} bytes)\n",
+                       link::side_name(s), link::drop_reason_name(drop.reason), drop.field,
+                       drop.body_bytes);
+          });
+      pubs_[a] = std::make_unique<link::FollowerStatePublisher>(participant_, s);
+    }
+    fmt::print("  dds: domain {}, {} and {}; publishing {} and {}\n", participant_.domain_id(),
+               subs_[0]->topic(), subs_[1]->topic(), pubs_[0]->topic(), pubs_[1]->topic());
+    publisher_ = std::thread([this] { publish_loop(); });
   }
-  return s;
+  ~FollowerDdsLink() { stop(); }
+  FollowerDdsLink(const FollowerDdsLink&) = delete;
+  FollowerDdsLink& operator=(const FollowerDdsLink&) = delete;
+
+  void stop() noexcept {
+    for (auto& s : subs_) s.reset();
+    stop_.store(true);
+    if (publisher_.joinable()) publisher_.join();
+  }
+  [[nodiscard]] uint64_t publish_failures() const noexcept { return failures_.load(); }
+
+ private:
+  void publish_loop() {
+    session::OutgoingState st;
+    while (!stop_.load(std::memory_order_relaxed)) {
+      bool any = false;
+      while (side_.poll_state(st)) {
+        any = true;
+        if (!pubs_[static_cast<std::size_t>(st.hand)]->publish(st.state)) failures_.fetch_add(1);
+      }
+      if (!any) std::this_thread::sleep_for(std::chrono::microseconds(500));
+    }
+  }
+  link::DdsParticipant participant_;
+  session::FollowerSide& side_;
+  std::array<std::unique_ptr<link::MasterStateSubscriber>, 2> subs_;
+  std::array<std::unique_ptr<link::FollowerStatePublisher>, 2> pubs_;
+  std::atomic<bool> stop_{false};
+  std::atomic<uint64_t> failures_{0};
+  std::thread publisher_;
+};
+
+void print_figures(const session::FollowerSide& side, const core::RateLoopStats& ls, double wall_s,
+                   uint64_t publish_failures) {
+  fmt::print(
+      "\nfollower: {:.1f} s, {} cycles at 1 kHz, {} overruns, jitter mean {:.1f} us, max {:.1f} "
+      "us\n",
+      wall_s, side.cycles(), ls.overruns, ls.jitter_ns.mean() * 1e-3, ls.jitter_ns.max() * 1e-3);
+  for (int a = 0; a < 2; ++a) {
+    const session::FollowerArmFigures f = side.figures(a);
+    const follower::EndpointAdapter& ad = side.arm(a).adapter();
+    fmt::print(
+        "  {:5s}: master states {} received, {} malformed, {} ring overflow, {} dropped as "
+        "old, {} lost, {} resyncs, {} engagements, max target step {:.3f} mm, final {} ({})\n",
+        a == 0 ? "right" : "left", f.received, f.malformed, f.ring_overflow, ad.dropped_samples(),
+        ad.lost_samples(), ad.resyncs(), f.engagements, f.max_step_mm,
+        link::adapter_state_name(ad.state()), link::hold_reason_name(ad.reason()));
+  }
+  fmt::print("  robot failures {}, follower_state write failures {}, events dropped {}\n",
+             side.robot_failures(), publish_failures, side.events_dropped());
 }
 
 int run_follower(const Options& o) {
   FollowerRunConfig cfg = o.config;
-  if (o.follower_tau_s == 0.0) {
-    cfg.follower.rcm.response = follower::Response::kFast;
-  } else if (o.follower_tau_s > 0.0) {
-    cfg.follower.rcm.response = follower::Response::kLag;
-    cfg.follower.rcm.tau_s = o.follower_tau_s;
-  }
+  session::apply_follower_tau(cfg.follower, o.follower_tau_s);
   const std::string source_dir = OPENMASTER_SOURCE_DIR;
-  std::unique_ptr<app::LiveUi> live;
+  std::unique_ptr<live::LiveUi> live;
   if (!app::open_live_ui(o.ui, source_dir, "openmaster follower", live)) return 2;
   if (live) {
-    live->accept_only({record::LiveCommandKind::kEngage, record::LiveCommandKind::kDisable,
-                       record::LiveCommandKind::kEstop, record::LiveCommandKind::kScale},
+    live->accept_only({live::LiveCommandKind::kEngage, live::LiveCommandKind::kDisable,
+                       live::LiveCommandKind::kEstop, live::LiveCommandKind::kScale},
                       "the clutch pedal and the handles are on the console");
   }
-
-  sim::FollowerWorld world(cfg.follower_world);
-  const follower::FollowerConfig fcfg = sim::follower_config_for(cfg.follower, world);
-  follower::validate(fcfg, "follower config (derived from the simulated platform)");
-  std::array<std::unique_ptr<follower::FollowerArm>, 2> arms{
-      std::make_unique<follower::FollowerArm>(link::Side::kRight, fcfg, world.robot(0)),
-      std::make_unique<follower::FollowerArm>(link::Side::kLeft, fcfg, world.robot(1))};
-  const double lag_s = fcfg.rcm.effective_tau_s() + fcfg.rcm.effective_dead_time_s();
-
-  std::optional<app::SessionRecorder> rec;
+  session::FollowerSide side(cfg.follower_world, cfg.follower,
+                             {.record_rate_hz = cfg.record_rate_hz,
+                              .state_rate_hz = cfg.state_rate_hz,
+                              .events = true});
+  const follower::RcmConfig& rcm = side.config().rcm;
+  std::optional<session::SessionRecorder> rec;
   if (!o.out.empty()) {
     fs::create_directories(o.out);
     rec.emplace(fs::path(o.out) / "session.mcap", source_dir,
-                record::StringMap{
-                    {"command", "follower"},
-                    {"transport", "dds"},
-                    {"devices", "sim"},
-                    {"follower_tau_s", fmt::format("{}", fcfg.rcm.effective_tau_s())},
-                    {"follower_dead_time_s", fmt::format("{}", fcfg.rcm.effective_dead_time_s())},
-                    {"follower_lag_s", fmt::format("{}", lag_s)}},
+                record::StringMap{{"command", "follower"},
+                                  {"transport", "dds"},
+                                  {"devices", "sim"},
+                                  {"follower_tau_s", fmt::format("{}", rcm.effective_tau_s())},
+                                  {"follower_dead_time_s",
+                                   fmt::format("{}", rcm.effective_dead_time_s())},
+                                  {"follower_lag_s", fmt::format("{}", side.lag_s())}},
                 /*lossless=*/false);
+    side.record_to(&*rec, 0, /*record_master=*/true);
   }
   if (live) {
     rec->attach_live(live->server());  // before the 1 kHz loop (the only producer) starts
     live->start();
   }
-  std::array<app::LiveHandStats, 2> page{};
+  session::EventPrinter events(side.events(), stdout);
+  FollowerDdsLink dds(cfg.dds, side);
 
-  // --- DDS. ---
-  link::DdsParticipant participant(cfg.dds);
-  std::array<IncomingRing, 2> incoming;
-  std::array<std::atomic<uint64_t>, 2> ring_overflow{};
-  std::array<std::unique_ptr<link::MasterStateSubscriber>, 2> subs;
-  std::array<std::unique_ptr<link::FollowerStatePublisher>, 2> pubs;
-  for (std::size_t a = 0; a < 2; ++a) {
-    const link::Side side = a == 0 ? link::Side::kRight : link::Side::kLeft;
-    IncomingRing* ring = &incoming[a];
-    std::atomic<uint64_t>* overflow = &ring_overflow[a];
-    subs[a] = std::make_unique<link::MasterStateSubscriber>(
-        participant, side,
-        [ring, overflow](const link::MasterState& s, const link::ReceiveInfo& info) {
-          Incoming in;
-          in.state = s;
-          in.receive_ns = info.receive_ns;
-          // Same host: the writer's wall-clock source timestamp maps onto our monotonic clock.
-          const int64_t latency =
-              link::ros_time_from_steady_ns(info.receive_ns) - info.source_timestamp_ns;
-          in.published_ns = info.receive_ns - std::max<int64_t>(0, latency);
-          if (!ring->try_push(in)) overflow->fetch_add(1, std::memory_order_relaxed);
-        },
-        [ring, overflow, side](const link::SampleDrop& drop) {
-          Incoming in;
-          in.receive_ns = drop.receive_ns;
-          in.malformed = true;
-          if (!ring->try_push(in)) overflow->fetch_add(1, std::memory_order_relaxed);
-          fmt::print(stderr, "follower: {} master_state dropped: {} (field '{}', {} bytes)\n",
-                     link::side_name(side), link::drop_reason_name(drop.reason), drop.field,
-                     drop.body_bytes);
-        });
-    pubs[a] = std::make_unique<link::FollowerStatePublisher>(participant, side);
-  }
-  fmt::print("  dds: domain {}, {} and {}; publishing {} and {}\n", participant.domain_id(),
-             subs[0]->topic(), subs[1]->topic(), pubs[0]->topic(), pubs[1]->topic());
-
-  OutgoingRing outgoing;
-  std::atomic<bool> publisher_stop{false};
-  std::atomic<uint64_t> publish_failures{0};
-  std::thread publisher([&] {
-    OutgoingState st;
-    while (!publisher_stop.load(std::memory_order_relaxed)) {
-      bool any = false;
-      while (outgoing.try_pop(st)) {
-        any = true;
-        if (!pubs[static_cast<std::size_t>(st.hand)]->publish(st.state)) {
-          publish_failures.fetch_add(1, std::memory_order_relaxed);
-        }
-      }
-      if (!any) std::this_thread::sleep_for(std::chrono::microseconds(500));
-    }
-  });
-
-  // --- The 1 kHz loop. ---
   struct sigaction sa {};
   sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
-
-  if (o.rt_priority > 0) app::set_realtime_priority("openmaster follower", o.rt_priority);
+  if (o.rt_priority > 0) core::set_realtime_priority("openmaster follower", o.rt_priority);
   core::SteadyClock clock;
-  core::RateLoop loop(clock, kPeriodNs);
+  core::RateLoop loop(clock, session::kFollowerPeriodNs);
   const int64_t t0 = clock.now_ns();
-  for (auto& arm : arms) {
-    if (!arm->start(t0)) {
-      fmt::print(stderr, "openmaster follower: the simulated FR3 gives no feedback\n");
-      return 2;
-    }
+  if (!side.start(t0)) {
+    fmt::print(stderr, "openmaster follower: the simulated FR3 gives no feedback\n");
+    return 2;
   }
-  std::array<record::ros::JointState, 2> js{make_joint_state("right_fr3_base"),
-                                            make_joint_state("left_fr3_base")};
-  const auto record_every =
-      std::max<int64_t>(1, std::llround(1000.0 / std::max(1.0, cfg.record_rate_hz)));
-  const auto publish_every =
-      std::max<int64_t>(1, std::llround(1000.0 / std::max(1.0, cfg.state_rate_hz)));
-  const double step_s = world.timestep_s() * std::round(1e-3 / world.timestep_s());
-  std::array<link::AdapterState, 2> last_state{arms[0]->adapter().state(),
-                                               arms[1]->adapter().state()};
-  std::array<link::HoldReason, 2> last_reason{arms[0]->adapter().reason(),
-                                              arms[1]->adapter().reason()};
-  std::array<int64_t, 2> last_rx_ns{0, 0};
-  // For the event lines: the loop's lateness since the last valid sample arrived (see the
-  // header).
-  std::array<int64_t, 2> apply_late_ns{0, 0}, cycle_late_max_ns{0, 0};
-  std::array<uint64_t, 2> received{0, 0}, malformed{0, 0}, engagements{0, 0};
-  std::array<double, 2> max_step_mm{0.0, 0.0};
-  std::array<uint32_t, 2> fs_seq{0, 0};
-  int64_t cycles = 0;
-  int64_t robot_failures = 0;
   const int64_t end_ns = o.duration_s > 0 ? t0 + core::s_to_ns(o.duration_s) : INT64_MAX;
   fmt::print("  follower: 1 kHz, real time{}\n",
              o.duration_s > 0 ? fmt::format(", {:.1f} s", o.duration_s) : ", until SIGINT/SIGTERM");
   std::fflush(stdout);
-
-  int64_t last_slot_ns = -1;
-  std::array<int64_t, 2> last_pub_ns{0, 0};
   loop.start();
   while (!g_stop.load(std::memory_order_relaxed)) {
     // The cycle's slot (deadline) is its time; a late wake-up that skipped slots advances the
     // simulated platform by every skipped millisecond, so the plant stays in wall-clock time.
     const int64_t now = loop.wait_next();
     const int64_t woke_ns = clock.now_ns();
-    const int64_t slots =
-        last_slot_ns < 0 ? 1 : std::max<int64_t>(1, (now - last_slot_ns) / kPeriodNs);
-    // This cycle's wake-up against the slot one period after the previous one (a skipped slot
-    // counts as a period late).
-    const int64_t cycle_late_ns =
-        last_slot_ns < 0 ? 0 : std::max<int64_t>(0, woke_ns - last_slot_ns - kPeriodNs);
-    for (int64_t& l : cycle_late_max_ns) l = std::max(l, cycle_late_ns);
-    last_slot_ns = now;
     if (now >= end_ns) break;
-    record::LiveCommand cmd;
-    while (live && live->poll(cmd)) {
-      for (std::size_t a = 0; a < 2; ++a) {
-        // Release and hand input are refused by LiveUi::accept_only before they reach the ring.
-        if (record::for_hand(cmd.side, a)) {
-          app::apply_adapter_command(cmd, arms[a]->adapter(), now, page[a]);
-        }
-      }
-    }
-    for (std::size_t a = 0; a < 2; ++a) {
-      follower::FollowerArm& arm = *arms[a];
-      const app::HandChannels* ch = rec ? &rec->channels(static_cast<int>(a)) : nullptr;
-      const link::ToolTarget before = arm.adapter().target();
-      Incoming in;
-      while (incoming[a].try_pop(in)) {
-        last_rx_ns[a] = in.receive_ns;
-        if (in.malformed) {
-          ++malformed[a];
-          (void)arm.on_decode_error(now);
-          continue;
-        }
-        ++received[a];
-        const follower::AdapterEvent ev = arm.on_master_state(in.state, now);
-        if (ev == follower::AdapterEvent::kEngaged) ++engagements[a];
-        if (ev != follower::AdapterEvent::kDropped && arm.adapter().last_valid_rx_ns() == now) {
-          apply_late_ns[a] = std::max<int64_t>(0, woke_ns - in.receive_ns - kPeriodNs);
-          cycle_late_max_ns[a] = 0;
-        }
-        if (rec) {
-          record::RecordLane& lane = rec->lane(0);
-          // Logged at its publication time (same host, monotonic per hand), not at arrival: a
-          // burst of samples after a stall on the console side keeps its true timing.
-          const int64_t pub_ns = std::max(in.published_ns, last_pub_ns[a] + 1);
-          last_pub_ns[a] = pub_ns;
-          rec->push(lane, ch->master, in.state.seq, pub_ns, pub_ns, in.state);
-          record::TimingMsg timing;
-          timing.seq = in.state.seq;
-          timing.side = static_cast<uint8_t>(a);
-          timing.sampled_ns = in.published_ns;  // the console publishes as it samples
-          timing.published_ns = in.published_ns;
-          timing.received_ns = in.receive_ns;
-          timing.target_updated_ns = ev == follower::AdapterEvent::kDropped ? -1 : now;
-          rec->push(lane, ch->timing, in.state.seq, now, in.published_ns, timing);
-          rec->push(lane, ch->tool_target, in.state.seq, now, now, arm.adapter().target());
-        }
-      }
-      if (!arm.step(now)) ++robot_failures;
-      const link::ToolTarget& after = arm.adapter().target();
-      const double step_mm = std::sqrt(std::pow(after.tip_F_m[0] - before.tip_F_m[0], 2) +
-                                       std::pow(after.tip_F_m[1] - before.tip_F_m[1], 2) +
-                                       std::pow(after.tip_F_m[2] - before.tip_F_m[2], 2)) *
-                             1e3;
-      if (!before.hold && !after.hold) max_step_mm[a] = std::max(max_step_mm[a], step_mm);
-      const link::AdapterState st = arm.adapter().state();
-      const link::HoldReason why = arm.adapter().reason();
-      if (st != last_state[a] || why != last_reason[a]) {
-        fmt::print(
-            "event t_s={:.4f} hand={} state={} reason={} since_rx_ms={:.2f} "
-            "since_valid_ms={:.2f} tick_gap_ms={:.2f} late_ms={:.2f} jump_mm={:.4f} "
-            "resyncs={}\n",
-            core::ns_to_s(now - t0), a == 0 ? "right" : "left", link::adapter_state_name(st),
-            reason_token(why),
-            last_rx_ns[a] > 0 ? static_cast<double>(now - last_rx_ns[a]) * 1e-6 : -1.0,
-            static_cast<double>(now - arm.adapter().last_valid_rx_ns()) * 1e-6,
-            static_cast<double>(slots * kPeriodNs) * 1e-6,
-            static_cast<double>(apply_late_ns[a] + cycle_late_max_ns[a]) * 1e-6, step_mm,
-            arm.adapter().resyncs());
-        std::fflush(stdout);
-        last_state[a] = st;
-        last_reason[a] = why;
-      }
-      if (cycles % publish_every == 0) {
-        OutgoingState out;
-        out.hand = static_cast<int>(a);
-        out.state = arm.state();
-        out.state.seq = fs_seq[a]++;
-        out.state.rcm_deviation_m = world.rcm_deviation_m(static_cast<int>(a));
-        (void)outgoing.try_push(out);
-      }
-      if (rec && cycles % record_every == 0) {
-        link::FollowerState fs = arm.state();
-        fs.rcm_deviation_m = world.rcm_deviation_m(static_cast<int>(a));  // the platform's truth
-        rec->push(rec->lane(0), ch->follower_state, fs.seq, now, now, fs);
-      }
-      if (rec && cycles % 10 == 0) {
-        auto& j = js[a];
-        j.header.stamp = record::ros::Time::from_ns(now);
-        const auto& fb = arm.feedback();
-        for (std::size_t k = 0; k < 7; ++k) {
-          j.position[k] = fb.q_rad[static_cast<int>(k)];
-          j.velocity[k] = fb.qd_rad_s[static_cast<int>(k)];
-        }
-        rec->push(rec->lane(0), ch->follower_js, static_cast<uint32_t>(cycles), now, now, j);
-      }
-    }
-    ++cycles;
-    (void)world.step(step_s * static_cast<double>(slots));
+    live::LiveCommand cmd;
+    while (live && live->poll(cmd)) side.apply_page_command(cmd, now);
+    side.step(now, woke_ns);
   }
   const double wall_s = core::ns_to_s(clock.now_ns() - t0);
-  for (auto& arm : arms) arm->stop();
-  for (auto& s : subs) s.reset();  // no handler runs after this
-  publisher_stop = true;
-  publisher.join();
-
-  const auto& ls = loop.stats();
-  fmt::print(
-      "\nfollower: {:.1f} s, {} cycles at 1 kHz, {} overruns, jitter mean {:.1f} us, max {:.1f} "
-      "us\n",
-      wall_s, cycles, ls.overruns, ls.jitter_ns.mean() * 1e-3, ls.jitter_ns.max() * 1e-3);
-  bool ok = robot_failures == 0 && publish_failures.load() == 0;
-  for (std::size_t a = 0; a < 2; ++a) {
-    fmt::print(
-        "  {:5s}: master states {} received, {} malformed, {} ring overflow, {} dropped as "
-        "old, {} lost, {} resyncs, {} engagements, max target step {:.3f} mm, final {} ({})\n",
-        a == 0 ? "right" : "left", received[a], malformed[a], ring_overflow[a].load(),
-        arms[a]->adapter().dropped_samples(), arms[a]->adapter().lost_samples(),
-        arms[a]->adapter().resyncs(), engagements[a], max_step_mm[a],
-        link::adapter_state_name(arms[a]->adapter().state()),
-        link::hold_reason_name(arms[a]->adapter().reason()));
-  }
-  fmt::print("  robot failures {}, follower_state write failures {}\n", robot_failures,
-             publish_failures.load());
+  side.stop();
+  dds.stop();
+  events.stop();
+  print_figures(side, loop.stats(), wall_s, dds.publish_failures());
   if (live) {
     fmt::print("{}\n", live->summary_line());
-    for (std::size_t a = 0; a < 2; ++a) {
-      const app::LiveHandStats& p = page[a];
-      fmt::print(
-          "page   {}: engage {}, disable {}, estop {}, scale {} ({} refused), scale {:.3f}\n",
-          a == 0 ? "right" : "left", p.engage, p.disable, p.estop, p.scale, p.scale_refused,
-          arms[a]->adapter().scale());
+    for (int a = 0; a < 2; ++a) {
+      const session::LiveHandStats& p = side.page_stats(a);
+      fmt::print("page   {}: engage {}, disable {}, estop {}, scale {} ({} refused), scale {:.3f}\n",
+                 a == 0 ? "right" : "left", p.engage, p.disable, p.estop, p.scale,
+                 p.scale_refused, side.arm(a).adapter().scale());
     }
   }
   if (rec) {
@@ -424,7 +244,7 @@ int run_follower(const Options& o) {
                rec->path().string());
   }
   if (live) live->stop();
-  return ok ? 0 : 1;
+  return side.robot_failures() == 0 && dds.publish_failures() == 0 ? 0 : 1;
 }
 
 void setup(CLI::App& app) {
@@ -437,7 +257,7 @@ void setup(CLI::App& app) {
     int domain = -2;
     std::string ns;
     bool dump_config = false;
-    app::LiveUiOptions ui;
+    live::LiveUiOptions ui;
   };
   auto args = std::make_shared<Args>();
   app.add_option("--config", args->config, "YAML overrides (see --dump-config)");

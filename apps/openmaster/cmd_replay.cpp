@@ -13,8 +13,8 @@
 #include <thread>
 
 #include "openmaster/command.hpp"
-#include "record/live_replay.hpp"
-#include "record/live_server.hpp"
+#include "live/live_replay.hpp"
+#include "live/live_server.hpp"
 #include "record/mcap_reader.hpp"
 
 // In a namespace of its own: the commands are compiled several to a unit (apps/CMakeLists.txt).
@@ -71,8 +71,8 @@ int run(const ReplayArgs& args) {
                args.session, reader.summary_status().message);
   }
 
-  record::LiveServerConfig cfg;
-  record::parse_listen_address(args.ui, cfg);
+  live::LiveServerConfig cfg;
+  live::parse_listen_address(args.ui, cfg);
   cfg.allow_remote = args.allow_remote;
   cfg.static_dir = args.web.empty() ? default_web_dir().string() : args.web;
   cfg.models_dir =
@@ -83,9 +83,9 @@ int run(const ReplayArgs& args) {
     return 2;
   }
 
-  record::LiveServer server(record::SchemaCatalogue::standard(), cfg);
-  const auto channel_map = record::advertise_recording(reader, server);
-  server.set_client_message_handler([](const record::LiveClientMessage& m) {
+  live::LiveServer server(record::SchemaCatalogue::standard(), cfg);
+  const auto channel_map = live::advertise_recording(reader, server);
+  server.set_client_message_handler([](const live::LiveClientMessage& m) {
     fmt::print(stderr, "replay: client {} on {} ignored (a recording cannot be controlled)\n",
                m.client_id, m.topic);
   });
@@ -114,11 +114,11 @@ int run(const ReplayArgs& args) {
       g_stop.store(true);
     });
   }
-  record::LiveReplayOptions opt;
+  live::LiveReplayOptions opt;
   opt.speed = args.speed;
   opt.loop = args.loop;
-  const record::LiveReplayReport rep =
-      record::replay_recording(reader, server, channel_map, opt, g_stop);
+  const live::LiveReplayReport rep =
+      live::replay_recording(reader, server, channel_map, opt, g_stop);
   // Let the last frames reach the clients, then keep serving the page until asked to stop.
   const auto linger_end =
       std::chrono::steady_clock::now() + std::chrono::duration<double>(args.linger_s);
@@ -127,7 +127,7 @@ int run(const ReplayArgs& args) {
   }
   g_stop.store(true);
   if (timer.joinable()) timer.join();
-  const record::LiveServerStats s = server.stats();
+  const live::LiveServerStats s = server.stats();
   server.stop();
   uint64_t client_drops = 0;
   for (const auto& c : s.clients) client_drops += c.frames_dropped;

@@ -16,9 +16,9 @@
 #include "core/config.hpp"
 #include "link/fault_stage.hpp"
 #include "openmaster/command.hpp"
-#include "openmaster/follower_side.hpp"
+#include "core/realtime.hpp"
 #include "openmaster/live_ui.hpp"
-#include "openmaster/sim_session.hpp"
+#include "session/sim_session.hpp"
 
 // In a namespace of its own: the commands are compiled several to a unit (apps/CMakeLists.txt).
 namespace openmaster::cmd_sim {
@@ -38,7 +38,7 @@ struct SimArgs {
   bool dump_config = false;
   std::string inject;
   int rt_priority = 0;  // SCHED_FIFO priority of the session thread (0: off)
-  app::LiveUiOptions ui;
+  live::LiveUiOptions ui;
 };
 
 std::atomic<bool> g_stop{false};
@@ -54,16 +54,8 @@ std::string timestamp_dir() {
 }
 
 int run(const SimArgs& args) {
-  app::SimSessionOptions o;
-  if (args.scenario == "bench") {
-    o.scenario = app::Scenario::kBench;
-  } else if (args.scenario == "clutch") {
-    o.scenario = app::Scenario::kClutch;
-  } else if (args.scenario == "procedure") {
-    o.scenario = app::Scenario::kProcedure;
-  } else if (args.scenario == "hands-on") {
-    o.scenario = app::Scenario::kHandsOn;
-  } else {
+  session::SimSessionOptions o;
+  if (!session::parse_scenario(args.scenario, o.scenario)) {
     fmt::print(stderr,
                "openmaster sim: --scenario {}: expected bench, clutch, procedure or hands-on\n",
                args.scenario);
@@ -89,7 +81,7 @@ int run(const SimArgs& args) {
   }
   o.out_dir = args.out.empty() ? fs::path("runs") / timestamp_dir() : fs::path(args.out);
 
-  std::unique_ptr<app::LiveUi> live;
+  std::unique_ptr<live::LiveUi> live;
   if (!app::open_live_ui(args.ui, o.source_dir, "openmaster sim", live)) return 2;
   if (live) {
     o.live = live.get();
@@ -103,10 +95,10 @@ int run(const SimArgs& args) {
                                        : std::string());
   // The session's control thread (both loops) on SCHED_FIFO; the live server's thread puts
   // itself back to time-sharing when it starts.
-  if (args.rt_priority > 0) app::set_realtime_priority("openmaster sim", args.rt_priority);
-  const app::SimSessionResult r = app::run_sim_session(o);
-  record::LiveServerStats live_stats;
-  app::LiveUiStats page_stats;
+  if (args.rt_priority > 0) core::set_realtime_priority("openmaster sim", args.rt_priority);
+  const session::SimSessionResult r = session::run_sim_session(o);
+  live::LiveServerStats live_stats;
+  live::LiveUiStats page_stats;
   if (live) {
     live_stats = live->server().stats();
     page_stats = live->stats();
@@ -167,7 +159,7 @@ int run(const SimArgs& args) {
     }
     nlohmann::json hands;
     for (std::size_t a = 0; a < 2; ++a) {
-      const app::LiveHandStats& h = r.live[a];
+      const session::LiveHandStats& h = r.live[a];
       hands[a == 0 ? "right" : "left"] = {
           {"engage", h.engage}, {"release", h.release}, {"disable", h.disable},
           {"estop", h.estop},   {"scale", h.scale},     {"scale_refused", h.scale_refused},

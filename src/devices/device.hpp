@@ -13,6 +13,15 @@
 namespace openmaster::devices {
 
 enum class DeviceState : uint8_t { kUnconfigured, kInactive, kActive, kFault };
+
+// What stands behind a console's devices: the simulated rig's devices (sim part), the real
+// drivers against protocol emulators, or the real drivers on the real hardware.
+enum class DeviceBackend : uint8_t { kSim, kEmulated, kHardware };
+
+// "sim", "emulated", "hardware".
+constexpr const char* device_backend_name(DeviceBackend b) noexcept {
+  return b == DeviceBackend::kSim ? "sim" : b == DeviceBackend::kEmulated ? "emulated" : "hardware";
+}
 const char* device_state_name(DeviceState s);
 
 // A fault as a value: a code (device-specific, 0 = none) and a static description.

@@ -9,14 +9,13 @@
 #include <vector>
 
 #include "devices/can_socket.hpp"
+#include "devices/device.hpp"
 #include "devices/grasp_serial.hpp"
 #include "devices/mf4005_motor.hpp"
 #include "devices/pedal_evdev.hpp"
 #include "devices/piper_arm.hpp"
 
 namespace openmaster::devices {
-
-enum class DeviceBackend : uint8_t { kHardware, kEmulated };
 
 struct HandDevicesConfig {
   std::string side = "right";  // right | left
@@ -45,7 +44,7 @@ struct HandDevicesConfig {
 };
 
 struct DevicesConfig {
-  DeviceBackend backend = DeviceBackend::kHardware;
+  DeviceBackend backend = DeviceBackend::kHardware;  // the drivers' backends: hardware, emulated
   std::vector<HandDevicesConfig> hands{HandDevicesConfig{}};
   EvdevPedalConfig pedal;
   template <class V>

@@ -33,6 +33,7 @@ class FollowerArm {
 
   [[nodiscard]] const link::FollowerState& state() const { return state_; }
   [[nodiscard]] EndpointAdapter& adapter() { return adapter_; }
+  [[nodiscard]] const EndpointAdapter& adapter() const { return adapter_; }
   [[nodiscard]] RcmController& rcm() { return rcm_; }
   [[nodiscard]] const FollowerFeedback& feedback() const { return fb_; }
 

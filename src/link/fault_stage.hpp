@@ -136,6 +136,24 @@ struct FaultStats {
   [[nodiscard]] uint64_t corrupted() const {
     return corrupted_bit_flip + corrupted_truncate + corrupted_extend;
   }
+  // Field-wise sum (e.g. both hands' stages).
+  FaultStats& operator+=(const FaultStats& o) noexcept {
+    pushed += o.pushed;
+    delivered += o.delivered;
+    lost_random += o.lost_random;
+    lost_burst += o.lost_burst;
+    lost_stopped += o.lost_stopped;
+    lost_overflow += o.lost_overflow;
+    lost_oversize += o.lost_oversize;
+    duplicated += o.duplicated;
+    reordered += o.reordered;
+    corrupted_bit_flip += o.corrupted_bit_flip;
+    corrupted_truncate += o.corrupted_truncate;
+    corrupted_extend += o.corrupted_extend;
+    restarts += o.restarts;
+    clock_steps += o.clock_steps;
+    return *this;
+  }
 };
 
 class FaultStage {

@@ -19,7 +19,8 @@ inline constexpr ChannelSpec kMasterState{"master_state", "openmaster_msgs/msg/M
                                           "the 96-byte master state, as on the wire"};
 inline constexpr ChannelSpec kLeaderJoints{
     "leader/measured_js", "sensor_msgs/msg/JointState",
-    "console arm q1..q8: position rad, velocity rad/s, effort N·m"};
+    "console arm q1..q8: position rad, velocity rad/s, effort N·m (measured: the drive's "
+    "reported torque for q1..q6, the wrist law's output torque for q7, q8)"};
 inline constexpr ChannelSpec kLeaderTorque{
     "leader/servo_jf", "sensor_msgs/msg/JointState",
     "commanded joint torques τ_m of Eq. 1 (effort, N·m), joints 1..6"};

@@ -162,10 +162,12 @@ bool SimClutchPedal::poll(devices::PedalEvent& out) noexcept {
 SimConsole::SimConsole(const SimConsoleConfig& config, core::SimClock& clock,
                        const std::string& source_dir)
     : config_(config) {
-  if (config.devices != DeviceBackend::kSim) {
+  if (config.devices != devices::DeviceBackend::kSim) {
     throw core::ConfigError(
-        "sim console: key 'devices' must be 'sim' to build the simulated console, got "
-        "'hardware' (hardware devices are created by the device drivers)");
+        std::string("sim console: key 'devices' must be 'sim' to build the simulated console, "
+                    "got '") +
+        devices::device_backend_name(config.devices) +
+        "' (emulated and hardware devices are created by the device drivers)");
   }
   if (std::abs(config.scheduler.physics_rate_hz - config.world.physics_rate_hz) > 1e-9) {
     throw core::ConfigError("sim console: scheduler.physics_rate_hz (" +

@@ -25,6 +25,7 @@
 #include "core/clock.hpp"
 #include "core/spsc_ring.hpp"
 #include "devices/clutch_pedal.hpp"
+#include "devices/device.hpp"
 #include "devices/grasp_sensor.hpp"
 #include "devices/leader_arm.hpp"
 #include "devices/wrist_motor.hpp"
@@ -156,18 +157,18 @@ class SimClutchPedal final : public devices::ClutchPedal {
   core::SpscRing<devices::PedalEvent, 64> events_;
 };
 
-enum class DeviceBackend { kSim, kHardware };
-
 // The simulated console: world + every device, created from config.
 struct SimConsoleConfig {
-  DeviceBackend devices = DeviceBackend::kSim;  // only `sim` can be built by this part
+  devices::DeviceBackend devices = devices::DeviceBackend::kSim;  // only `sim` is built here
   SchedulerConfig scheduler;
   LeaderWorldConfig world;
   SimGraspConfig grasp;
   template <class V>
   void visit(V& v) {
     v.choice("devices", devices,
-             {{"sim", DeviceBackend::kSim}, {"hardware", DeviceBackend::kHardware}});
+             {{"sim", devices::DeviceBackend::kSim},
+              {"emulated", devices::DeviceBackend::kEmulated},
+              {"hardware", devices::DeviceBackend::kHardware}});
     v("scheduler", scheduler);
     v("world", world);
     v("grasp", grasp);

@@ -29,7 +29,7 @@
 #include <thread>
 #include <vector>
 
-#include "../record/live_fixture_test.hpp"
+#include "../live/live_fixture_test.hpp"
 #include "analysis/session_reader.hpp"
 #include "app_test_support.hpp"
 #include "link/messages.hpp"
@@ -39,7 +39,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-using record::live_test::run_command;
+using live::live_test::run_command;
 
 using app_test::Proc;
 
@@ -58,7 +58,7 @@ json foxglove_client(const std::string& url, const std::string& subprotocol, con
   std::string req;
   for (const auto& t : required) req += (req.empty() ? "" : ",") + t;
   const auto r = run_command(
-      "node '" + (record::live_test::kLiveJsDir / "foxglove_client.mjs").string() + "' " + url +
+      "node '" + (live::live_test::kLiveJsDir / "foxglove_client.mjs").string() + "' " + url +
       " " + subprotocol + " 20 30000 '" + commands.dump() + "' '" + req + "' '" + until_true + "'");
   output = r.output;
   // The summary is the client's last output line (a line of its own: the serverInfo inside it
@@ -121,7 +121,7 @@ TEST_F(SidesUi, NonLoopbackAddressIsRefusedWithoutAllowRemote) {
 }
 
 TEST_F(SidesUi, ConsoleAndFollowerServeTheirChannelsAndApplyTheirPageCommands) {
-  std::string why = record::live_test::prepare_live_js();
+  std::string why = live::live_test::prepare_live_js();
   if (!why.empty()) GTEST_SKIP() << why;
   // The simulated operator holds both handles still and never presses a pedal.
   const fs::path cfg = dir_ / "hold.yaml";

@@ -26,7 +26,7 @@
 #include <sstream>
 #include <string>
 
-#include "../record/live_fixture_test.hpp"
+#include "../live/live_fixture_test.hpp"
 #include "analysis/session_reader.hpp"
 #include "app_test_support.hpp"
 #include "link/messages.hpp"
@@ -36,7 +36,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-using record::live_test::run_command;
+using live::live_test::run_command;
 
 // A child process (sh -c 'exec CMD') with stdout+stderr on a pipe.
 struct Child {
@@ -197,7 +197,7 @@ int stalled_client(uint16_t port, int channels, std::string& why) {
 
 TEST(SimUi, PageEngagesAHandAndItsDragMovesTheFollowerByTheScaledAmount) {
   if (!fs::exists("/usr/bin/chromium")) GTEST_SKIP() << "/usr/bin/chromium missing";
-  std::string why = record::live_test::prepare_live_js();
+  std::string why = live::live_test::prepare_live_js();
   if (!why.empty()) GTEST_SKIP() << why;
   const std::string page = page_dir(why);
   if (page.empty()) GTEST_SKIP() << why;
@@ -209,7 +209,7 @@ TEST(SimUi, PageEngagesAHandAndItsDragMovesTheFollowerByTheScaledAmount) {
   const std::string url = url_of(sim.read_until("live view on"));
   ASSERT_FALSE(url.empty()) << sim.text;
   const fs::path shot = fs::path(OPENMASTER_BINARY_DIR) / "sim_ui_test.png";
-  const auto r = run_command("node '" + (record::live_test::kLiveJsDir / "sim_check.mjs").string() +
+  const auto r = run_command("node '" + (live::live_test::kLiveJsDir / "sim_check.mjs").string() +
                              "' " + url + " '" + shot.string() + "'");
   ::kill(sim.pid, SIGINT);
   ASSERT_EQ(sim.wait(), 0) << sim.text;

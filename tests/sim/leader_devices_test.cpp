@@ -18,10 +18,10 @@ namespace {
 TEST(SimDevices, ConfigFileLoadsStrictlyAndSelectsTheSimBackend) {
   const auto cfg = core::load_file<SimConsoleConfig>(std::string(OPENMASTER_SOURCE_DIR) +
                                                      "/config/sim_console.yaml");
-  EXPECT_EQ(cfg.devices, DeviceBackend::kSim);
+  EXPECT_EQ(cfg.devices, devices::DeviceBackend::kSim);
   SimConsoleConfig bad;
   EXPECT_THROW(core::apply_yaml(bad, "world: {truth: {sed: 3}}", "inline"), core::ConfigError);
-  bad.devices = DeviceBackend::kHardware;
+  bad.devices = devices::DeviceBackend::kHardware;
   core::SimClock clock;
   EXPECT_THROW(SimConsole(bad, clock, OPENMASTER_SOURCE_DIR), core::ConfigError);
 }

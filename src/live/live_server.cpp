@@ -1,6 +1,6 @@
 // LiveServer: Foxglove WebSocket protocol and static HTTP over Boost.Beast, one server thread.
 
-#include "record/live_server.hpp"
+#include "live/live_server.hpp"
 
 // GCC 12 reports -Wmaybe-uninitialized inside Boost.Beast's HTTP parser (boost::optional
 // return in basic_parser::content_length) when inlined into this file; it is a known false
@@ -30,7 +30,11 @@
 #include <stdexcept>
 #include <thread>
 
-namespace openmaster::record {
+namespace openmaster::live {
+
+using record::RecordLane;
+using record::RecordSlot;
+using record::SchemaCatalogue;
 
 namespace asio = boost::asio;
 namespace beast = boost::beast;
@@ -755,4 +759,4 @@ void parse_listen_address(std::string_view text, LiveServerConfig& config) {
   config.port = parse_port(text.substr(colon + 1), text);
 }
 
-}  // namespace openmaster::record
+}  // namespace openmaster::live

@@ -14,10 +14,11 @@
 #include <thread>
 
 #include "live_fixture_test.hpp"
-#include "record/live_replay.hpp"
-#include "record/live_server.hpp"
+#include "live/live_replay.hpp"
+#include "live/live_server.hpp"
 
-namespace openmaster::record {
+namespace openmaster::live {
+using namespace ::openmaster::record;  // the recording side of the live view
 namespace {
 
 using nlohmann::json;
@@ -146,4 +147,4 @@ TEST(LivePage, DrawsBothArmsFollowsTheStreamAndSendsControls) {
 }
 
 }  // namespace
-}  // namespace openmaster::record
+}  // namespace openmaster::live

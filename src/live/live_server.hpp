@@ -38,7 +38,7 @@
 #include "record/recorder.hpp"
 #include "record/schema_catalogue.hpp"
 
-namespace openmaster::record {
+namespace openmaster::live {
 
 struct LiveServerConfig {
   std::string address = "127.0.0.1";  // bind address (loopback unless allow_remote)
@@ -105,7 +105,7 @@ class LiveServer {
  public:
   using ClientMessageHandler = std::function<void(const LiveClientMessage&)>;
 
-  explicit LiveServer(SchemaCatalogue catalogue, LiveServerConfig config = {});
+  explicit LiveServer(record::SchemaCatalogue catalogue, LiveServerConfig config = {});
   ~LiveServer();
   LiveServer(const LiveServer&) = delete;
   LiveServer& operator=(const LiveServer&) = delete;
@@ -118,7 +118,7 @@ class LiveServer {
                        std::string_view schema_name, std::string_view schema_encoding,
                        std::string_view schema);
   // A ring for one more producer thread; valid until the server dies.
-  RecordLane& add_lane();
+  record::RecordLane& add_lane();
 
   // Producer side (one thread; others use their own lane): queue `payload` for channel
   // `channel_id`. False when the ring is full or the payload is larger than a slot (counted).
@@ -152,7 +152,7 @@ class LiveServer {
 
  private:
   std::unique_ptr<Impl> impl_;
-  RecordLane* default_lane_ = nullptr;
+  record::RecordLane* default_lane_ = nullptr;
 };
 
-}  // namespace openmaster::record
+}  // namespace openmaster::live

@@ -10,10 +10,10 @@
 #include <map>
 #include <string>
 
-#include "record/live_server.hpp"
+#include "live/live_server.hpp"
 #include "record/mcap_reader.hpp"
 
-namespace openmaster::record {
+namespace openmaster::live {
 
 struct LiveReplayOptions {
   double speed = 1.0;                // playback rate, × real time (> 0)
@@ -33,16 +33,16 @@ struct LiveReplayReport {
   uint64_t dropped = 0;   // refused by the ring (full or larger than a slot)
   uint64_t passes = 0;    // complete passes through the file
   uint64_t span_ns = 0;   // last − first log time of the file
-  McapStatus status;      // first problem reading the file (ok if none)
+  record::McapStatus status;      // first problem reading the file (ok if none)
 };
 
 // Adds the reader's channels to `server` (returns file channel id → server channel id).
-std::map<uint16_t, uint16_t> advertise_recording(const McapReader& reader, LiveServer& server);
+std::map<uint16_t, uint16_t> advertise_recording(const record::McapReader& reader, LiveServer& server);
 
 // Publishes the recording through `server.publish()` (so: call from one thread) until the end
 // (or forever with loop) or until `stop` becomes true. Throws std::invalid_argument on speed ≤ 0.
-LiveReplayReport replay_recording(const McapReader& reader, LiveServer& server,
+LiveReplayReport replay_recording(const record::McapReader& reader, LiveServer& server,
                                   const std::map<uint16_t, uint16_t>& channel_map,
                                   const LiveReplayOptions& options, const std::atomic<bool>& stop);
 
-}  // namespace openmaster::record
+}  // namespace openmaster::live

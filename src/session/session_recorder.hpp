@@ -12,13 +12,13 @@
 #include <thread>
 #include <vector>
 
-#include "record/live_server.hpp"
+#include "live/live_server.hpp"
 #include "record/recorder.hpp"
 #include "record/ros_msgs.hpp"
 #include "record/session_layout.hpp"
 #include "record/session_msgs.hpp"
 
-namespace openmaster::app {
+namespace openmaster::session {
 
 struct HandChannels {
   uint16_t master = 0, leader_js = 0, leader_jf = 0, wrist = 0, grasp = 0, clutch = 0,
@@ -43,7 +43,7 @@ class SessionRecorder {
   // and one live lane per recorder lane. Call before the producers start; the server must
   // outlive the producers. A full live lane drops the message (counted by the server); the
   // recording is unaffected.
-  void attach_live(record::LiveServer& server);
+  void attach_live(live::LiveServer& server);
 
   template <typename Msg>
   void push(record::RecordLane& lane, uint16_t channel, uint32_t seq, int64_t log_ns,
@@ -77,4 +77,4 @@ class SessionRecorder {
   bool stopped_ = false;
 };
 
-}  // namespace openmaster::app
+}  // namespace openmaster::session

@@ -15,10 +15,11 @@
 #include <thread>
 
 #include "live_fixture_test.hpp"
-#include "record/live_replay.hpp"
-#include "record/live_server.hpp"
+#include "live/live_replay.hpp"
+#include "live/live_server.hpp"
 
-namespace openmaster::record {
+namespace openmaster::live {
+using namespace ::openmaster::record;  // the recording side of the live view
 namespace {
 
 using nlohmann::json;
@@ -150,4 +151,4 @@ INSTANTIATE_TEST_SUITE_P(BothSubprotocols, LiveFoxgloveClient,
                          });
 
 }  // namespace
-}  // namespace openmaster::record
+}  // namespace openmaster::live

@@ -1,5 +1,5 @@
 // `openmaster replay SESSION.mcap --ui 127.0.0.1:0` end to end: the CLI serves a recording the
-// test wrote, and the independent Foxglove client (tests/record/live_js) decodes every channel.
+// test wrote, and the independent Foxglove client (tests/live/live_js) decodes every channel.
 // Needs the `openmaster` executable of this build (skipped when it was not built).
 
 #include <gtest/gtest.h>
@@ -11,14 +11,15 @@
 
 #include "live_fixture_test.hpp"
 
-namespace openmaster::record {
+namespace openmaster::live {
+using namespace ::openmaster::record;  // the recording side of the live view
 namespace {
 
 namespace fs = std::filesystem;
 
 TEST(LiveReplayCli, ServesARecordingToAFoxgloveClient) {
-  const fs::path exe = fs::path(OPENMASTER_BINARY_DIR) / "apps/openmaster";
-  if (!fs::is_regular_file(exe)) GTEST_SKIP() << exe << " not built";
+  const fs::path exe = OPENMASTER_EXE;
+  ASSERT_TRUE(fs::is_regular_file(exe)) << exe << " not built";
   const std::string why = live_test::prepare_live_js();
   if (!why.empty()) GTEST_SKIP() << why;
   const auto file =
@@ -64,4 +65,4 @@ TEST(LiveReplayCli, ServesARecordingToAFoxgloveClient) {
 }
 
 }  // namespace
-}  // namespace openmaster::record
+}  // namespace openmaster::live

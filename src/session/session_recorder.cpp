@@ -1,8 +1,8 @@
-#include "openmaster/session_recorder.hpp"
+#include "session/session_recorder.hpp"
 
 #include <stdexcept>
 
-namespace openmaster::app {
+namespace openmaster::session {
 
 namespace ses = record::session;
 
@@ -44,7 +44,7 @@ SessionRecorder::SessionRecorder(const std::filesystem::path& path, const std::s
   recorder_->start();
 }
 
-void SessionRecorder::attach_live(record::LiveServer& server) {
+void SessionRecorder::attach_live(live::LiveServer& server) {
   for (const Topic& t : topics_) {
     const uint16_t id = server.add_ros2_channel(t.topic, t.type);
     if (id != t.id) {
@@ -71,4 +71,4 @@ record::RecorderStats SessionRecorder::stop() {
   return recorder_->stats();
 }
 
-}  // namespace openmaster::app
+}  // namespace openmaster::session

@@ -1,6 +1,6 @@
 #pragma once
 // Shared by the live-server tests: a small two-hand session recording with known values, a
-// runner for shell commands, and the npm tools folder (tests/record/live_js).
+// runner for shell commands, and the npm tools folder (tests/live/live_js).
 
 #include <sys/wait.h>
 
@@ -16,10 +16,11 @@
 #include "record/session_layout.hpp"
 #include "record/session_msgs.hpp"
 
-namespace openmaster::record::live_test {
+namespace openmaster::live::live_test {
+using namespace ::openmaster::record;  // the recording side of the live view
 
 inline const std::filesystem::path kLiveJsDir =
-    std::filesystem::path(OPENMASTER_SOURCE_DIR) / "tests/record/live_js";
+    std::filesystem::path(OPENMASTER_SOURCE_DIR) / "tests/live/live_js";
 
 inline SchemaCatalogue project_catalogue() {
   SchemaCatalogue c = SchemaCatalogue::standard();
@@ -162,4 +163,4 @@ inline int write_session(const std::filesystem::path& path) {
   return 10;
 }
 
-}  // namespace openmaster::record::live_test
+}  // namespace openmaster::live::live_test

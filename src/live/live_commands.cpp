@@ -1,10 +1,10 @@
-#include "record/live_commands.hpp"
+#include "live/live_commands.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <cmath>
 
-namespace openmaster::record {
+namespace openmaster::live {
 
 namespace {
 constexpr double kMaxStepM = 0.05;  // largest accepted handle displacement per message, m
@@ -135,4 +135,4 @@ const char* live_command_name(LiveCommandKind kind) {
   return "?";
 }
 
-}  // namespace openmaster::record
+}  // namespace openmaster::live

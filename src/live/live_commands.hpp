@@ -20,7 +20,7 @@
 #include <string>
 #include <string_view>
 
-namespace openmaster::record {
+namespace openmaster::live {
 
 inline constexpr std::string_view kLiveControlTopic = "/openmaster/control";
 inline constexpr std::string_view kLiveHandsOnTopic = "/openmaster/hands_on";
@@ -58,4 +58,4 @@ const char* live_command_name(LiveCommandKind kind);
 // [−1, 1], grasp outside [0, 1], or a displacement above 0.05 m per message are errors.
 LiveCommandResult parse_live_command(std::string_view topic, std::span<const uint8_t> payload);
 
-}  // namespace openmaster::record
+}  // namespace openmaster::live

@@ -17,37 +17,15 @@
 #include "follower/follower_config.hpp"
 #include "leader/config.hpp"
 #include "link/fault_stage.hpp"
-#include "openmaster/live_ui.hpp"
+#include "live/live_ui.hpp"
+#include "session/console_side.hpp"
+#include "session/operator_timeline.hpp"
+#include "session/page_control.hpp"
 #include "sim/follower_world.hpp"
 #include "sim/operator_model.hpp"
 #include "sim/sim_devices.hpp"
 
-namespace openmaster::app {
-
-class LiveUi;
-
-// kHandsOn: the simulated operator holds both handles still with the pedals up; the live page
-// (--ui) drives them: drag, wrist twist, grasp and pedal (engage/release).
-enum class Scenario { kBench, kClutch, kProcedure, kHandsOn };
-enum class Calibration { kOracle, kConfig };
-
-// One segment of the simulated operator's plan: its label (the recording's segment name) and the
-// operator model's configuration (script, seed, length).
-struct OperatorSegment {
-  std::string label;
-  sim::OperatorConfig config;
-};
-
-// The operator's plan for a scenario, shared by `openmaster sim` and `openmaster console` so both
-// move the hands the same way for the same seed: segment k gets seed·1000 + k, every segment after
-// the first starts with the pedal already pressed (it stays engaged across the boundary).
-// bench = line, circle, free, clutch trials, each duration_s / 4 (bench_segment_s when
-// duration_s <= 0); clutch = clutch trials (40 s); procedure = one procedure segment (600 s);
-// hands-on = the operator holds the handles still, pedals up (3600 s). `base` is the rest of the
-// operator's configuration.
-std::vector<OperatorSegment> plan_operator_segments(Scenario scenario, double duration_s,
-                                                    uint64_t seed, const sim::OperatorConfig& base,
-                                                    double bench_segment_s);
+namespace openmaster::session {
 
 // Everything a session can be told in YAML (`--config FILE`); every section optional.
 struct SimSessionConfig {
@@ -58,7 +36,7 @@ struct SimSessionConfig {
   leader::LeaderConfig right = leader::default_leader_config(leader::Side::kRight);
   leader::LeaderConfig left = leader::default_leader_config(leader::Side::kLeft);
   sim::OperatorConfig operator_model;              // base of every scripted segment
-  Calibration calibration = Calibration::kOracle;  // Eq. 1 parameters: of this simulated unit
+  ArmCalibration calibration = ArmCalibration::kOracle;  // Eq. 1 parameters: of this simulated unit
                                                    // (oracle) or as given in right/left.arm
   double link_latency_s = 0.0002;                  // one-way console → follower latency, s
   double bench_segment_s = 40.0;                   // length of each bench motion, s
@@ -76,7 +54,7 @@ struct SimSessionConfig {
     v("left", left);
     v("operator", operator_model);
     v.choice("calibration", calibration,
-             {{"oracle", Calibration::kOracle}, {"config", Calibration::kConfig}});
+             {{"oracle", ArmCalibration::kOracle}, {"config", ArmCalibration::kConfig}});
     v("link_latency_s", link_latency_s);
     v("bench_segment_s", bench_segment_s);
     v("follower_record_rate_hz", follower_record_rate_hz);
@@ -97,7 +75,7 @@ struct SimSessionOptions {
   // --ui: the session streams every recorded channel to this live view, applies the page's
   // commands (engage/release/disable/e-stop/scale per hand, hands-on input through the
   // simulated operator) and is paced to the wall clock. Not owned; started by the session.
-  LiveUi* live = nullptr;
+  live::LiveUi* live = nullptr;
   const std::atomic<bool>* stop = nullptr;  // set to end the session early (e.g. SIGINT)
 };
 
@@ -127,7 +105,6 @@ struct SimSessionResult {
   std::array<LiveHandStats, 2> live{};
 };
 
-const char* scenario_name(Scenario s);
 SimSessionResult run_sim_session(const SimSessionOptions& options);
 
-}  // namespace openmaster::app
+}  // namespace openmaster::session

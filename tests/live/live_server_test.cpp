@@ -22,10 +22,11 @@
 #include <thread>
 
 #include "live_fixture_test.hpp"
-#include "record/live_server.hpp"
+#include "live/live_server.hpp"
 #include "support/alloc_guard.hpp"
 
-namespace openmaster::record {
+namespace openmaster::live {
+using namespace ::openmaster::record;  // the recording side of the live view
 namespace {
 
 // This thread's voluntary context switches so far (it gave up the CPU: a wait or a sleep).
@@ -362,4 +363,4 @@ TEST(LiveServerBackpressure, StalledClientNeverBlocksA1kHzProducer) {
 }
 
 }  // namespace
-}  // namespace openmaster::record
+}  // namespace openmaster::live

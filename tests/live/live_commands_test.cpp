@@ -3,9 +3,10 @@
 
 #include <string>
 
-#include "record/live_commands.hpp"
+#include "live/live_commands.hpp"
 
-namespace openmaster::record {
+namespace openmaster::live {
+using namespace ::openmaster::record;  // the recording side of the live view
 namespace {
 
 LiveCommandResult parse(std::string_view topic, const std::string& json) {
@@ -81,4 +82,4 @@ TEST(LiveCommands, RefusalsNameTheProblem) {
 }
 
 }  // namespace
-}  // namespace openmaster::record
+}  // namespace openmaster::live

@@ -1,0 +1,157 @@
+#include "session/channels.hpp"
+
+#include <fmt/core.h>
+
+#include <algorithm>
+
+namespace openmaster::session {
+
+namespace {
+
+record::ros::JointState make_joint_state(const char* prefix, int n, const char* frame) {
+  record::ros::JointState js;
+  for (int i = 0; i < n; ++i) js.name.push_back(fmt::format("{}{}", prefix, i + 1));
+  js.position.assign(static_cast<std::size_t>(n), 0.0);
+  js.velocity.assign(static_cast<std::size_t>(n), 0.0);
+  js.effort.assign(static_cast<std::size_t>(n), 0.0);
+  js.header.frame_id = frame;
+  return js;
+}
+
+}  // namespace
+
+ConsoleHandRecord::ConsoleHandRecord(int hand)
+    : hand_(hand),
+      js_(make_joint_state("q", 8, hand == 0 ? "right_base" : "left_base")),
+      jf_(make_joint_state("joint", 6, hand == 0 ? "right_base" : "left_base")) {}
+
+void ConsoleHandRecord::record(SessionRecorder& rec, record::RecordLane& lane,
+                               const leader::ConsoleHand& hand, const link::MasterState& ms,
+                               int64_t now) noexcept {
+  const HandChannels& ch = rec.channels(hand_);
+  rec.push(lane, ch.master, ms.seq, now, now, ms);
+  // Leader joints: measured.
+  js_.header.stamp = record::ros::Time::from_ns(now);
+  const auto& fb = hand.arm_feedback();
+  for (std::size_t j = 0; j < 6; ++j) {
+    js_.position[j] = fb.q_rad[j];
+    js_.velocity[j] = fb.qd_rad_s[j];
+    js_.effort[j] = fb.effort_nm[j];
+  }
+  for (std::size_t k = 0; k < 2; ++k) {
+    const int axis = static_cast<int>(k);
+    js_.position[6 + k] = hand.wrist_joint_rad()[k];
+    js_.velocity[6 + k] = hand.wrist_feedback(axis).velocity_rad_s;
+    js_.effort[6 + k] = hand.wrist_status(axis).torque_nm;
+  }
+  rec.push(lane, ch.leader_js, ms.seq, now, now, js_);
+  // Eq. 1's command.
+  jf_.header.stamp = js_.header.stamp;
+  for (std::size_t j = 0; j < 6; ++j) jf_.effort[j] = hand.arm_command().tau_ff_nm[j];
+  rec.push(lane, ch.leader_jf, ms.seq, now, now, jf_);
+  // Wrist.
+  record::WristStateMsg w;
+  w.stamp_ns = now;
+  w.side = static_cast<uint8_t>(hand_);
+  w.mode = hand.config().wrist.mode == leader::WristMode::kCurrentOn ? 1 : 0;
+  for (std::size_t i = 0; i < 2; ++i) {
+    const int axis = static_cast<int>(i);
+    const leader::WristAxisStatus& st = hand.wrist_status(axis);
+    const devices::WristFeedback& wf = hand.wrist_feedback(axis);
+    w.angle_rad[i] = hand.wrist_joint_rad()[i];
+    w.velocity_rad_s[i] = wf.velocity_rad_s;
+    w.current_command_a[i] = st.command_a;
+    w.current_reported_a[i] = wf.current_a;
+    w.temperature_model_c[i] = st.thermal.estimate_c;
+    w.temperature_reported_c[i] = wf.temperature_c;
+    w.copper_loss_w[i] = st.thermal.copper_loss_w;
+    w.duty[i] = st.thermal.duty;
+    w.protection = std::max(w.protection, static_cast<uint8_t>(st.thermal.state));
+    w.motion_detected = w.motion_detected || st.gate > 0.5;
+  }
+  rec.push(lane, ch.wrist, ms.seq, now, now, w);
+  // Grasp and clutch.
+  record::GraspStateMsg g;
+  g.stamp_ns = hand.grasp_sample().stamp_ns;
+  g.side = static_cast<uint8_t>(hand_);
+  g.ok = hand.grasp_status().ok;
+  g.raw_deg = hand.grasp_sample().angle_deg;
+  g.unwrapped_deg = hand.grasp_status().angle_deg;
+  g.grasp = hand.grasp_status().grasp;
+  rec.push(lane, ch.grasp, ms.seq, now, now, g);
+  record::ClutchStateMsg c;
+  c.stamp_ns = now;
+  c.side = static_cast<uint8_t>(hand_);
+  c.pedal_pressed = hand.clutch_status().raw_pressed;
+  c.engaged = hand.clutch_status().engaged;
+  rec.push(lane, ch.clutch, ms.seq, now, now, c);
+}
+
+void ConsoleHandRecord::record_truth(SessionRecorder& rec, record::RecordLane& lane,
+                                     const sim::OperatorTruth& truth, const std::string& segment,
+                                     uint32_t seq, int64_t now) noexcept {
+  record::OperatorTruthMsg t;
+  t.stamp_ns = now;
+  t.side = static_cast<uint8_t>(hand_);
+  t.holding = truth.holding;
+  t.wants_engaged = truth.engaged_intent;
+  const Eigen::Quaterniond q(truth.X_WH.linear());
+  for (int i = 0; i < 3; ++i) {
+    t.hand_position_m[static_cast<std::size_t>(i)] = truth.X_WH.translation()[i];
+  }
+  t.hand_orientation_xyzw = {q.x(), q.y(), q.z(), q.w()};
+  t.grasp_target = truth.lever_deg;
+  t.set_segment(segment);
+  rec.push(lane, rec.channels(hand_).truth, seq, now, now, t);
+}
+
+FollowerArmRecord::FollowerArmRecord(int hand, double record_rate_hz)
+    : hand_(hand),
+      record_every_(std::max<int64_t>(1, std::llround(1000.0 / std::max(1.0, record_rate_hz)))),
+      js_(make_joint_state("fr3_joint", 7, hand == 0 ? "right_fr3_base" : "left_fr3_base")) {}
+
+void FollowerArmRecord::record_sample(SessionRecorder& rec, record::RecordLane& lane,
+                                      const follower::FollowerArm& arm,
+                                      const link::MasterState& ms, const SampleTiming& t,
+                                      bool dropped, bool record_master) noexcept {
+  const HandChannels& ch = rec.channels(hand_);
+  if (record_master) {
+    // Logged at its publication time (monotonic per hand), not at arrival: a burst of samples
+    // after a stall on the console side keeps its true timing.
+    const int64_t pub_ns = std::max(t.published_ns, last_master_log_ns_ + 1);
+    last_master_log_ns_ = pub_ns;
+    rec.push(lane, ch.master, ms.seq, pub_ns, pub_ns, ms);
+  }
+  record::TimingMsg timing;
+  timing.seq = ms.seq;
+  timing.side = static_cast<uint8_t>(hand_);
+  timing.sampled_ns = t.sampled_ns;
+  timing.published_ns = t.published_ns;
+  timing.received_ns = t.received_ns;
+  timing.target_updated_ns = dropped ? -1 : t.applied_ns;
+  rec.push(lane, ch.timing, ms.seq, t.applied_ns, t.published_ns, timing);
+  rec.push(lane, ch.tool_target, ms.seq, t.applied_ns, t.applied_ns, arm.adapter().target());
+}
+
+void FollowerArmRecord::record_cycle(SessionRecorder& rec, record::RecordLane& lane,
+                                     const follower::FollowerArm& arm, double rcm_deviation_m,
+                                     int64_t cycle, int64_t now) noexcept {
+  const HandChannels& ch = rec.channels(hand_);
+  if (cycle % record_every_ == 0) {
+    link::FollowerState fs = arm.state();
+    fs.rcm_deviation_m = rcm_deviation_m;  // the platform's truth
+    rec.push(lane, ch.follower_state, fs.seq, now, now, fs);
+  }
+  if (cycle % 10 == 0) {
+    js_.header.stamp = record::ros::Time::from_ns(now);
+    const auto& fb = arm.feedback();
+    for (std::size_t j = 0; j < 7; ++j) {
+      js_.position[j] = fb.q_rad[static_cast<int>(j)];
+      js_.velocity[j] = fb.qd_rad_s[static_cast<int>(j)];
+      js_.effort[j] = 0.0;
+    }
+    rec.push(lane, ch.follower_js, static_cast<uint32_t>(cycle), now, now, js_);
+  }
+}
+
+}  // namespace openmaster::session

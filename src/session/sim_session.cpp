@@ -1,0 +1,196 @@
+#include "session/sim_session.hpp"
+
+#include <fmt/core.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <memory>
+
+#include "core/clock.hpp"
+#include "core/units.hpp"
+#include "link/codec.hpp"
+#include "link/fault_stage.hpp"
+#include "link/inproc.hpp"
+#include "session/channels.hpp"
+#include "session/follower_side.hpp"
+#include "session/session_recorder.hpp"
+#include "session/slot_monitor.hpp"
+#include "sim/scheduler.hpp"
+
+namespace openmaster::session {
+
+SimSessionResult run_sim_session(const SimSessionOptions& o) {
+  SimSessionConfig cfg = o.config;
+  cfg.console.world.truth.seed = o.seed;
+  const bool realtime = o.realtime || o.live != nullptr;
+  if (realtime) cfg.console.scheduler.pacing = sim::Pacing::kWallClock;
+  apply_follower_tau(cfg.follower, o.follower_tau_s);
+  cfg.link_fault.validate();
+
+  // Console side: simulated rig + devices, real controllers.
+  core::SimClock clock;
+  sim::SimConsole console(cfg.console, clock, o.source_dir);
+  sim::LockstepScheduler scheduler(clock, cfg.console.scheduler);
+  ConsoleSide console_side(
+      leader_configs_for_rig({cfg.right, cfg.left}, console.world(), cfg.calibration,
+                             cfg.console.grasp, cfg.operator_model.lever_travel_deg),
+      o.source_dir, console_hand_devices(console.devices()));
+  // Follower side: simulated dual-FR3 platform, adapters + RCM controllers.
+  FollowerSide follower_side(cfg.follower_world, cfg.follower,
+                             {.record_rate_hz = cfg.follower_record_rate_hz});
+  const follower::RcmConfig& rcm = follower_side.config().rcm;
+
+  // The link: MasterState bytes only, with an optional fault stage per hand on the follower side
+  // of the channel (seeded from link_fault.seed, the session seed and the hand).
+  const auto latency_ns = core::s_to_ns(cfg.link_latency_s);
+  std::array<link::InprocChannel, 2> channel{link::InprocChannel(latency_ns),
+                                             link::InprocChannel(latency_ns)};
+  std::array<std::unique_ptr<link::FaultStage>, 2> fault_stage;
+  for (std::size_t a = 0; a < 2 && cfg.link_fault.any(); ++a) {
+    link::FaultConfig fc = cfg.link_fault;
+    fc.seed = cfg.link_fault.seed * 0x9E3779B97F4A7C15ULL + o.seed * 1000003ULL + a;
+    fault_stage[a] = std::make_unique<link::FaultStage>(fc);
+  }
+
+  // Recording: the console on lane 0, the follower on lane 1.
+  std::filesystem::create_directories(o.out_dir);
+  SessionRecorder rec(o.out_dir / "session.mcap", o.source_dir,
+                      {{"scenario", scenario_name(o.scenario)},
+                       {"seed", std::to_string(o.seed)},
+                       {"follower_tau_s", fmt::format("{}", rcm.effective_tau_s())},
+                       {"follower_dead_time_s", fmt::format("{}", rcm.effective_dead_time_s())},
+                       {"follower_lag_s", fmt::format("{}", follower_side.lag_s())},
+                       {"link_latency_s", fmt::format("{}", cfg.link_latency_s)},
+                       {"devices", "sim"},
+                       {"transport", "inproc"},
+                       {"link_fault", link::to_fault_spec(cfg.link_fault)}},
+                      /*lossless=*/!realtime);
+  follower_side.record_to(&rec, 1, /*record_master=*/false);
+  if (o.live != nullptr) {
+    rec.attach_live(o.live->server());
+    o.live->start();  // before the wall-clock reference of the slot monitors is taken
+  }
+
+  OperatorTimeline timeline(console.world(),
+                            plan_operator_segments(o.scenario, o.duration_s, o.seed,
+                                                   cfg.operator_model, cfg.bench_segment_s));
+  timeline.attach(scheduler);  // first: it sets each tick's rig inputs
+  console.attach(scheduler);
+  console.activate_all();
+  console_side.activate();
+  timeline.start(clock.now_ns());
+  (void)follower_side.start(clock.now_ns());
+
+  const int64_t sim_start = clock.now_ns();
+  core::SteadyClock wall;
+  const int64_t wall_start = wall.now_ns();
+  const double rtf = cfg.console.scheduler.real_time_factor;
+  std::array<SlotMonitor, 2> slots{
+      SlotMonitor(kConsolePeriodNs, realtime ? &wall : nullptr, rtf, sim_start),
+      SlotMonitor(kFollowerPeriodNs, realtime ? &wall : nullptr, rtf, sim_start)};
+  std::array<ConsoleHandRecord, 2> hand_rec{ConsoleHandRecord(0), ConsoleHandRecord(1)};
+  HandsOnLimits limits;
+  limits.lever_travel_deg = cfg.operator_model.lever_travel_deg;
+  std::array<HandsOnDriver, 2> hands_on{HandsOnDriver(limits), HandsOnDriver(limits)};
+  std::array<std::array<uint8_t, link::kMasterStateWireSize>, 2> wire{};
+
+  // Live page commands (--ui), at the console rate: the adapters' commands, and the pedal and
+  // handle of the simulated operator.
+  auto apply_live = [&](int64_t now) {
+    live::LiveCommand cmd;
+    while (o.live->poll(cmd)) {
+      follower_side.apply_page_command(cmd, now);
+      for (std::size_t a = 0; a < 2; ++a) {
+        if (!live::for_hand(cmd.side, a)) continue;
+        const int h = static_cast<int>(a);
+        hands_on[a].apply(cmd, follower_side.arm(h).adapter(), now, follower_side.page_stats(h));
+      }
+    }
+    for (std::size_t a = 0; a < 2; ++a) {
+      timeline.current().set_hands_on(static_cast<int>(a),
+                                      hands_on[a].advance(now, core::ns_to_s(kConsolePeriodNs)));
+    }
+  };
+  scheduler.add_node("console", kConsolePeriodNs, [&](int64_t now) {
+    slots[0].cycle(now);
+    if (o.live != nullptr) apply_live(now);
+    console_side.cycle(now);
+    for (std::size_t a = 0; a < 2; ++a) {
+      const int h = static_cast<int>(a);
+      const link::MasterState ms = console_side.master_state(h);
+      link::encode(ms, wire[a]);
+      (void)channel[a].publish(wire[a], now);
+      // The publication time is the MCAP publish_time of master_state; the follower side writes
+      // the timing record (one writer per channel keeps the recording deterministic).
+      hand_rec[a].record(rec, rec.lane(0), console_side.hand(h), ms, now);
+      hand_rec[a].record_truth(rec, rec.lane(0), timeline.current().truth(h), timeline.label(),
+                               ms.seq, now);
+    }
+  });
+  scheduler.add_node("follower", kFollowerPeriodNs, [&](int64_t now) {
+    slots[1].cycle(now);
+    for (std::size_t a = 0; a < 2; ++a) {
+      auto to_side = [&](std::span<const uint8_t> bytes, int64_t publish_ns) {
+        follower_side.on_master_state(static_cast<int>(a), bytes, publish_ns, now);
+      };
+      if (fault_stage[a]) {
+        channel[a].deliver(now, [&](std::span<const uint8_t> bytes, int64_t publish_ns) {
+          (void)fault_stage[a]->push(bytes, publish_ns);
+        });
+        fault_stage[a]->pop(now, to_side);
+      } else {
+        channel[a].deliver(now, to_side);
+      }
+    }
+    follower_side.step(now);
+  });
+
+  // Run, in pieces (so a stop request or the page is served promptly).
+  const bool tty = o.progress && isatty(STDERR_FILENO) != 0;
+  const int64_t total_ns = timeline.total_ns();
+  const int64_t chunk_ns = o.live != nullptr ? 100'000'000 : 5 * core::kNsPerS;
+  for (int64_t done = 0; done < total_ns; done += chunk_ns) {
+    if (o.stop != nullptr && o.stop->load()) break;
+    scheduler.run_for(std::min(chunk_ns, total_ns - done));
+    if (tty) {
+      fmt::print(stderr, "\r  simulated {:6.1f} / {:.1f} s  ({})   ",
+                 core::ns_to_s(done + chunk_ns), core::ns_to_s(total_ns), timeline.label());
+    }
+  }
+  if (tty) fmt::print(stderr, "\n");
+  console_side.stop();
+  follower_side.stop();
+
+  SimSessionResult r;
+  r.wall_s = static_cast<double>(wall.now_ns() - wall_start) * 1e-9;
+  const record::RecorderStats stats = rec.stop();
+  r.recording = rec.path();
+  r.simulated_s = core::ns_to_s(clock.now_ns() - sim_start);
+  r.realtime_factor = r.wall_s > 0 ? r.simulated_s / r.wall_s : 0.0;
+  for (std::size_t k = 0; k < 2; ++k) {
+    const SlotFigures& f = slots[k].figures();
+    r.missed_by_loop[k] = f.missed;
+    r.overruns_by_loop[k] = f.overruns;
+    r.max_late_ms_by_loop[k] = static_cast<double>(f.max_late_ns) * 1e-6;
+    r.missed_deadlines += f.missed;
+  }
+  r.recorded = stats.written;
+  r.record_dropped = stats.dropped();
+  for (std::size_t a = 0; a < 2; ++a) {
+    r.link_published += channel[a].stats().published;
+    r.link_delivered += channel[a].stats().delivered;
+    if (fault_stage[a]) {
+      r.link_faults += fault_stage[a]->stats();
+      r.link_fault_in_flight += fault_stage[a]->pending();
+    }
+    r.alignment_F_W[a] = (a == 0 ? follower_side.config().right : follower_side.config().left)
+                             .alignment_F_W;
+    r.scale[a] = follower_side.arm(static_cast<int>(a)).adapter().scale();
+    r.live[a] = follower_side.page_stats(static_cast<int>(a));
+  }
+  r.follower_lag_s = follower_side.lag_s();
+  return r;
+}
+
+}  // namespace openmaster::session

@@ -1,0 +1,1 @@
+openmaster_add_tests(session)
