@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <string_view>
 
 #include "devices/can_bus.hpp"
@@ -148,26 +149,74 @@ inline int run_grasp_line(const uint8_t* data, std::size_t n) {
   return 0;
 }
 
-inline int run_evdev(const uint8_t* data, std::size_t n) {
-  devices::EvdevDecoder d(n > 0 ? data[0] : 48);
+// evdev byte stream: the decoder, fed in chunks split at arbitrary points, must report exactly
+// what a reference parse of the whole records (struct input_event, <linux/input.h>) says: each
+// press/release of the key (EV_KEY, its code, value 1/0) in order, with the record's level and
+// timestamp; autorepeat (value 2), other types/codes as ignored; other values of the key as
+// malformed; SYN_DROPPED as dropped. A trailing partial record is never reported.
+// Run for two keys: the first byte (any code) and the code of the first record (so that a
+// stream of real key records is decoded as key events, not ignored).
+inline void run_evdev_key(const uint8_t* data, std::size_t n, uint16_t key) {
+  constexpr std::size_t kRecord = devices::EvdevDecoder::kRecordSize;
+  devices::EvdevDecoder d(key);
+  const std::size_t records = n / kRecord;
+  auto record = [&](std::size_t r) {
+    struct input_event ev;
+    std::memcpy(&ev, data + r * kRecord, kRecord);
+    return ev;
+  };
+  auto is_key = [&](const struct input_event& ev) {
+    return ev.type == EV_KEY && ev.code == key && (ev.value == 0 || ev.value == 1);
+  };
+  std::size_t cursor = 0;  // reference: the record the next reported key event must come from
+  uint64_t keys = 0, drops = 0;
   std::size_t at = 0;
-  uint64_t keys = 0;
   while (at < n) {
     const std::size_t chunk = 1 + (data[at] % 53);
     const std::size_t len = chunk < n - at ? chunk : n - at;
     d.feed(
         data + at, len,
         [&](const devices::EvdevKeyEvent& e) {
-          check(e.pressed == true || e.pressed == false);
+          while (cursor < records && !is_key(record(cursor))) ++cursor;
+          check(cursor < records);  // a key event the whole records do not contain
+          const struct input_event ev = record(cursor++);
+          check(e.pressed == (ev.value == 1));
+          const uint64_t t_ns = static_cast<uint64_t>(ev.input_event_sec) * 1'000'000'000ULL +
+                                static_cast<uint64_t>(ev.input_event_usec) * 1000ULL;
+          check(e.event_time_ns == static_cast<int64_t>(t_ns));
           ++keys;
         },
-        [] {});
+        [&] { ++drops; });
     at += len;
   }
+  uint64_t want_keys = 0, want_drops = 0, want_malformed = 0, want_ignored = 0;
+  for (std::size_t r = 0; r < records; ++r) {
+    const struct input_event ev = record(r);
+    if (ev.type == EV_SYN && ev.code == SYN_DROPPED) {
+      ++want_drops;
+    } else if (is_key(ev)) {
+      ++want_keys;
+    } else if (ev.type == EV_KEY && ev.code == key && ev.value != 2) {
+      ++want_malformed;
+    } else {
+      ++want_ignored;
+    }
+  }
   const devices::EvdevCounters& c = d.counters();
-  check(c.key_events == keys);
-  check(c.records == n / devices::EvdevDecoder::kRecordSize);
-  check(c.key_events + c.ignored + c.malformed + c.dropped == c.records);
+  check(keys == want_keys && c.key_events == want_keys);
+  check(drops == want_drops && c.dropped == want_drops);
+  check(c.malformed == want_malformed);
+  check(c.ignored == want_ignored);
+  check(c.records == records);
+}
+
+inline int run_evdev(const uint8_t* data, std::size_t n) {
+  run_evdev_key(data, n, n > 0 ? data[0] : 48);
+  if (n >= devices::EvdevDecoder::kRecordSize) {
+    struct input_event first;
+    std::memcpy(&first, data, sizeof(first));
+    run_evdev_key(data, n, first.code);
+  }
   return 0;
 }
 

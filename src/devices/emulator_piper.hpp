@@ -9,6 +9,12 @@
 //    frames, torque divisors and sign quirks inverted) → a per-joint plant
 //    I·q̈ = τ + τ_ext − b·q̇, τ = kp(p−q) + kd(v−q̇) + τ_ff clamped to the band limit
 //  - feedback at the real rates: 0x2A1, 0x2A5–0x2A7, 0x251–0x256 at 200 Hz, 0x261–0x266 at 40 Hz
+// Independent oracle: the MIT decoding (bit layout, field ranges, firmware bands, torque
+// scale, sign quirks, mode byte) and the feedback current scale are the emulator's own tables,
+// written from hardware-protocols.md §1.3, §1.4 and §1.6 (emulator_piper.cpp), not the driver's
+// piper::make_mit_codec / decode_mit / kTorqueConstantNmPerA: a wrong sign or scale in the
+// driver's tables makes the emulated arm produce the wrong physical torque instead of cancelling
+// (tests/devices/piper_oracle_test.cpp).
 // Commands are handled synchronously in the sender's thread (CanListener); step(now) advances
 // the plant and emits the due feedback. Thread-safe. Faults are injectable.
 
@@ -88,7 +94,22 @@ class PiperEmulator final : public CanListener {
   [[nodiscard]] bool estopped() const;
   [[nodiscard]] std::array<uint8_t, kArmJoints> collision_level() const;
   [[nodiscard]] PiperEmulatorCounters counters() const;
-  [[nodiscard]] const piper::MitCodec& codec() const { return codec_; }
+  // Largest physical torque a MIT frame of this firmware carries on joint 0…5, N·m (§1.4).
+  [[nodiscard]] double torque_limit_nm(int joint) const;
+  // The move-mode byte this firmware accepts MIT frames in (0x04, or 0x06 from S-V1.8-8).
+  [[nodiscard]] uint8_t mit_mode_byte() const { return mit_.mode_byte; }
+
+  // The emulated firmware's MIT encoding (from hardware-protocols.md §1.4, not the driver's).
+  struct MitTables {
+    bool wide = true;             // 12-bit torque, no CRC (≥ S-V1.8-8); false: 8-bit + CRC
+    uint8_t mode_byte = 0x06;     // 0x151 byte 1 for MIT
+    double wire_limit_nm = 16.0;  // t field range ±wire_limit_nm (wire N·m)
+    std::array<double, kArmJoints> physical_per_wire{};  // physical τ = wire τ × this
+    std::array<bool, kArmJoints> reversed{};  // MIT position/velocity/torque act reversed
+  };
+  // The tables of a firmware string "S-V<major>.<minor>-<build>"; throws std::invalid_argument.
+  static MitTables mit_tables(const std::string& firmware, piper::Variant variant);
+  [[nodiscard]] const MitTables& mit_tables() const { return mit_; }
 
  private:
   struct Outbox;
@@ -100,8 +121,7 @@ class PiperEmulator final : public CanListener {
 
   PiperEmulatorConfig config_;
   std::unique_ptr<VirtualCanEndpoint> endpoint_;
-  piper::FirmwareVersion version_{};
-  piper::MitCodec codec_{};
+  MitTables mit_{};
   mutable std::mutex mutex_;
   int64_t now_ns_;
   int64_t next_feedback_ns_;

@@ -120,9 +120,15 @@ TEST_F(GraspSerialTest, StreamsAtTheEmulatorRateAndSurvivesUnplug) {
   emu.set_angle_deg(-20.0);  // wraps into [0, 360)
   ASSERT_TRUE(
       wait_for([&] { return sensor.read(s) && std::abs(s.angle_deg - 340.0) < 1e-9; }, 500));
-  std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+  // The sensor streams at the emulator's rate: counted on the producer's own sequence, every line
+  // the emulator has written is parsed, once (no wall-clock window; the wait is only a hang
+  // guard). The rate estimate itself is checked on simulated time (RateIsCountedOnTheSensorClock…).
+  ASSERT_TRUE(wait_for([&] { return emu.lines_written() >= 100; }, 5000));
+  const uint64_t written = emu.lines_written();
+  ASSERT_TRUE(wait_for([&] { return sensor.stats().parser.samples >= written; }, 5000))
+      << sensor.stats().parser.samples << " of " << written << " lines parsed";
   const GraspSerialStats st = sensor.stats();
-  EXPECT_NEAR(st.rate_hz, 167.0, 20.0);
+  EXPECT_LE(st.parser.samples, emu.lines_written());  // nothing parsed twice or invented
   EXPECT_EQ(st.parser.headers, 1U);
   EXPECT_EQ(st.parser.garbage, 0U);
   ASSERT_TRUE(emu.write_raw("#boot\r\nGARBAGE;;\r\n"));
@@ -149,6 +155,45 @@ TEST_F(GraspSerialTest, StreamsAtTheEmulatorRateAndSurvivesUnplug) {
   emu.stop();
   sensor.deactivate();
   EXPECT_EQ(sensor.state(), DeviceState::kInactive);
+}
+
+TEST_F(GraspSerialTest, RateIsCountedOnTheSensorClockFromEveryLine) {
+  // Lockstep: the test is the producer (write_sample, no emulator thread) and the sensor's clock
+  // is simulated, so the rate estimate (samples per ≥ 0.5-s window of the sensor's clock) has
+  // exact inputs: one line per producer period p at t_k = t0 + k·p, each parsed before the
+  // clock moves on. Over any whole window it is (samples in it) / (their span) = 1/p exactly;
+  // the first window starts at activate(), not on a sample, so only later windows are exact.
+  GraspEmulatorConfig ec;
+  ec.link_path = link_;
+  GraspEmulator emu(ec);
+  const int64_t t0_ns = 1'000'000'000;
+  core::SimClock clock(t0_ns);
+  GraspSerialConfig c;
+  c.path = link_;
+  GraspSerial sensor(c, clock);
+  sensor.configure();
+  sensor.activate();
+  ASSERT_TRUE(wait_for([&] { return sensor.connected(); }, 5000));
+  const auto period_ns = static_cast<int64_t>(1e9 / ec.rate_hz);  // the configured 167 Hz
+  constexpr uint64_t kLines = 300;  // 1.8 s: windows close at lines 84, 168 and 252
+  for (uint64_t k = 0; k < kLines; ++k) {
+    const int64_t t_ns = t0_ns + static_cast<int64_t>(k) * period_ns;
+    clock.set_ns(t_ns);
+    ASSERT_TRUE(emu.write_sample(30.0 + 0.01 * static_cast<double>(k), (t_ns - t0_ns) / 1'000'000));
+    // hang guard only: the count, not the time, is what is checked
+    ASSERT_TRUE(wait_for([&] { return sensor.stats().parser.samples == k + 1; }, 5000))
+        << "line " << k;
+    GraspSample s;
+    ASSERT_TRUE(sensor.read(s));
+    EXPECT_EQ(s.stamp_ns, t_ns);
+    EXPECT_EQ(s.count, k + 1);
+  }
+  sensor.deactivate();  // joins the reader: its last rate update is visible
+  const GraspSerialStats st = sensor.stats();
+  EXPECT_EQ(st.parser.samples, emu.lines_written());
+  EXPECT_EQ(st.parser.headers, 1U);
+  EXPECT_NEAR(st.rate_hz, 1e9 / static_cast<double>(period_ns), 1e-6);
+  EXPECT_NEAR(st.rate_hz, ec.rate_hz, 0.01);
 }
 
 TEST_F(GraspSerialTest, SilentSensorGoesStale) {

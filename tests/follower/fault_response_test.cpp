@@ -219,6 +219,16 @@ class Rig {
 
 constexpr double kOneSampleFollower_m = 0.0006 / 3.0;  // ≥ one sample of master motion · s
 
+// The most the follower target can move between two accepted samples when every accepted
+// sample is genuine: the console point of master_at() moves at most
+// |ṗ| ≤ √((0.03·2π·0.5)² + (0.01·2π·0.3)²) = 0.0961 m/s, i.e. 0.480 mm per 5-ms sample, × s;
+// a step spans up to max_lost_samples + 1 sample periods (lost samples are ridden through).
+double max_genuine_step_m(const AdapterConfig& ac) {
+  const double v_max_m_s =
+      std::hypot(0.03 * 2 * std::numbers::pi * 0.5, 0.01 * 2 * std::numbers::pi * 0.3);
+  return v_max_m_s * 0.005 * ac.scale * (ac.max_lost_samples + 1);
+}
+
 TEST(FaultResponse, StaleStreamHoldsWithin20msAndRecoveryNeedsReengagement) {
   Rig rig(link::parse_fault_spec("stop=1s+400ms"));
   rig.auto_reengage = false;  // the operator keeps the clutch pressed through the outage
@@ -287,11 +297,13 @@ TEST(FaultResponse, CorruptedPayloadsAreCountedDroppedWithAReasonAndNeverJump) {
   // Each rejection is a hold with reason decode_error (or the operator was already released).
   EXPECT_GE(rig.fault_reasons["malformed sample"], 1);
   EXPECT_EQ(rig.max_fault_drift_m, 0.0);
-  // Flips that still decode (e.g. low mantissa bits) move the target by at most s·max_jump per
-  // sample period (the wire format has no checksum; the jump limit is the last line).
+  // Flips that still decode (the wire format has no checksum) must not move the target beyond
+  // what genuine motion could: the jump limit s·max_jump·(max_lost + 1) = 20 mm is only the
+  // last line. Bound: (max_lost + 1) samples of the fastest master motion × s = 0.480 mm;
+  // measured 0.174 mm for this seed (margin 2.8×).
   const AdapterConfig ac;
-  EXPECT_LE(rig.max_target_step_m,
-            ac.max_jump_m * (ac.max_lost_samples + 1) * rig.adapter().scale());
+  EXPECT_DOUBLE_EQ(rig.adapter().scale(), ac.scale);
+  EXPECT_LE(rig.max_target_step_m, max_genuine_step_m(ac));
   EXPECT_LT(rig.max_engage_jump_m, kOneSampleFollower_m);
   // After every fault the operator re-engaged without restarting anything, within the 30 ms
   // release plus a few samples (unless the next fault came first).
@@ -439,13 +451,18 @@ TEST(FaultResponse, AllFaultsTogetherStaySafe) {
       "stop=7s+500ms/10s,clock_step=6s:+50ms,seed=3"));
   rig.check_eq4 = false;
   rig.run(30'000 * kMs);
-  std::printf("all faults: %d faults, %u stream resyncs, max recovery %.0f ms\n", rig.faults,
-              rig.adapter().resyncs(), static_cast<double>(rig.max_recovery_ns) / 1e6);
+  std::printf(
+      "all faults: %d faults, %u stream resyncs, max recovery %.0f ms, max accepted step %.4g m\n",
+      rig.faults, rig.adapter().resyncs(), static_cast<double>(rig.max_recovery_ns) / 1e6,
+      rig.max_target_step_m);
   EXPECT_GT(rig.faults, 5);
   EXPECT_EQ(rig.max_fault_drift_m, 0.0);
+  // Accepted steps (losses, bursts, reorders, decodable corruptions): bound (max_lost + 1)
+  // samples of the fastest master motion × s = 0.480 mm, measured 0.319 mm (margin 1.5×); the
+  // adapter's own jump limit (20 mm) would let a decodable corruption through unseen.
   const AdapterConfig ac;
-  EXPECT_LE(rig.max_target_step_m,
-            ac.max_jump_m * (ac.max_lost_samples + 1) * rig.adapter().scale());
+  EXPECT_DOUBLE_EQ(rig.adapter().scale(), ac.scale);
+  EXPECT_LE(rig.max_target_step_m, max_genuine_step_m(ac));
   EXPECT_LT(rig.max_engage_jump_m, kOneSampleFollower_m);
   EXPECT_LT(rig.max_recovery_ns, 600 * kMs);  // a 500 ms stop is the longest outage
   EXPECT_LT(rig.unrecovered_ns(), 600 * kMs)

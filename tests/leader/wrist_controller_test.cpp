@@ -2,10 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <functional>
 #include <limits>
 #include <random>
+#include <vector>
 
 #include "core/config.hpp"
 #include "plants.hpp"
@@ -58,10 +60,12 @@ struct Rig {
   test::WristAxisPlant plant;
   int64_t t = 0;
   explicit Rig(const WristConfig& c, int axis = 0) : config(c), ctl(c, axis) {}
+  double last_angle_rad = 0.0;  // the drive angle the last cycle's command was computed from
   // One 200 Hz cycle (plant at 1 kHz). The operator's hand, when holding, drags the handle
   // through a viscous coupling towards hand_velocity; released: no operator torque.
   double cycle(double hand_velocity, bool holding = true) {
     const auto fb = plant.feedback(t);
+    last_angle_rad = fb.angle_rad;
     const std::array<double, 2> q_w{ctl.joint_angle(fb.angle_rad), 0.0};
     const double i = ctl.update(fb, q_w, t);
     for (int s = 0; s < 5; ++s) {
@@ -87,19 +91,42 @@ TEST(WristAxisController, NearZeroAfterOneSecondAtRest) {
   for (int k = 0; k < 400; ++k) EXPECT_LT(std::abs(rig.cycle(0.0, false)), 0.05);
 }
 
+// The paper's wrist law written out independently of BreakawayTable: Eq. (2) at each measured
+// posture k, i_g,k = (i⁺_k + i⁻_k)/2 and i_f,k = (i⁺_k − i⁻_k)/2, then inverse-distance
+// (Shepard) weights w_k = 1/|q − q_k|^p over the table (docs/leader.md). Returns {i_g, i_f}.
+std::array<double, 2> eq2_currents(const std::vector<BreakawayPoint>& table, double power,
+                                   const std::array<double, 2>& q, std::size_t axis) {
+  double w_sum = 0.0, g = 0.0, f = 0.0;
+  for (const BreakawayPoint& p : table) {
+    const double i_g = 0.5 * (p.i_plus_a[axis] + p.i_minus_a[axis]);
+    const double i_f = 0.5 * (p.i_plus_a[axis] - p.i_minus_a[axis]);
+    const double d = std::hypot(q[0] - p.q_rad[0], q[1] - p.q_rad[1]);
+    if (d == 0.0) return {i_g, i_f};
+    const double w = 1.0 / std::pow(d, power);
+    w_sum += w;
+    g += w * i_g;
+    f += w * i_f;
+  }
+  return {g / w_sum, f / w_sum};
+}
+
 TEST(WristAxisController, AssistsInTheDirectionOfMotion) {
   for (double hand : {1.0, -1.0}) {
     SCOPED_TRACE(hand);
-    Rig rig{WristConfig{}};
+    const WristConfig c;
+    Rig rig{c};
     int assisted = 0;
     for (int k = 0; k < 200; ++k) {
       const double i = rig.cycle(hand);
-      const auto& st = rig.ctl.status();
-      if (st.gate > 0.99) {
+      if (rig.ctl.status().gate == 1.0) {
         ++assisted;
         EXPECT_GT(i * rig.plant.velocity, 0.0);  // same sign as the motion
-        // i = i_g + k_f·i_f·sign(v) at the current posture (gate fully open).
-        EXPECT_NEAR(i, st.gate * (st.gravity_a + 0.8 * st.friction_a * hand), 1e-9);
+        // Gate fully open: i = k_g·i_g(q) + k_f·i_f(q)·d, with q = s·(angle − zero) the posture
+        // the command was computed at (q8 = 0 on this rig) and d = the direction of the hand.
+        const auto& ax = c.axes[0];
+        const std::array<double, 2> q{ax.sign * (rig.last_angle_rad - ax.zero_offset_rad), 0.0};
+        const auto [i_g, i_f] = eq2_currents(c.breakaway, c.idw_power, q, 0);
+        EXPECT_NEAR(i, c.gravity_gain * i_g + c.friction_gain * i_f * hand, 1e-9) << "k " << k;
         EXPECT_GT(std::abs(i), 0.2);
       }
     }

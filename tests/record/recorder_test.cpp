@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -45,9 +46,12 @@ Counts read_counts(const std::filesystem::path& path, McapScanReport* report = n
 }
 
 // A 200 Hz-like producer: every 5 ms of simulated time, one JointState per channel, pushed in a
-// burst without pausing between channels.
+// burst without pausing between channels. With `room_waits`, the producer pushes a burst only
+// when the ring has room for all of it (waiting otherwise, and counting the waits), so the ring
+// keeps up by construction, whatever the writer's speed on this machine.
 void produce(RecordLane& lane, const std::vector<uint16_t>& channels, int steps,
-             std::chrono::microseconds pause, std::atomic<int64_t>* allocations) {
+             std::chrono::microseconds pause, std::atomic<int64_t>* allocations,
+             int64_t* room_waits = nullptr) {
   ros::JointState js;
   js.header.frame_id = "base";
   js.name = {"j1", "j2", "j3", "j4", "j5", "j6"};
@@ -57,6 +61,13 @@ void produce(RecordLane& lane, const std::vector<uint16_t>& channels, int steps,
   int64_t allocs = 0;
   for (int k = 0; k < steps; ++k) {
     const int64_t t = int64_t{k} * 5'000'000;
+    if (room_waits != nullptr) {
+      // Single producer: queued() can only shrink behind our back, so the room seen here stays.
+      while (lane.queued() + channels.size() > RecordLane::Ring::capacity()) {
+        ++*room_waits;
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+      }
+    }
     {
       openmaster::test::AllocGuard guard;
       js.header.stamp = ros::Time::from_ns(t);
@@ -83,15 +94,26 @@ TEST(Recorder, NothingIsLostWhenTheRingKeepsUp) {
   RecordLane& lane_r = rec.add_lane();
   RecordLane& lane_l = rec.add_lane();
   rec.start();
-  constexpr int kSteps = 2000;  // 10 s of 200 Hz
+  // 10 s of 200 Hz (12 channels, 24 000 messages), pushed 5× faster than real time (~12 k
+  // messages/s). "The ring keeps up" is made structural rather than assumed of the machine: each
+  // producer pushes a burst of 6 only when its ring (RecordLane::Ring::capacity() = 4096 slots)
+  // has room for it, so the margin is the configured capacity, not the writer's observed speed
+  // (under ASan on a loaded 2-core machine the writer may fall behind 12 k/s; then the producer
+  // waits instead of the test failing). What is checked: every message pushed is written, once,
+  // in order, and decodes.
+  constexpr int kSteps = 2000;
   std::atomic<int64_t> allocs_r{-1}, allocs_l{-1};
-  std::thread pr(
-      [&] { produce(lane_r, right, kSteps, std::chrono::microseconds(1000), &allocs_r); });
+  int64_t waits_r = 0, waits_l = 0;
+  std::thread pr([&] {
+    produce(lane_r, right, kSteps, std::chrono::microseconds(1000), &allocs_r, &waits_r);
+  });
   std::thread pl(
-      [&] { produce(lane_l, left, kSteps, std::chrono::microseconds(1000), &allocs_l); });
+      [&] { produce(lane_l, left, kSteps, std::chrono::microseconds(1000), &allocs_l, &waits_l); });
   pr.join();
   pl.join();
   rec.stop();
+  std::printf("producers waited for ring room %lld / %lld times\n", static_cast<long long>(waits_r),
+              static_cast<long long>(waits_l));
   const auto st = rec.stats();
   EXPECT_EQ(allocs_r.load(), 0);  // push allocates nothing
   EXPECT_EQ(allocs_l.load(), 0);

@@ -13,11 +13,12 @@
 //  - the grasp line carries 2 decimals of the 12-bit AS5600 angle;
 //  - pedal edges are stamped when the driver reads them (the next control cycle), not at the
 //    physics tick of the edge.
-// Bound: tool-point trajectory (physical and estimated) within 1 mm RMS per hand, wrist angles
-// within 0.02 rad RMS, commanded τ_ff within 0.03 N·m RMS of the direct run, grasp within 0.01
-// RMS, clutch state equal on all but a few cycles around each pedal edge.
-// Measured (seed 11, procedure script): tool point 0.083 / 0.065 mm RMS (right / left), wrist
-// 0.0086 / 0.0031 rad, τ_ff 0.0074 / 0.0022 N·m, grasp < 1e-4, clutch identical, no frame lost.
+// Bounds: each difference from the direct run within 3× of its measured value (per arm; the run
+// is deterministic: simulated time, seeded operator and rig, so the margin covers changes in the
+// code, not run-to-run noise). Measured (seed 11, procedure script, 60 s; arm 0 / arm 1):
+// tool point 0.0377 / 0.0330 mm RMS (estimate 0.0387 / 0.0343 mm), wrist 0.00285 / 0.00258 rad,
+// τ_ff 0.00113 / 0.000737 N·m, grasp 7.82e-5 / 7.11e-5, clutch identical on every cycle (22
+// pedal edges), no frame lost.
 
 #include <gtest/gtest.h>
 
@@ -257,8 +258,8 @@ TEST(EmulatedClosedLoop, SixtySecondsThroughDriversAndEmulatorsMatchDirectSimula
     const double rms_est = rms_distance(d, e, a, true);
     double tau_sq = 0.0, grasp_sq = 0.0, wrist_sq = 0.0;
     int clutch_diff = 0;
+    const auto ai = static_cast<std::size_t>(a);
     for (std::size_t i = 0; i < d.cycles.size(); ++i) {
-      const auto ai = static_cast<std::size_t>(a);
       for (std::size_t j = 0; j < 6; ++j) {
         const double dt = d.cycles[i].tau_ff[ai][j] - e.cycles[i].tau_ff[ai][j];
         tau_sq += dt * dt;
@@ -276,17 +277,33 @@ TEST(EmulatedClosedLoop, SixtySecondsThroughDriversAndEmulatorsMatchDirectSimula
     const double wrist_rms = std::sqrt(wrist_sq / (2.0 * n));
     const double grasp_rms = std::sqrt(grasp_sq / n);
     std::printf(
-        "arm %d: path %.3f m, tool point RMS diff %.4f mm (estimate %.4f mm), wrist RMS %.5f rad, "
-        "tau_ff RMS diff %.5f N·m, grasp RMS %.5f, clutch differs on %d cycles\n",
+        "arm %d: path %.3f m, tool point RMS diff %.3g mm (estimate %.3g mm), wrist RMS %.3g rad, "
+        "tau_ff RMS diff %.3g N·m, grasp RMS %.3g, clutch differs on %d cycles\n",
         a, path_length(d, a), rms_true * 1e3, rms_est * 1e3, wrist_rms, tau_rms, grasp_rms,
         clutch_diff);
+    // Per arm {arm 0, arm 1}; measured value and margin beside each bound.
+    // tool point: measured 0.0377 / 0.0330 mm → 0.10 / 0.09 mm (2.7× / 2.7×)
+    constexpr std::array<double, kRigArms> kToolRms_m{0.10e-3, 0.09e-3};
+    // estimated tool point: measured 0.0387 / 0.0343 mm → 0.11 / 0.10 mm (2.8× / 2.9×)
+    constexpr std::array<double, kRigArms> kEstimateRms_m{0.11e-3, 0.10e-3};
+    // grasp: measured 7.82e-5 / 7.11e-5 → 2.2e-4 / 2.0e-4 (2.8× / 2.8×)
+    constexpr std::array<double, kRigArms> kGraspRms{2.2e-4, 2.0e-4};
+    // wrist (one-cycle-older MF4005 replies): measured 0.00285 / 0.00258 rad → 0.008 / 0.0075 rad
+    // (2.8× / 2.9×)
+    constexpr std::array<double, kRigArms> kWristRms_rad{0.008, 0.0075};
+    // τ_ff (Eq. 1 torque follows the matching trajectory): measured 0.00113 / 0.000737 N·m →
+    // 0.003 / 0.002 N·m (2.7× / 2.7×)
+    constexpr std::array<double, kRigArms> kTauRms_nm{0.003, 0.002};
     EXPECT_GT(path_length(d, a), 0.2) << "the operator must actually move the arm";
-    EXPECT_LT(rms_true, 1e-3);
-    EXPECT_LT(rms_est, 1e-3);
-    EXPECT_LT(grasp_rms, 0.01);
-    EXPECT_LT(wrist_rms, 0.02);  // rad: one-cycle-older MF4005 replies
-    EXPECT_LT(tau_rms, 0.03);    // N·m: Eq. 1 torque follows the (matching) trajectory
-    EXPECT_LE(clutch_diff, 2 * static_cast<int>(ls.pedal_edges));
+    EXPECT_LT(rms_true, kToolRms_m[ai]);
+    EXPECT_LT(rms_est, kEstimateRms_m[ai]);
+    EXPECT_LT(grasp_rms, kGraspRms[ai]);
+    EXPECT_LT(wrist_rms, kWristRms_rad[ai]);
+    EXPECT_LT(tau_rms, kTauRms_nm[ai]);
+    // Clutch: measured 0 differing cycles (of 12000, 22 edges) → 0. The pedal emulator's edge is
+    // read by the driver in the control cycle the simulated pedal reports it in; a one-cycle lag
+    // per edge would show as up to pedal_edges cycles, and fails here.
+    EXPECT_EQ(clutch_diff, 0);
   }
   std::printf(
       "link: %lld cycles, PiPER frames %llu sent / %llu decoded, MF4005 replies %llu / %llu, "

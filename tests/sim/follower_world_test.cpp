@@ -202,12 +202,11 @@ TEST(FollowerWorld, FlangeAndTipMatchModifiedDhTo1e9) {
 TEST(FollowerWorld, CheckedInSceneFileIsTheGeneratedSceneAndLoads) {
   FollowerWorld world;
   const std::string xml = world.scene_xml(true);
+  // Compares only: the golden file is written by the separate tool write_follower_scene
+  // (tests/sim/tools/, docs/testing.md), never by a test run.
   const std::string path = std::string(OPENMASTER_SOURCE_DIR) + "/models/follower_scene.xml";
-  if (std::getenv("OPENMASTER_WRITE_SCENE") != nullptr) {
-    std::ofstream(path) << xml;
-  }
   std::ifstream in(path);
-  ASSERT_TRUE(in.good()) << path << " missing; run with OPENMASTER_WRITE_SCENE=1 to write it";
+  ASSERT_TRUE(in.good()) << path << " missing; regenerate it with the write_follower_scene tool";
   std::stringstream ss;
   ss << in.rdbuf();
   // Text identical except the keyframe numbers (IK output; compared numerically below).
@@ -218,8 +217,8 @@ TEST(FollowerWorld, CheckedInSceneFileIsTheGeneratedSceneAndLoads) {
   ASSERT_NE(k1, std::string::npos);
   text.erase(k0, k1 + std::strlen("</keyframe>\n") - k0);
   EXPECT_EQ(text, world.scene_xml(false))
-      << "models/follower_scene.xml is stale; regenerate with "
-         "OPENMASTER_WRITE_SCENE=1 test_sim --gtest_filter=*CheckedIn*";
+      << "models/follower_scene.xml is stale; regenerate it with "
+         "<build>/tests/sim/write_follower_scene and review the diff";
   // MuJoCo loads the file itself and its "start" keyframe is the reset state.
   std::array<char, 1000> err{};
   mjModel* m = mj_loadXML(path.c_str(), nullptr, err.data(), static_cast<int>(err.size()));

@@ -3,8 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdint>
+#include <cstdio>
 #include <cstring>
+#include <utility>
 #include <vector>
 
 #include "core/units.hpp"
@@ -63,15 +67,49 @@ TEST(Scheduler, StepAllocatesNothing) {
 }
 
 TEST(Scheduler, WallClockPacingFollowsTheFactor) {
+  // The scheduler's own lateness, measured at every tick by a node (period 0): tick k runs at
+  // wall time w_k for simulated time t_k; at factor f it is due at w_0 + (t_k − t_0)/f.
+  //  - lower bound (every tick): never early. The scheduler sleeps to absolute deadlines, so
+  //    w_k ≥ due_k exactly (1 ns for the integer truncation of the deadline).
+  //  - upper bound: lateness does not accumulate (absolute deadlines: a tick delayed by a
+  //    preemption is followed by ticks without sleep until the schedule is met again), so after
+  //    any stall the ticks are on time again. The smallest lateness over the second half of the
+  //    run is at most 5 ms (10 % of the 50-ms paced run): that needs one wakeup within 5 ms of
+  //    its deadline among the 50 ticks of the second half (25 ms of wall), which a loaded 2-core
+  //    machine gives; pacing at the wrong factor does not (at 1× every tick of the second half is ≥
+  //    25 ms late, at 1.5× ≥ 8 ms). Measured over 20 runs beside two busy loops on the 2-core
+  //    machine: smallest second-half lateness 0.02–0.08 ms (bound 5 ms); the largest single-tick
+  //    lateness reached 12.4 ms, which is why the bound is not on the worst tick or on the total
+  //    wall time.
   core::SimClock clock;
   SchedulerConfig c;
   c.pacing = Pacing::kWallClock;
   c.real_time_factor = 2.0;
   LockstepScheduler s(clock, c);
-  const auto t0 = std::chrono::steady_clock::now();
-  s.run_for(core::s_to_ns(0.1));  // 0.1 s simulated at 2× → ≥ 50 ms wall
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  EXPECT_GE(wall, 0.048);
+  const core::SteadyClock wall;
+  std::vector<std::pair<int64_t, int64_t>> ticks;  // (t_k simulated, w_k wall), ns
+  ticks.reserve(200);
+  s.add_node("probe", 0, [&](int64_t t) { ticks.emplace_back(t, wall.now_ns()); });
+  const int64_t wall_start_ns = wall.now_ns();
+  s.run_for(core::s_to_ns(0.1));  // 0.1 s simulated at 2× → 50 ms wall
+  const int64_t wall_ns = wall.now_ns() - wall_start_ns;
+  ASSERT_EQ(ticks.size(), 100U);
+  const auto [t0, w0] = ticks.front();
+  int64_t min_late_second_half_ns = INT64_MAX, max_late_ns = 0;
+  for (std::size_t k = 1; k < ticks.size(); ++k) {
+    const auto [t, w] = ticks[k];
+    const auto due = w0 + static_cast<int64_t>(static_cast<double>(t - t0) / c.real_time_factor);
+    const int64_t late_ns = w - due;
+    EXPECT_GE(late_ns, -1) << "tick " << k << " ran early";
+    max_late_ns = std::max(max_late_ns, late_ns);
+    if (k >= ticks.size() / 2) min_late_second_half_ns = std::min(min_late_second_half_ns, late_ns);
+  }
+  EXPECT_GE(wall_ns, 50'000'000 - 1);  // 100 paced steps of 0.5 ms, to absolute deadlines
+  EXPECT_LE(min_late_second_half_ns, 5'000'000);
+  std::printf("paced 0.1 s at 2x: wall %.2f ms, lateness min (2nd half) %.3f ms, max %.3f ms\n",
+              static_cast<double>(wall_ns) * 1e-6,
+              static_cast<double>(min_late_second_half_ns) * 1e-6,
+              static_cast<double>(max_late_ns) * 1e-6);
 }
 
 std::vector<double> trajectory(uint64_t operator_seed, uint64_t truth_seed) {
