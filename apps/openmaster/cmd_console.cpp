@@ -33,15 +33,10 @@
 #include "core/config.hpp"
 #include "core/realtime.hpp"
 #include "core/units.hpp"
-#include "link/dds_transport.hpp"
 #include "openmaster/command.hpp"
+#include "openmaster/dds_ends.hpp"
 #include "openmaster/live_ui.hpp"
-#include "session/channels.hpp"
-#include "session/console_rig.hpp"
-#include "session/console_side.hpp"
-#include "session/operator_timeline.hpp"
-#include "session/page_control.hpp"
-#include "session/session_recorder.hpp"
+#include "session/console_session.hpp"
 
 // In a namespace of its own: the commands are compiled several to a unit (apps/CMakeLists.txt).
 namespace openmaster::cmd_console {
@@ -53,27 +48,12 @@ using namespace openmaster;
 std::atomic<bool> g_stop{false};
 extern "C" void on_console_signal(int /*sig*/) { g_stop.store(true); }
 
-// Everything `--config FILE` may set (every section optional).
-struct ConsoleRunConfig {
-  sim::SimConsoleConfig console;   // rig, scheduler, grasp sensor model
-  devices::DevicesConfig devices;  // drivers (emulated: config/devices_emulated.yaml by default)
-  leader::LeaderConfig right = leader::default_leader_config(leader::Side::kRight);
-  leader::LeaderConfig left = leader::default_leader_config(leader::Side::kLeft);
-  sim::OperatorConfig operator_model;
-  session::ArmCalibration calibration = session::ArmCalibration::kOracle;  // Eq. 1 S_g, τ_b
-  std::string piper_firmware = "S-V1.8-8";                                 // emulated PiPERs
-  link::DdsConfig dds;                                                     // --transport dds
+// Everything `--config FILE` may set (every section optional): the session's and `dds`.
+struct ConsoleRunConfig : session::ConsoleSessionConfig {
+  link::DdsConfig dds;  // --transport dds
   template <class V>
   void visit(V& v) {
-    v("console", console);
-    v("devices", devices);
-    v("right", right);
-    v("left", left);
-    v("operator", operator_model);
-    v.choice("calibration", calibration,
-             {{"oracle", session::ArmCalibration::kOracle},
-              {"config", session::ArmCalibration::kConfig}});
-    v("piper_firmware", piper_firmware);
+    session::ConsoleSessionConfig::visit(v);
     v("dds", dds);
   }
 };
@@ -85,87 +65,12 @@ struct ConsoleRunOptions {
   double duration_s = 30.0;
   bool realtime = false;
   std::string out;
-  bool dds = false;           // --transport dds
-  double dds_wait_s = 0.0;    // wait this long for a follower to match before starting
-  int rt_priority = 0;        // SCHED_FIFO priority of the cycle and the DDS threads (0: off)
-  live::LiveUiOptions ui;     // --ui
+  bool dds = false;         // --transport dds
+  double dds_wait_s = 0.0;  // wait this long for a follower to match before starting
+  int rt_priority = 0;      // SCHED_FIFO priority of the cycle and the DDS threads (0: off)
+  live::LiveUiOptions ui;   // --ui
   ConsoleRunConfig config;
 };
-
-// The console's end of the DDS link: per hand a MasterState publisher, its CRTK view and a
-// FollowerState subscriber (received on CycloneDDS's thread, recorded on lane 1).
-struct ConsoleDdsLink {
-  std::unique_ptr<link::DdsParticipant> participant;
-  std::array<std::unique_ptr<link::MasterStatePublisher>, 2> master;
-  std::array<std::unique_ptr<link::CrtkViewPublisher>, 2> view;
-  std::array<std::unique_ptr<link::FollowerStateSubscriber>, 2> follower;
-  std::array<std::atomic<int64_t>, 2> follower_last_rx_ns{};
-  std::array<std::atomic<int64_t>, 2> follower_max_gap_ns{};
-  std::array<std::atomic<uint64_t>, 2> follower_received{};
-  std::array<std::atomic<uint8_t>, 2> follower_state{};
-  std::atomic<uint64_t> write_failures{0};
-  std::mutex record_mutex;  // both hands' callbacks may run on different DDS threads: one lane
-
-  void publish(std::size_t a, const link::MasterState& ms) noexcept {
-    const bool ok = master[a]->publish(ms) && view[a]->publish(ms, link::ros_time_now_ns());
-    if (!ok) write_failures.fetch_add(1, std::memory_order_relaxed);
-  }
-  void operating_state(link::CrtkState state) {
-    for (auto& v : view) (void)v->publish_operating_state(state, true, false, link::ros_time_now_ns());
-  }
-  ~ConsoleDdsLink() {
-    for (auto& f : follower) f.reset();  // no callback after this
-  }
-};
-
-// Opens the DDS end (throws with CycloneDDS's reason); returns nullptr when no follower matched
-// within wait_s (> 0).
-std::unique_ptr<ConsoleDdsLink> open_dds(const link::DdsConfig& cfg, session::SessionRecorder* rec,
-                                         double wait_s) {
-  auto dds = std::make_unique<ConsoleDdsLink>();
-  dds->participant = std::make_unique<link::DdsParticipant>(cfg);
-  for (std::size_t a = 0; a < 2; ++a) {
-    const link::Side side = a == 0 ? link::Side::kRight : link::Side::kLeft;
-    dds->master[a] = std::make_unique<link::MasterStatePublisher>(*dds->participant, side);
-    dds->view[a] = std::make_unique<link::CrtkViewPublisher>(*dds->participant, side);
-    ConsoleDdsLink* d = dds.get();
-    dds->follower[a] = std::make_unique<link::FollowerStateSubscriber>(
-        *dds->participant, side,
-        [d, rec, a](const link::FollowerState& fs, const link::ReceiveInfo& info) {
-          const int64_t last = d->follower_last_rx_ns[a].exchange(info.receive_ns);
-          if (last > 0 && info.receive_ns - last > d->follower_max_gap_ns[a].load()) {
-            d->follower_max_gap_ns[a].store(info.receive_ns - last);
-          }
-          d->follower_received[a].fetch_add(1);
-          d->follower_state[a].store(static_cast<uint8_t>(fs.state));
-          if (rec != nullptr) {
-            const std::lock_guard lock(d->record_mutex);
-            rec->push(rec->lane(1), rec->channels(static_cast<int>(a)).follower_state, fs.seq,
-                      info.receive_ns, info.receive_ns, fs);
-          }
-        },
-        [side](const link::SampleDrop& drop) {
-          fmt::print(stderr, "console: {} follower_state dropped: {} ({})\n",
-                     link::side_name(side), link::drop_reason_name(drop.reason), drop.field);
-        });
-  }
-  fmt::print("  dds: domain {}, {} and {} (+ CRTK view), interface {}\n",
-             dds->participant->domain_id(), dds->master[0]->topic(), dds->master[1]->topic(),
-             cfg.network_interface.empty() ? "(any)" : cfg.network_interface);
-  if (wait_s > 0.0) {
-    const auto timeout = static_cast<int64_t>(wait_s * 1e9);
-    if (!dds->master[0]->wait_for_subscribers(1, timeout) ||
-        !dds->master[1]->wait_for_subscribers(1, timeout)) {
-      return nullptr;
-    }
-    // Matching our writers does not yet mean the readers know them: let discovery settle.
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
-    fmt::print("  dds: follower matched on both hands\n");
-  }
-  dds->operating_state(link::CrtkState::kEnabled);
-  std::fflush(stdout);
-  return dds;
-}
 
 // Reports the safe stop on stderr when it leaves scope (after the side has stopped).
 struct StopReport {
@@ -194,10 +99,10 @@ void print_figures(const std::array<session::HandFigures, 2>& fig) {
 }
 
 // The figures of the emulated link, the DDS link and the page; false when any shows a loss.
-bool print_links(session::SimulatedConsoleRig& rig, ConsoleDdsLink* dds,
-                 const std::array<session::HandFigures, 2>& fig, live::LiveUi* live,
-                 const std::array<std::optional<session::PageClutch>, 2>& page) {
+bool print_links(session::ConsoleSession& session, app::ConsoleDdsLink* dds, live::LiveUi* live) {
   bool ok = true;
+  session::SimulatedConsoleRig& rig = session.rig();
+  const std::array<session::HandFigures, 2>& fig = session.figures();
   if (rig.emulated() != nullptr) {
     const sim::EmulatedLinkStats& s = rig.emulated()->link_stats();
     fmt::print(
@@ -224,57 +129,45 @@ bool print_links(session::SimulatedConsoleRig& rig, ConsoleDdsLink* dds,
   if (live != nullptr) {
     fmt::print("{}\n", live->summary_line());
     for (std::size_t a = 0; a < 2; ++a) {
-      const session::PageHandStats& p = page[a]->stats();
+      const session::PageClutch& page = *session.page(static_cast<int>(a));
+      const session::PageHandStats& p = page.stats();
       fmt::print(
           "page   {}: engage {}, release {}, disable {}, estop {}, engage refused (e-stopped) {}, "
           "pedal {}\n",
           a == 0 ? "right" : "left", p.engage, p.release, p.disable, p.estop, p.refused_estopped,
-          page[a]->describe());
+          page.describe());
     }
   }
   return ok;
 }
 
 int run_console(const ConsoleRunOptions& o) {
-  ConsoleRunConfig cfg = o.config;
-  if (o.realtime) cfg.console.scheduler.pacing = sim::Pacing::kWallClock;
   const std::string source_dir = OPENMASTER_SOURCE_DIR;
   std::unique_ptr<live::LiveUi> live;
   if (!app::open_live_ui(o.ui, source_dir, "openmaster console", live)) return 2;
-  session::SimulatedConsoleRig rig(o.devices, cfg.console, cfg.devices, cfg.piper_firmware,
-                                   source_dir);
-  session::OperatorTimeline timeline(
-      rig.world(), session::plan_operator_segments(o.scenario, o.duration_s, o.seed,
-                                                   cfg.operator_model, o.duration_s / 4.0));
-  timeline.attach(rig.scheduler());  // first: it sets each tick's rig inputs
-  rig.attach();
-  // With --ui the page holds each hand's pedal through a PagePedal around the device's.
-  const sim::ConsoleDevices dev = rig.devices();
-  std::array<std::unique_ptr<session::PagePedal>, 2> page_pedal;
-  std::array<std::optional<session::PageClutch>, 2> page;
-  for (std::size_t a = 0; a < 2 && live; ++a) {
-    page_pedal[a] = std::make_unique<session::PagePedal>(*dev.pedal[a]);
-    page[a].emplace(*page_pedal[a]);
-  }
-  session::ConsoleSide side(
-      session::leader_configs_for_rig({cfg.right, cfg.left}, rig.world(), cfg.calibration,
-                                      cfg.console.grasp, cfg.operator_model.lever_travel_deg),
-      source_dir, session::console_hand_devices(dev, {page_pedal[0].get(), page_pedal[1].get()}));
+  session::ConsoleSession session({.devices = o.devices,
+                                   .scenario = o.scenario,
+                                   .seed = o.seed,
+                                   .duration_s = o.duration_s,
+                                   .realtime = o.realtime,
+                                   .page_pedals = live != nullptr},
+                                  o.config, source_dir);
   std::signal(SIGINT, on_console_signal);
   std::signal(SIGTERM, on_console_signal);
-  side.activate();
-  const StopReport stop_report{side};  // from here on, every exit path stops the hands
+  session.activate();
+  const StopReport stop_report{session.side()};  // from here on, every exit path stops the hands
+  const sim::ConsoleDevices dev = session.rig().devices();
   for (std::size_t a = 0; a < 2; ++a) {
     fmt::print("  {:5s}: arm {}, wrist {} / {}, grasp {}, pedal {}\n", a == 0 ? "right" : "left",
                dev.arm[a]->name(), dev.wrist[a][0]->name(), dev.wrist[a][1]->name(),
                dev.grasp[a]->name(), dev.pedal[a]->name());
   }
-  for (int a = 0; a < 2 && rig.emulated() != nullptr; ++a) {
-    const auto& fw = rig.emulated()->arm(a).firmware();
+  for (int a = 0; a < 2 && session.rig().emulated() != nullptr; ++a) {
+    const auto& fw = session.rig().emulated()->arm(a).firmware();
     fmt::print("  {:5s}: PiPER firmware S-V{}.{}-{} read over 0x4AF\n", a == 0 ? "right" : "left",
                fw.major, fw.minor, fw.build);
   }
-
+  std::fflush(stdout);  // the hands are on: say so now, whatever stdout is
   std::optional<session::SessionRecorder> rec;
   if (!o.out.empty()) {
     fs::create_directories(o.out);
@@ -284,6 +177,7 @@ int run_console(const ConsoleRunOptions& o) {
                                   {"scenario", session::scenario_name(o.scenario)},
                                   {"seed", std::to_string(o.seed)}},
                 /*lossless=*/!o.realtime);
+    session.record_to(&*rec);
   }
   if (live) {
     live->accept_only({live::LiveCommandKind::kEngage, live::LiveCommandKind::kRelease,
@@ -292,66 +186,29 @@ int run_console(const ConsoleRunOptions& o) {
                       "`openmaster sim --scenario hands-on`");
     rec->attach_live(live->server());  // before any producer (the cycle, DDS callbacks) runs
     live->start();
+    session.attach_page(live.get());
   }
-  std::unique_ptr<ConsoleDdsLink> dds;
+  std::unique_ptr<app::ConsoleDdsLink> dds;
   if (o.dds) {
-    dds = open_dds(cfg.dds, rec ? &*rec : nullptr, o.dds_wait_s);
+    dds = app::open_console_dds(o.config.dds, rec ? &*rec : nullptr, o.dds_wait_s);
     if (!dds) {
       fmt::print(stderr, "openmaster console: no follower matched within {} s\n", o.dds_wait_s);
       return 3;
     }
+    session.publish_to(dds.get());
   }
-
-  std::array<session::HandFigures, 2> fig{};
-  std::array<session::ConsoleHandRecord, 2> hand_rec{session::ConsoleHandRecord(0),
-                                                     session::ConsoleHandRecord(1)};
-  int64_t missed_deadlines = 0, last_cycle = -1;
-  timeline.start(rig.clock().now_ns());
-  const int64_t t0 = rig.clock().now_ns();
-  rig.scheduler().add_node("console", session::kConsolePeriodNs, [&](int64_t now) {
-    if (last_cycle >= 0 && now - last_cycle != session::kConsolePeriodNs) ++missed_deadlines;
-    last_cycle = now;
-    live::LiveCommand cmd;
-    while (live && live->poll(cmd)) {  // before the hands read their pedals
-      for (std::size_t a = 0; a < 2; ++a) {
-        if (live::for_hand(cmd.side, a)) (void)page[a]->apply(cmd.kind, now);
-      }
-    }
-    side.cycle(now);
-    for (std::size_t a = 0; a < 2; ++a) {
-      const int h = static_cast<int>(a);
-      const link::MasterState ms = side.master_state(h);
-      if (dds) dds->publish(a, ms);
-      const core::Vec3 truth = rig.world().X_WT(h).translation();
-      fig[a].add(side.hand(h), &truth);
-      if (rec) {
-        hand_rec[a].record(*rec, rec->lane(0), side.hand(h), ms, now);
-        hand_rec[a].record_truth(*rec, rec->lane(0), timeline.current().truth(h),
-                                 timeline.label(), ms.seq, now);
-      }
-    }
-    rig.account_cycle();
-  });
-
   if (o.rt_priority > 0) core::set_realtime_priority("openmaster console", o.rt_priority);
-  core::SteadyClock wall;
-  const int64_t wall0 = wall.now_ns();
-  // In 100 ms pieces, so SIGINT/SIGTERM end the session cleanly (hands stopped, outputs closed).
-  const int64_t total = core::s_to_ns(o.duration_s);
-  for (int64_t done = 0; done < total && !g_stop.load(); done += 100'000'000) {
-    rig.scheduler().run_for(std::min<int64_t>(100'000'000, total - done));
-  }
-  const double wall_s = static_cast<double>(wall.now_ns() - wall0) * 1e-9;
-  side.stop();
-  const double sim_s = core::ns_to_s(rig.clock().now_ns() - t0);
+  session.run(g_stop);
+  session.stop();
   if (dds) dds->operating_state(link::CrtkState::kDisabled);
+  const double sim_s = session.simulated_s(), wall_s = session.wall_s();
   fmt::print(
       "\nconsole: {:.1f} s simulated in {:.1f} s wall ({:.1f}x real time), {} devices, "
       "missed deadlines {}{}\n",
       sim_s, wall_s, wall_s > 0 ? sim_s / wall_s : 0.0, devices::device_backend_name(o.devices),
-      missed_deadlines, g_stop.load() ? ", stopped by signal" : "");
-  print_figures(fig);
-  bool ok = print_links(rig, dds.get(), fig, live.get(), page) && missed_deadlines == 0;
+      session.missed_deadlines(), g_stop.load() ? ", stopped by signal" : "");
+  print_figures(session.figures());
+  bool ok = print_links(session, dds.get(), live.get()) && session.missed_deadlines() == 0;
   dds.reset();
   if (rec) {
     const record::RecorderStats st = rec->stop();
@@ -412,7 +269,8 @@ void setup(CLI::App& app) {
   app.callback([args, ui] {
     app::finish_live_ui_options(ui, args->ui);
     ConsoleRunOptions o;
-    o.devices = args->devices == "sim" ? devices::DeviceBackend::kSim : devices::DeviceBackend::kEmulated;
+    o.devices =
+        args->devices == "sim" ? devices::DeviceBackend::kSim : devices::DeviceBackend::kEmulated;
     o.duration_s = args->duration_s;
     o.out = args->out;
     o.realtime = args->realtime;

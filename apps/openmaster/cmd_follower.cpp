@@ -36,8 +36,8 @@
 #include "core/rate_loop.hpp"
 #include "core/realtime.hpp"
 #include "core/units.hpp"
-#include "link/dds_transport.hpp"
 #include "openmaster/command.hpp"
+#include "openmaster/dds_ends.hpp"
 #include "openmaster/live_ui.hpp"
 #include "session/follower_side.hpp"
 #include "session/session_recorder.hpp"
@@ -77,68 +77,6 @@ struct Options {
 std::atomic<bool> g_stop{false};
 void on_stop_signal(int /*sig*/) { g_stop.store(true); }
 
-// The follower's end of the DDS link: per hand a MasterState subscriber that offers each sample
-// to the side, and a FollowerState publisher fed by a thread of its own from the side's ring.
-// Leaving scope stops the subscribers first (no handler runs after that), then joins the thread.
-class FollowerDdsLink {
- public:
-  FollowerDdsLink(const link::DdsConfig& cfg, session::FollowerSide& side)
-      : participant_(cfg), side_(side) {
-    for (std::size_t a = 0; a < 2; ++a) {
-      const link::Side s = a == 0 ? link::Side::kRight : link::Side::kLeft;
-      const int h = static_cast<int>(a);
-      subs_[a] = std::make_unique<link::MasterStateSubscriber>(
-          participant_, s,
-          [this, h](const link::MasterState& st, const link::ReceiveInfo& info) {
-            // Same host: the writer's wall-clock source timestamp maps onto our monotonic clock.
-            const int64_t latency =
-                link::ros_time_from_steady_ns(info.receive_ns) - info.source_timestamp_ns;
-            side_.offer(h, st, info.receive_ns, info.receive_ns - std::max<int64_t>(0, latency));
-          },
-          [this, h, s](const link::SampleDrop& drop) {
-            side_.offer_malformed(h, drop.receive_ns);
-            fmt::print(stderr, "follower: {} master_state dropped: {} (field '{}', {} bytes)\n",
-                       link::side_name(s), link::drop_reason_name(drop.reason), drop.field,
-                       drop.body_bytes);
-          });
-      pubs_[a] = std::make_unique<link::FollowerStatePublisher>(participant_, s);
-    }
-    fmt::print("  dds: domain {}, {} and {}; publishing {} and {}\n", participant_.domain_id(),
-               subs_[0]->topic(), subs_[1]->topic(), pubs_[0]->topic(), pubs_[1]->topic());
-    publisher_ = std::thread([this] { publish_loop(); });
-  }
-  ~FollowerDdsLink() { stop(); }
-  FollowerDdsLink(const FollowerDdsLink&) = delete;
-  FollowerDdsLink& operator=(const FollowerDdsLink&) = delete;
-
-  void stop() noexcept {
-    for (auto& s : subs_) s.reset();
-    stop_.store(true);
-    if (publisher_.joinable()) publisher_.join();
-  }
-  [[nodiscard]] uint64_t publish_failures() const noexcept { return failures_.load(); }
-
- private:
-  void publish_loop() {
-    session::OutgoingState st;
-    while (!stop_.load(std::memory_order_relaxed)) {
-      bool any = false;
-      while (side_.poll_state(st)) {
-        any = true;
-        if (!pubs_[static_cast<std::size_t>(st.hand)]->publish(st.state)) failures_.fetch_add(1);
-      }
-      if (!any) std::this_thread::sleep_for(std::chrono::microseconds(500));
-    }
-  }
-  link::DdsParticipant participant_;
-  session::FollowerSide& side_;
-  std::array<std::unique_ptr<link::MasterStateSubscriber>, 2> subs_;
-  std::array<std::unique_ptr<link::FollowerStatePublisher>, 2> pubs_;
-  std::atomic<bool> stop_{false};
-  std::atomic<uint64_t> failures_{0};
-  std::thread publisher_;
-};
-
 void print_figures(const session::FollowerSide& side, const core::RateLoopStats& ls, double wall_s,
                    uint64_t publish_failures) {
   fmt::print(
@@ -170,23 +108,22 @@ int run_follower(const Options& o) {
                        live::LiveCommandKind::kEstop, live::LiveCommandKind::kScale},
                       "the clutch pedal and the handles are on the console");
   }
-  session::FollowerSide side(cfg.follower_world, cfg.follower,
-                             {.record_rate_hz = cfg.record_rate_hz,
-                              .state_rate_hz = cfg.state_rate_hz,
-                              .events = true});
+  session::FollowerSide side(
+      cfg.follower_world, cfg.follower,
+      {.record_rate_hz = cfg.record_rate_hz, .state_rate_hz = cfg.state_rate_hz, .events = true});
   const follower::RcmConfig& rcm = side.config().rcm;
   std::optional<session::SessionRecorder> rec;
   if (!o.out.empty()) {
     fs::create_directories(o.out);
-    rec.emplace(fs::path(o.out) / "session.mcap", source_dir,
-                record::StringMap{{"command", "follower"},
-                                  {"transport", "dds"},
-                                  {"devices", "sim"},
-                                  {"follower_tau_s", fmt::format("{}", rcm.effective_tau_s())},
-                                  {"follower_dead_time_s",
-                                   fmt::format("{}", rcm.effective_dead_time_s())},
-                                  {"follower_lag_s", fmt::format("{}", side.lag_s())}},
-                /*lossless=*/false);
+    rec.emplace(
+        fs::path(o.out) / "session.mcap", source_dir,
+        record::StringMap{{"command", "follower"},
+                          {"transport", "dds"},
+                          {"devices", "sim"},
+                          {"follower_tau_s", fmt::format("{}", rcm.effective_tau_s())},
+                          {"follower_dead_time_s", fmt::format("{}", rcm.effective_dead_time_s())},
+                          {"follower_lag_s", fmt::format("{}", side.lag_s())}},
+        /*lossless=*/false);
     side.record_to(&*rec, 0, /*record_master=*/true);
   }
   if (live) {
@@ -194,7 +131,7 @@ int run_follower(const Options& o) {
     live->start();
   }
   session::EventPrinter events(side.events(), stdout);
-  FollowerDdsLink dds(cfg.dds, side);
+  app::FollowerDdsLink dds(cfg.dds, side);
 
   struct sigaction sa {};
   sa.sa_handler = on_stop_signal;
@@ -233,9 +170,10 @@ int run_follower(const Options& o) {
     fmt::print("{}\n", live->summary_line());
     for (int a = 0; a < 2; ++a) {
       const session::LiveHandStats& p = side.page_stats(a);
-      fmt::print("page   {}: engage {}, disable {}, estop {}, scale {} ({} refused), scale {:.3f}\n",
-                 a == 0 ? "right" : "left", p.engage, p.disable, p.estop, p.scale,
-                 p.scale_refused, side.arm(a).adapter().scale());
+      fmt::print(
+          "page   {}: engage {}, disable {}, estop {}, scale {} ({} refused), scale {:.3f}\n",
+          a == 0 ? "right" : "left", p.engage, p.disable, p.estop, p.scale, p.scale_refused,
+          side.arm(a).adapter().scale());
     }
   }
   if (rec) {

@@ -420,6 +420,209 @@ std::map<std::string, double> read_report(const std::string& path) {
   return m;
 }
 
+// What one ping run measured, for printing and --json.
+struct PingRun {
+  int64_t sent = 0, write_failures = 0, unsendable = 0, wire_sent = 0;
+  int64_t dup = 0, reordered = 0, echoed = 0;
+  int domain = 0;
+  const link::FaultStage* stage = nullptr;
+  openmaster::core::RateLoopStats loop_stats;
+  std::vector<double> rtt_us;
+  std::map<std::string, double> rep;  // the echo peer's report
+  DdsperfResult perf;
+  std::string load_before;
+};
+
+// --json: the run's figures as one JSON object (to a file, or stdout for "-").
+void write_ping_json(const Options& oo, const PingRun& p, const Percentiles& rtt, int64_t lost,
+                     int64_t delivered, const std::string& load_after) {
+  const link::FaultStage* stage = p.stage;
+  const auto get = [&](const char* k) {
+    const auto it = p.rep.find(k);
+    return it == p.rep.end() ? 0.0 : it->second;
+  };
+  const int64_t sent = p.sent, dup = p.dup, reordered = p.reordered, echoed = p.echoed;
+  const int64_t write_failures = p.write_failures, unsendable = p.unsendable;
+  const int64_t wire_sent = p.wire_sent;
+  const int domain = p.domain;
+  const std::string& load_before = p.load_before;
+  const DdsperfResult& perf = p.perf;
+  std::string j = "{\n";
+  j += fmt::format(
+      "  \"rate_hz\": {}, \"duration_s\": {}, \"payload_bytes\": {}, \"domain\": {},\n"
+      "  \"sent\": {}, \"delivered\": {}, \"lost\": {}, \"duplicated\": {}, \"reordered\": {},\n"
+      "  \"round_trips\": {}, \"write_failures\": {}, \"malformed\": {},\n"
+      "  \"load_average\": {{\"before\": \"{}\", \"after\": \"{}\"}}, \"cpus\": {}, "
+      "\"rt_priority\": {},\n",
+      oo.rate_hz, oo.duration_s, oo.payload_bytes, domain, sent, delivered, lost,
+      static_cast<int64_t>(get("duplicates")) + dup,
+      static_cast<int64_t>(get("reordered")) + reordered, echoed, write_failures,
+      static_cast<int64_t>(get("dropped")), load_before, load_after,
+      std::thread::hardware_concurrency(), oo.rt_priority);
+  j += "  \"malformed_by_reason\": {";
+  for (std::size_t i = 0, k = 0; i < link::kDropReasonCount; ++i) {
+    const auto c = static_cast<int64_t>(get(fmt::format("drop_{}", i).c_str()));
+    if (c == 0) continue;
+    j += fmt::format("{}\"{}\": {}", k++ == 0 ? "" : ", ",
+                     link::drop_reason_name(static_cast<link::DropReason>(i)), c);
+  }
+  j += "},\n";
+  if (stage) {
+    const link::FaultStats& fs = stage->stats();
+    j += fmt::format(
+        "  \"inject\": {{\"spec\": \"{}\", \"pushed\": {}, \"lost\": {}, \"duplicated\": {}, "
+        "\"reordered\": {}, \"corrupted\": {}, \"unsendable\": {}, \"restarts\": {}, "
+        "\"clock_steps\": {}, \"written\": {}}},\n",
+        link::to_fault_spec(stage->config()), fs.pushed, fs.lost(), fs.duplicated, fs.reordered,
+        fs.corrupted(), unsendable, fs.restarts, fs.clock_steps, wire_sent);
+  }
+  j += fmt::format(
+      "  \"rtt_us\": {{\"mean\": {:.3f}, \"p50\": {:.3f}, \"p95\": {:.3f}, \"p99\": {:.3f}, "
+      "\"max\": {:.3f}}},\n",
+      rtt.mean, rtt.p50, rtt.p95, rtt.p99, rtt.max);
+  j += fmt::format(
+      "  \"dead_time_us\": {{\"event\": {{\"mean\": {:.3f}, \"p50\": {:.3f}, \"p99\": {:.3f}, "
+      "\"max\": {:.3f}, \"count\": {}}}, \"scheduled\": {{\"rate_hz\": {}, \"mean\": {:.3f}, "
+      "\"p50\": {:.3f}, \"p99\": {:.3f}, \"max\": {:.3f}, \"count\": {}, \"superseded\": "
+      "{}}}}},\n",
+      get("event_mean"), get("event_p50"), get("event_p99"), get("event_max"),
+      static_cast<int64_t>(get("event_count")), oo.scheduled_rate_hz, get("sched_mean"),
+      get("sched_p50"), get("sched_p99"), get("sched_max"),
+      static_cast<int64_t>(get("sched_count")), static_cast<int64_t>(get("superseded")),
+      oo.scheduled_detune_ppm);
+  j += fmt::format(
+      "  \"target_update\": {{\"code\": \"follower::EndpointAdapter::on_master_state\", "
+      "\"event_accepted\": {}, \"event_faults\": {}, \"scheduled_accepted\": {}, "
+      "\"scheduled_faults\": {}}},\n",
+      static_cast<int64_t>(get("event_accepted")), static_cast<int64_t>(get("event_faults")),
+      static_cast<int64_t>(get("sched_accepted")), static_cast<int64_t>(get("sched_faults")));
+  if (perf.ran) {
+    j += fmt::format(
+        "  \"ddsperf_rtt_us\": {{\"p50\": {:.3f}, \"p99\": {:.3f}, \"mean\": {:.3f}, \"count\": "
+        "{}}},\n  \"rtt_p50_over_ddsperf_p50\": {:.3f}\n}}\n",
+        perf.p50_us, perf.p99_us, perf.mean_us, perf.count, rtt.p50 / perf.p50_us);
+  } else {
+    j += fmt::format("  \"ddsperf_rtt_us\": null, \"ddsperf_note\": \"{}\"\n}}\n", perf.note);
+  }
+  if (oo.json_path == "-") {
+    fmt::print("{}", j);
+  } else {
+    std::ofstream f(oo.json_path);
+    if (!f) throw std::runtime_error("link-bench: cannot write --json " + oo.json_path);
+    f << j;
+  }
+}
+
+// Prints the run's figures (and writes --json); returns the lost count.
+int64_t report_ping(const Options& oo, const PingRun& p) {
+  const link::FaultStage* stage = p.stage;
+  const int64_t sent = p.sent, unsendable = p.unsendable;
+  const int64_t wire_sent = p.wire_sent, dup = p.dup, reordered = p.reordered;
+  const auto& loop_stats = p.loop_stats;
+  const auto& rep = p.rep;
+  const DdsperfResult& perf = p.perf;
+  const std::string& load_before = p.load_before;
+  const int64_t echoed = p.echoed;
+  const auto rtt = percentiles(p.rtt_us);
+  const auto get = [&](const char* k) {
+    const auto it = rep.find(k);
+    return it == rep.end() ? 0.0 : it->second;
+  };
+  const auto delivered = static_cast<int64_t>(get("received"));
+  const int64_t lost = sent - delivered;
+  int64_t malformed_total = 0;
+  std::string by_reason;
+  for (std::size_t i = 0; i < link::kDropReasonCount; ++i) {
+    const auto c = static_cast<int64_t>(get(fmt::format("drop_{}", i).c_str()));
+    malformed_total += c;
+    if (c > 0) {
+      by_reason += fmt::format("{}{}: {}", by_reason.empty() ? "" : ", ",
+                               link::drop_reason_name(static_cast<link::DropReason>(i)), c);
+    }
+  }
+
+  fmt::print("\n  {:<34} {}\n", "sent", sent);
+  fmt::print("  {:<34} {} / {}\n", "delivered (ping -> echo)", delivered, sent);
+  fmt::print("  {:<34} {}\n", "lost", lost);
+  fmt::print("  {:<34} {} (echo side) / {} (ping side)\n", "duplicated",
+             static_cast<int64_t>(get("duplicates")), dup);
+  fmt::print("  {:<34} {} (echo side) / {} (ping side)\n", "reordered",
+             static_cast<int64_t>(get("reordered")), reordered);
+  fmt::print("  {:<34} {} / {}\n", "round trips completed", echoed, sent);
+  fmt::print("  {:<34} {}{}\n", "malformed at echo (dropped)", static_cast<int64_t>(get("dropped")),
+             by_reason.empty() ? "" : " (" + by_reason + ")");
+  if (stage) {
+    const link::FaultStats& fs = stage->stats();
+    fmt::print(
+        "  {:<34} {}: {} pushed, {} lost (random {}, burst {}, stopped {}), {} duplicated, {} "
+        "reordered, {} corrupted ({} not sendable: size changed), {} restarts, {} clock steps, "
+        "{} copies written\n",
+        "injected faults", link::to_fault_spec(stage->config()), fs.pushed, fs.lost(),
+        fs.lost_random, fs.lost_burst, fs.lost_stopped, fs.duplicated, fs.reordered, fs.corrupted(),
+        unsendable, fs.restarts, fs.clock_steps, wire_sent);
+  }
+  fmt::print("  {:<34} {} overruns, jitter mean {:.1f} us, max {:.1f} us\n", "sender 200 Hz loop",
+             loop_stats.overruns, loop_stats.jitter_ns.mean() * 1e-3,
+             loop_stats.jitter_ns.max() * 1e-3);
+  fmt::print("\n  {:<34} {:>9} {:>9} {:>9} {:>9} {:>9}\n", "", "mean", "p50", "p95", "p99", "max");
+  fmt::print("  {:<34} {:>9.1f} {:>9.1f} {:>9.1f} {:>9.1f} {:>9.1f}\n", "RTT (echo), us", rtt.mean,
+             rtt.p50, rtt.p95, rtt.p99, rtt.max);
+  fmt::print("  {:<34} {:>9.1f} {:>9.1f} {:>9} {:>9.1f} {:>9.1f}\n", "dead time event-driven, us",
+             get("event_mean"), get("event_p50"), "", get("event_p99"), get("event_max"));
+  fmt::print("  {:<34} {:>9.1f} {:>9.1f} {:>9} {:>9.1f} {:>9.1f}\n",
+             fmt::format("dead time {} Hz scheduled, us", oo.scheduled_rate_hz), get("sched_mean"),
+             get("sched_p50"), "", get("sched_p99"), get("sched_max"));
+  if (perf.ran) {
+    fmt::print("  {:<34} {:>9.1f} {:>9.1f} {:>9} {:>9.1f} {:>9}\n", "ddsperf RTT, us", perf.mean_us,
+               perf.p50_us, "", perf.p99_us, "");
+    fmt::print("  {:<34} {:.2f}x\n", "RTT p50 / ddsperf p50", rtt.p50 / perf.p50_us);
+  }
+  fmt::print(
+      "\n  target update: follower::EndpointAdapter::on_master_state (event: {} accepted, "
+      "{} faults; scheduled: {} accepted, {} faults, {} samples superseded)\n",
+      static_cast<int64_t>(get("event_accepted")), static_cast<int64_t>(get("event_faults")),
+      static_cast<int64_t>(get("sched_accepted")), static_cast<int64_t>(get("sched_faults")),
+      static_cast<int64_t>(get("superseded")));
+  fmt::print("  ddsperf: {}\n", perf.note);
+  const std::string load_after = load_average();
+  fmt::print("  load average {} before, {} after\n", load_before, load_after);
+
+  if (!oo.json_path.empty()) write_ping_json(oo, p, rtt, lost, delivered, load_after);
+  (void)malformed_total;
+  return lost;
+}
+
+// The echo peer: this executable again, with the ping's settings; it writes its figures to
+// `report` when done.
+pid_t spawn_echo(const Options& oo, const std::string& self_exe, int domain,
+                 const std::string& report, const std::string& uri) {
+  return spawn({self_exe,
+                "link-bench",
+                "--role",
+                "echo",
+                "--rate",
+                fmt::format("{}", oo.rate_hz),
+                "--duration",
+                fmt::format("{}", oo.duration_s),
+                "--side",
+                oo.side,
+                "--domain",
+                std::to_string(domain),
+                "--namespace",
+                oo.topic_namespace,
+                "--depth",
+                std::to_string(oo.history_depth),
+                "--scheduled-rate",
+                fmt::format("{}", oo.scheduled_rate_hz),
+                "--scheduled-detune-ppm",
+                fmt::format("{}", oo.scheduled_detune_ppm),
+                "--rt-priority",
+                std::to_string(oo.rt_priority),
+                "--report",
+                report},
+               uri, nullptr);
+}
+
 int run_ping(const Options& o, const std::string& self_exe) {
   if (o.payload_bytes != static_cast<int>(link::kMasterStateWireSize)) {
     throw std::invalid_argument(fmt::format(
@@ -447,31 +650,7 @@ int run_ping(const Options& o, const std::string& self_exe) {
   const std::string uri = link::dds_config_xml(dds_config(oo, oo.topic_namespace));
 
   // The echo peer: this executable again.
-  const pid_t echo_pid = spawn({self_exe,
-                                "link-bench",
-                                "--role",
-                                "echo",
-                                "--rate",
-                                fmt::format("{}", oo.rate_hz),
-                                "--duration",
-                                fmt::format("{}", oo.duration_s),
-                                "--side",
-                                oo.side,
-                                "--domain",
-                                std::to_string(domain),
-                                "--namespace",
-                                oo.topic_namespace,
-                                "--depth",
-                                std::to_string(oo.history_depth),
-                                "--scheduled-rate",
-                                fmt::format("{}", oo.scheduled_rate_hz),
-                                "--scheduled-detune-ppm",
-                                fmt::format("{}", oo.scheduled_detune_ppm),
-                                "--rt-priority",
-                                std::to_string(oo.rt_priority),
-                                "--report",
-                                report},
-                               uri, nullptr);
+  const pid_t echo_pid = spawn_echo(oo, self_exe, domain, report, uri);
 
   link::MasterStatePublisher pub(tx, side);
   std::vector<uint8_t> seen(static_cast<std::size_t>(n), 0);
@@ -569,137 +748,22 @@ int run_ping(const Options& o, const std::string& self_exe) {
     perf.note = "skipped (--no-ddsperf)";
   }
 
-  const auto rtt = percentiles(rtt_us);
-  const auto get = [&](const char* k) {
-    const auto it = rep.find(k);
-    return it == rep.end() ? 0.0 : it->second;
-  };
-  const auto delivered = static_cast<int64_t>(get("received"));
-  const int64_t lost = sent - delivered;
-  int64_t malformed_total = 0;
-  std::string by_reason;
-  for (std::size_t i = 0; i < link::kDropReasonCount; ++i) {
-    const auto c = static_cast<int64_t>(get(fmt::format("drop_{}", i).c_str()));
-    malformed_total += c;
-    if (c > 0) {
-      by_reason += fmt::format("{}{}: {}", by_reason.empty() ? "" : ", ",
-                               link::drop_reason_name(static_cast<link::DropReason>(i)), c);
-    }
-  }
-
-  fmt::print("\n  {:<34} {}\n", "sent", sent);
-  fmt::print("  {:<34} {} / {}\n", "delivered (ping -> echo)", delivered, sent);
-  fmt::print("  {:<34} {}\n", "lost", lost);
-  fmt::print("  {:<34} {} (echo side) / {} (ping side)\n", "duplicated",
-             static_cast<int64_t>(get("duplicates")), dup);
-  fmt::print("  {:<34} {} (echo side) / {} (ping side)\n", "reordered",
-             static_cast<int64_t>(get("reordered")), reordered);
-  fmt::print("  {:<34} {} / {}\n", "round trips completed", echoed.load(), sent);
-  fmt::print("  {:<34} {}{}\n", "malformed at echo (dropped)", static_cast<int64_t>(get("dropped")),
-             by_reason.empty() ? "" : " (" + by_reason + ")");
-  if (stage) {
-    const link::FaultStats& fs = stage->stats();
-    fmt::print(
-        "  {:<34} {}: {} pushed, {} lost (random {}, burst {}, stopped {}), {} duplicated, {} "
-        "reordered, {} corrupted ({} not sendable: size changed), {} restarts, {} clock steps, "
-        "{} copies written\n",
-        "injected faults", link::to_fault_spec(stage->config()), fs.pushed, fs.lost(),
-        fs.lost_random, fs.lost_burst, fs.lost_stopped, fs.duplicated, fs.reordered, fs.corrupted(),
-        unsendable, fs.restarts, fs.clock_steps, wire_sent);
-  }
-  fmt::print("  {:<34} {} overruns, jitter mean {:.1f} us, max {:.1f} us\n", "sender 200 Hz loop",
-             loop_stats.overruns, loop_stats.jitter_ns.mean() * 1e-3,
-             loop_stats.jitter_ns.max() * 1e-3);
-  fmt::print("\n  {:<34} {:>9} {:>9} {:>9} {:>9} {:>9}\n", "", "mean", "p50", "p95", "p99", "max");
-  fmt::print("  {:<34} {:>9.1f} {:>9.1f} {:>9.1f} {:>9.1f} {:>9.1f}\n", "RTT (echo), us", rtt.mean,
-             rtt.p50, rtt.p95, rtt.p99, rtt.max);
-  fmt::print("  {:<34} {:>9.1f} {:>9.1f} {:>9} {:>9.1f} {:>9.1f}\n", "dead time event-driven, us",
-             get("event_mean"), get("event_p50"), "", get("event_p99"), get("event_max"));
-  fmt::print("  {:<34} {:>9.1f} {:>9.1f} {:>9} {:>9.1f} {:>9.1f}\n",
-             fmt::format("dead time {} Hz scheduled, us", oo.scheduled_rate_hz), get("sched_mean"),
-             get("sched_p50"), "", get("sched_p99"), get("sched_max"));
-  if (perf.ran) {
-    fmt::print("  {:<34} {:>9.1f} {:>9.1f} {:>9} {:>9.1f} {:>9}\n", "ddsperf RTT, us", perf.mean_us,
-               perf.p50_us, "", perf.p99_us, "");
-    fmt::print("  {:<34} {:.2f}x\n", "RTT p50 / ddsperf p50", rtt.p50 / perf.p50_us);
-  }
-  fmt::print(
-      "\n  target update: follower::EndpointAdapter::on_master_state (event: {} accepted, "
-      "{} faults; scheduled: {} accepted, {} faults, {} samples superseded)\n",
-      static_cast<int64_t>(get("event_accepted")), static_cast<int64_t>(get("event_faults")),
-      static_cast<int64_t>(get("sched_accepted")), static_cast<int64_t>(get("sched_faults")),
-      static_cast<int64_t>(get("superseded")));
-  fmt::print("  ddsperf: {}\n", perf.note);
-  const std::string load_after = load_average();
-  fmt::print("  load average {} before, {} after\n", load_before, load_after);
-
-  if (!oo.json_path.empty()) {
-    std::string j = "{\n";
-    j += fmt::format(
-        "  \"rate_hz\": {}, \"duration_s\": {}, \"payload_bytes\": {}, \"domain\": {},\n"
-        "  \"sent\": {}, \"delivered\": {}, \"lost\": {}, \"duplicated\": {}, \"reordered\": {},\n"
-        "  \"round_trips\": {}, \"write_failures\": {}, \"malformed\": {},\n"
-        "  \"load_average\": {{\"before\": \"{}\", \"after\": \"{}\"}}, \"cpus\": {}, "
-        "\"rt_priority\": {},\n",
-        oo.rate_hz, oo.duration_s, oo.payload_bytes, domain, sent, delivered, lost,
-        static_cast<int64_t>(get("duplicates")) + dup,
-        static_cast<int64_t>(get("reordered")) + reordered, echoed.load(), write_failures,
-        static_cast<int64_t>(get("dropped")), load_before, load_after,
-        std::thread::hardware_concurrency(), oo.rt_priority);
-    j += "  \"malformed_by_reason\": {";
-    for (std::size_t i = 0, k = 0; i < link::kDropReasonCount; ++i) {
-      const auto c = static_cast<int64_t>(get(fmt::format("drop_{}", i).c_str()));
-      if (c == 0) continue;
-      j += fmt::format("{}\"{}\": {}", k++ == 0 ? "" : ", ",
-                       link::drop_reason_name(static_cast<link::DropReason>(i)), c);
-    }
-    j += "},\n";
-    if (stage) {
-      const link::FaultStats& fs = stage->stats();
-      j += fmt::format(
-          "  \"inject\": {{\"spec\": \"{}\", \"pushed\": {}, \"lost\": {}, \"duplicated\": {}, "
-          "\"reordered\": {}, \"corrupted\": {}, \"unsendable\": {}, \"restarts\": {}, "
-          "\"clock_steps\": {}, \"written\": {}}},\n",
-          link::to_fault_spec(stage->config()), fs.pushed, fs.lost(), fs.duplicated, fs.reordered,
-          fs.corrupted(), unsendable, fs.restarts, fs.clock_steps, wire_sent);
-    }
-    j += fmt::format(
-        "  \"rtt_us\": {{\"mean\": {:.3f}, \"p50\": {:.3f}, \"p95\": {:.3f}, \"p99\": {:.3f}, "
-        "\"max\": {:.3f}}},\n",
-        rtt.mean, rtt.p50, rtt.p95, rtt.p99, rtt.max);
-    j += fmt::format(
-        "  \"dead_time_us\": {{\"event\": {{\"mean\": {:.3f}, \"p50\": {:.3f}, \"p99\": {:.3f}, "
-        "\"max\": {:.3f}, \"count\": {}}}, \"scheduled\": {{\"rate_hz\": {}, \"mean\": {:.3f}, "
-        "\"p50\": {:.3f}, \"p99\": {:.3f}, \"max\": {:.3f}, \"count\": {}, \"superseded\": "
-        "{}}}}},\n",
-        get("event_mean"), get("event_p50"), get("event_p99"), get("event_max"),
-        static_cast<int64_t>(get("event_count")), oo.scheduled_rate_hz, get("sched_mean"),
-        get("sched_p50"), get("sched_p99"), get("sched_max"),
-        static_cast<int64_t>(get("sched_count")), static_cast<int64_t>(get("superseded")),
-        oo.scheduled_detune_ppm);
-    j += fmt::format(
-        "  \"target_update\": {{\"code\": \"follower::EndpointAdapter::on_master_state\", "
-        "\"event_accepted\": {}, \"event_faults\": {}, \"scheduled_accepted\": {}, "
-        "\"scheduled_faults\": {}}},\n",
-        static_cast<int64_t>(get("event_accepted")), static_cast<int64_t>(get("event_faults")),
-        static_cast<int64_t>(get("sched_accepted")), static_cast<int64_t>(get("sched_faults")));
-    if (perf.ran) {
-      j += fmt::format(
-          "  \"ddsperf_rtt_us\": {{\"p50\": {:.3f}, \"p99\": {:.3f}, \"mean\": {:.3f}, \"count\": "
-          "{}}},\n  \"rtt_p50_over_ddsperf_p50\": {:.3f}\n}}\n",
-          perf.p50_us, perf.p99_us, perf.mean_us, perf.count, rtt.p50 / perf.p50_us);
-    } else {
-      j += fmt::format("  \"ddsperf_rtt_us\": null, \"ddsperf_note\": \"{}\"\n}}\n", perf.note);
-    }
-    if (oo.json_path == "-") {
-      fmt::print("{}", j);
-    } else {
-      std::ofstream f(oo.json_path);
-      if (!f) throw std::runtime_error("link-bench: cannot write --json " + oo.json_path);
-      f << j;
-    }
-  }
-  (void)malformed_total;
+  PingRun run;
+  run.sent = sent;
+  run.write_failures = write_failures;
+  run.unsendable = unsendable;
+  run.wire_sent = wire_sent;
+  run.dup = dup;
+  run.reordered = reordered;
+  run.echoed = echoed.load();
+  run.domain = domain;
+  run.stage = stage.get();
+  run.loop_stats = loop_stats;
+  run.rtt_us = std::move(rtt_us);
+  run.rep = rep;
+  run.perf = perf;
+  run.load_before = load_before;
+  const int64_t lost = report_ping(oo, run);
   // With injected faults, loss and malformed samples are the point: only write failures fail.
   if (stage) return write_failures == 0 ? 0 : 1;
   return lost == 0 && write_failures == 0 ? 0 : 1;

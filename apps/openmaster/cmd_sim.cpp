@@ -14,9 +14,9 @@
 #include "analysis/report.hpp"
 #include "analysis/session_reader.hpp"
 #include "core/config.hpp"
+#include "core/realtime.hpp"
 #include "link/fault_stage.hpp"
 #include "openmaster/command.hpp"
-#include "core/realtime.hpp"
 #include "openmaster/live_ui.hpp"
 #include "session/sim_session.hpp"
 
@@ -53,61 +53,14 @@ std::string timestamp_dir() {
   return buf;
 }
 
-int run(const SimArgs& args) {
-  session::SimSessionOptions o;
-  if (!session::parse_scenario(args.scenario, o.scenario)) {
-    fmt::print(stderr,
-               "openmaster sim: --scenario {}: expected bench, clutch, procedure or hands-on\n",
-               args.scenario);
-    return 2;
-  }
-  o.duration_s = args.duration_s;
-  o.seed = args.seed;
-  o.realtime = args.realtime;
-  o.follower_tau_s = args.follower_tau_s;
-  o.source_dir = OPENMASTER_SOURCE_DIR;
-  if (!args.config.empty()) core::apply_file(o.config, args.config);
-  if (!args.inject.empty()) {
-    try {
-      o.config.link_fault = link::parse_fault_spec(args.inject);
-    } catch (const std::invalid_argument& e) {
-      fmt::print(stderr, "openmaster sim: --inject {}: {}\n", args.inject, e.what());
-      return 2;
-    }
-  }
-  if (args.dump_config) {
-    fmt::print("{}", core::to_yaml(o.config));
-    return 0;
-  }
-  o.out_dir = args.out.empty() ? fs::path("runs") / timestamp_dir() : fs::path(args.out);
-
-  std::unique_ptr<live::LiveUi> live;
-  if (!app::open_live_ui(args.ui, o.source_dir, "openmaster sim", live)) return 2;
-  if (live) {
-    o.live = live.get();
-    o.stop = &g_stop;
-    std::signal(SIGINT, on_sim_signal);
-    std::signal(SIGTERM, on_sim_signal);
-  }
-  fmt::print("OpenMaster simulated session: scenario {}, seed {}, {}{}\n", args.scenario, args.seed,
-             args.realtime || live ? "paced to wall clock" : "headless",
-             o.config.link_fault.any() ? ", link faults " + link::to_fault_spec(o.config.link_fault)
-                                       : std::string());
-  // The session's control thread (both loops) on SCHED_FIFO; the live server's thread puts
-  // itself back to time-sharing when it starts.
-  if (args.rt_priority > 0) core::set_realtime_priority("openmaster sim", args.rt_priority);
-  const session::SimSessionResult r = session::run_sim_session(o);
-  live::LiveServerStats live_stats;
-  live::LiveUiStats page_stats;
-  if (live) {
-    live_stats = live->server().stats();
-    page_stats = live->stats();
-    live->stop();
-  }
-
-  analysis::SessionFileInfo info;
-  const analysis::SessionData data = analysis::read_session(r.recording, &info);
-  const analysis::SessionAnalysis result = analysis::analyze_session(data);
+// summary.json: the analysis plus the session's own figures (loops, recording, link, faults,
+// adapters, and the live view's when there was one).
+nlohmann::json summary_json(const SimArgs& args, const session::SimSessionOptions& o,
+                            const session::SimSessionResult& r,
+                            const analysis::SessionAnalysis& result,
+                            const analysis::SessionFileInfo& info, const live::LiveUi* live,
+                            const live::LiveServerStats& live_stats,
+                            const live::LiveUiStats& page_stats) {
   nlohmann::json doc = analysis::to_json(result);
   doc["scenario"] = args.scenario;
   doc["seed"] = args.seed;
@@ -178,6 +131,65 @@ int run(const SimArgs& args) {
   for (const char* side : {"right", "left"}) {
     if (doc.contains(side)) doc[side]["missed_deadlines"] = r.missed_deadlines;
   }
+  return doc;
+}
+
+int run(const SimArgs& args) {
+  session::SimSessionOptions o;
+  if (!session::parse_scenario(args.scenario, o.scenario)) {
+    fmt::print(stderr,
+               "openmaster sim: --scenario {}: expected bench, clutch, procedure or hands-on\n",
+               args.scenario);
+    return 2;
+  }
+  o.duration_s = args.duration_s;
+  o.seed = args.seed;
+  o.realtime = args.realtime;
+  o.follower_tau_s = args.follower_tau_s;
+  o.source_dir = OPENMASTER_SOURCE_DIR;
+  if (!args.config.empty()) core::apply_file(o.config, args.config);
+  if (!args.inject.empty()) {
+    try {
+      o.config.link_fault = link::parse_fault_spec(args.inject);
+    } catch (const std::invalid_argument& e) {
+      fmt::print(stderr, "openmaster sim: --inject {}: {}\n", args.inject, e.what());
+      return 2;
+    }
+  }
+  if (args.dump_config) {
+    fmt::print("{}", core::to_yaml(o.config));
+    return 0;
+  }
+  o.out_dir = args.out.empty() ? fs::path("runs") / timestamp_dir() : fs::path(args.out);
+
+  std::unique_ptr<live::LiveUi> live;
+  if (!app::open_live_ui(args.ui, o.source_dir, "openmaster sim", live)) return 2;
+  if (live) {
+    o.live = live.get();
+    o.stop = &g_stop;
+    std::signal(SIGINT, on_sim_signal);
+    std::signal(SIGTERM, on_sim_signal);
+  }
+  fmt::print("OpenMaster simulated session: scenario {}, seed {}, {}{}\n", args.scenario, args.seed,
+             args.realtime || live ? "paced to wall clock" : "headless",
+             o.config.link_fault.any() ? ", link faults " + link::to_fault_spec(o.config.link_fault)
+                                       : std::string());
+  // The session's control thread (both loops) on SCHED_FIFO; the live server's thread puts
+  // itself back to time-sharing when it starts.
+  if (args.rt_priority > 0) core::set_realtime_priority("openmaster sim", args.rt_priority);
+  const session::SimSessionResult r = session::run_sim_session(o);
+  live::LiveServerStats live_stats;
+  live::LiveUiStats page_stats;
+  if (live) {
+    live_stats = live->server().stats();
+    page_stats = live->stats();
+    live->stop();
+  }
+
+  analysis::SessionFileInfo info;
+  const analysis::SessionData data = analysis::read_session(r.recording, &info);
+  const analysis::SessionAnalysis result = analysis::analyze_session(data);
+  nlohmann::json doc = summary_json(args, o, r, result, info, live.get(), live_stats, page_stats);
   std::ofstream(o.out_dir / "summary.json") << doc.dump(2) << "\n";
   std::ofstream(o.out_dir / "report.html") << analysis::render_html(
       result, data, "OpenMaster simulated session (" + args.scenario + ")");
@@ -206,6 +218,7 @@ int run(const SimArgs& args) {
         doc["live"]["client_frames_dropped"].get<uint64_t>());
   }
   if (o.config.link_fault.any()) {
+    const link::FaultStats& lf = r.link_faults;
     fmt::print(
         "faults    {}: {} lost ({} random, {} burst, {} stopped), {} duplicated, {} reordered, "
         "{} corrupted, {} restarts, {} clock steps; {} passed, {} in flight at the end\n",

@@ -6,11 +6,11 @@
 
 namespace openmaster::live {
 
+using record::McapMessageView;
 using record::McapReader;
+using record::McapScanReport;
 using record::McapSchema;
 using record::McapStatistics;
-using record::McapScanReport;
-using record::McapMessageView;
 
 std::map<uint16_t, uint16_t> advertise_recording(const McapReader& reader, LiveServer& server) {
   std::map<uint16_t, uint16_t> map;
@@ -65,7 +65,8 @@ LiveReplayReport replay_recording(const McapReader& reader, LiveServer& server,
       const auto log_time = static_cast<int64_t>(m.log_time_ns + pass_offset);
       // Not a control loop: when the ring is full, give the server thread a moment.
       bool ok = server.publish(it->second, log_time, m.data);
-      for (int retry = 0; !ok && retry < 50 && m.data.size() <= record::kRecordSlotPayload; ++retry) {
+      for (int retry = 0; !ok && retry < 50 && m.data.size() <= record::kRecordSlotPayload;
+           ++retry) {
         std::this_thread::sleep_for(std::chrono::milliseconds(1));
         ok = server.publish(it->second, log_time, m.data);
       }

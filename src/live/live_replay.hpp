@@ -29,15 +29,16 @@ struct LiveReplayOptions {
 };
 
 struct LiveReplayReport {
-  uint64_t messages = 0;  // published into the server
-  uint64_t dropped = 0;   // refused by the ring (full or larger than a slot)
-  uint64_t passes = 0;    // complete passes through the file
-  uint64_t span_ns = 0;   // last − first log time of the file
-  record::McapStatus status;      // first problem reading the file (ok if none)
+  uint64_t messages = 0;      // published into the server
+  uint64_t dropped = 0;       // refused by the ring (full or larger than a slot)
+  uint64_t passes = 0;        // complete passes through the file
+  uint64_t span_ns = 0;       // last − first log time of the file
+  record::McapStatus status;  // first problem reading the file (ok if none)
 };
 
 // Adds the reader's channels to `server` (returns file channel id → server channel id).
-std::map<uint16_t, uint16_t> advertise_recording(const record::McapReader& reader, LiveServer& server);
+std::map<uint16_t, uint16_t> advertise_recording(const record::McapReader& reader,
+                                                 LiveServer& server);
 
 // Publishes the recording through `server.publish()` (so: call from one thread) until the end
 // (or forever with loop) or until `stop` becomes true. Throws std::invalid_argument on speed ≤ 0.

@@ -111,9 +111,9 @@ FollowerArmRecord::FollowerArmRecord(int hand, double record_rate_hz)
       js_(make_joint_state("fr3_joint", 7, hand == 0 ? "right_fr3_base" : "left_fr3_base")) {}
 
 void FollowerArmRecord::record_sample(SessionRecorder& rec, record::RecordLane& lane,
-                                      const follower::FollowerArm& arm,
-                                      const link::MasterState& ms, const SampleTiming& t,
-                                      bool dropped, bool record_master) noexcept {
+                                      const follower::FollowerArm& arm, const link::MasterState& ms,
+                                      const SampleTiming& t, bool dropped,
+                                      bool record_master) noexcept {
   const HandChannels& ch = rec.channels(hand_);
   if (record_master) {
     // Logged at its publication time (monotonic per hand), not at arrival: a burst of samples

@@ -39,9 +39,8 @@ class ConsoleHandRecord {
   void record(SessionRecorder& rec, record::RecordLane& lane, const leader::ConsoleHand& hand,
               const link::MasterState& ms, int64_t now_ns) noexcept;
   // operator/truth for this cycle (simulated operator), with the segment label.
-  void record_truth(SessionRecorder& rec, record::RecordLane& lane,
-                    const sim::OperatorTruth& truth, const std::string& segment, uint32_t seq,
-                    int64_t now_ns) noexcept;
+  void record_truth(SessionRecorder& rec, record::RecordLane& lane, const sim::OperatorTruth& truth,
+                    const std::string& segment, uint32_t seq, int64_t now_ns) noexcept;
 
  private:
   int hand_;

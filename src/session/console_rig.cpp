@@ -28,9 +28,7 @@ SimulatedConsoleRig::SimulatedConsoleRig(devices::DeviceBackend backend,
   scheduler_ = std::make_unique<sim::LockstepScheduler>(clock_, console.scheduler);
 }
 
-sim::LeaderWorld& SimulatedConsoleRig::world() {
-  return sim_ ? sim_->world() : emulated_->world();
-}
+sim::LeaderWorld& SimulatedConsoleRig::world() { return sim_ ? sim_->world() : emulated_->world(); }
 
 sim::ConsoleDevices SimulatedConsoleRig::devices() {
   return sim_ ? sim_->devices() : emulated_->devices();

@@ -37,8 +37,10 @@ std::array<leader::ConsoleHandDevices, 2> console_hand_devices(
     const sim::ConsoleDevices& dev, std::array<devices::ClutchPedal*, 2> pedals) {
   std::array<leader::ConsoleHandDevices, 2> out;
   for (std::size_t a = 0; a < 2; ++a) {
-    out[a] = leader::ConsoleHandDevices{dev.arm[a], {dev.wrist[a][0], dev.wrist[a][1]},
-                                        dev.grasp[a], pedals[a] != nullptr ? pedals[a] : dev.pedal[a]};
+    out[a] = leader::ConsoleHandDevices{dev.arm[a],
+                                        {dev.wrist[a][0], dev.wrist[a][1]},
+                                        dev.grasp[a],
+                                        pedals[a] != nullptr ? pedals[a] : dev.pedal[a]};
   }
   return out;
 }
@@ -90,12 +92,8 @@ std::string ConsoleSide::stop_report() const {
     out += fmt::format("{}{} deactivated {}x (", a == 0 ? "" : "; ", a == 0 ? "right" : "left",
                        deactivations_[a]);
     for (std::size_t k = 0; k < 5; ++k) {
-      const devices::DeviceState st = all[k]->state();
-      const char* name = st == devices::DeviceState::kActive     ? "active"
-                         : st == devices::DeviceState::kInactive ? "inactive"
-                         : st == devices::DeviceState::kFault    ? "fault"
-                                                                 : "unconfigured";
-      out += fmt::format("{}{} {}", k == 0 ? "" : ", ", all[k]->name(), name);
+      out += fmt::format("{}{} {}", k == 0 ? "" : ", ", all[k]->name(),
+                         devices::device_state_name(all[k]->state()));
     }
     out += ")";
   }

@@ -86,9 +86,9 @@ class EventPrinter {
 };
 
 struct FollowerSideOptions {
-  double record_rate_hz = 500.0;        // follower_state recording rate, Hz
-  double state_rate_hz = 0.0;           // FollowerState output (poll_state), Hz; 0: none
-  bool events = false;                  // push adapter transitions into events()
+  double record_rate_hz = 500.0;  // follower_state recording rate, Hz
+  double state_rate_hz = 0.0;     // FollowerState output (poll_state), Hz; 0: none
+  bool events = false;            // push adapter transitions into events()
 };
 
 struct FollowerArmFigures {

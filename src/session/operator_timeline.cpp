@@ -58,7 +58,7 @@ std::vector<OperatorSegment> plan_operator_segments(Scenario scenario, double du
       make("clutch", sim::OperatorScript::kClutchTrials, duration_s > 0 ? duration_s : 40.0);
       break;
     case Scenario::kProcedure:
-      make("procedure", sim::OperatorScript::kProcedure, duration_s > 0 ? duration_s : 600.0);
+      make("procedure", base.script, duration_s > 0 ? duration_s : 600.0);
       break;
     case Scenario::kHandsOn:
       make("hands-on", sim::OperatorScript::kHold, duration_s > 0 ? duration_s : 3600.0);

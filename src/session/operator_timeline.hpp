@@ -34,9 +34,9 @@ struct OperatorSegment {
 // The plan for a scenario: segment k gets seed·1000 + k (seed 0: the base's own seed for every
 // segment), every segment after the first starts with the pedal already pressed (it stays
 // engaged across the boundary). bench = line, circle, free, clutch trials, each duration_s / 4
-// (bench_segment_s when duration_s <= 0); clutch = clutch trials (40 s); procedure = the procedure
-// script (600 s); hands-on = the operator holds
-// the handles still, pedals up (3600 s). `base` is the rest of the operator's configuration.
+// (bench_segment_s when duration_s <= 0); clutch = clutch trials (40 s); procedure = the base's
+// script (the sessions' configs default it to the procedure script; 600 s); hands-on = the operator
+// holds the handles still, pedals up (3600 s). `base` is the rest of the operator's configuration.
 std::vector<OperatorSegment> plan_operator_segments(Scenario scenario, double duration_s,
                                                     uint64_t seed, const sim::OperatorConfig& base,
                                                     double bench_segment_s);

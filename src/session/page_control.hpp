@@ -98,12 +98,12 @@ void apply_adapter_command(const live::LiveCommand& cmd, follower::EndpointAdapt
 
 // The page's hands-on input for one simulated hand (`sim --scenario hands-on`).
 struct HandsOnLimits {
-  double speed_m_s = 0.10;              // hand target speed limit
-  double reach_m = 0.15;                // largest displacement from the start pose
-  double twist_rate_rad_s = 1.0;        // roll rate at |twist| = 1
-  double twist_max_rad = 1.5;           // largest extra roll
+  double speed_m_s = 0.10;                // hand target speed limit
+  double reach_m = 0.15;                  // largest displacement from the start pose
+  double twist_rate_rad_s = 1.0;          // roll rate at |twist| = 1
+  double twist_max_rad = 1.5;             // largest extra roll
   int64_t hand_timeout_ns = 500'000'000;  // twist stops without messages
-  double lever_travel_deg = 19.53;      // lever angle at grasp = 1 (the operator config's)
+  double lever_travel_deg = 19.53;        // lever angle at grasp = 1 (the operator config's)
 };
 
 class HandsOnDriver {

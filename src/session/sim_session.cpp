@@ -72,9 +72,9 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
     o.live->start();  // before the wall-clock reference of the slot monitors is taken
   }
 
-  OperatorTimeline timeline(console.world(),
-                            plan_operator_segments(o.scenario, o.duration_s, o.seed,
-                                                   cfg.operator_model, cfg.bench_segment_s));
+  OperatorTimeline timeline(
+      console.world(), plan_operator_segments(o.scenario, o.duration_s, o.seed, cfg.operator_model,
+                                              cfg.bench_segment_s));
   timeline.attach(scheduler);  // first: it sets each tick's rig inputs
   console.attach(scheduler);
   console.activate_all();
@@ -184,8 +184,8 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
       r.link_faults += fault_stage[a]->stats();
       r.link_fault_in_flight += fault_stage[a]->pending();
     }
-    r.alignment_F_W[a] = (a == 0 ? follower_side.config().right : follower_side.config().left)
-                             .alignment_F_W;
+    r.alignment_F_W[a] =
+        (a == 0 ? follower_side.config().right : follower_side.config().left).alignment_F_W;
     r.scale[a] = follower_side.arm(static_cast<int>(a)).adapter().scale();
     r.live[a] = follower_side.page_stats(static_cast<int>(a));
   }

@@ -27,6 +27,14 @@
 
 namespace openmaster::session {
 
+// The operator's base configuration of the session commands: the procedure script (what the
+// procedure scenario plays; the other scenarios set their segments' scripts).
+inline sim::OperatorConfig procedure_operator() {
+  sim::OperatorConfig c;
+  c.script = sim::OperatorScript::kProcedure;
+  return c;
+}
+
 // Everything a session can be told in YAML (`--config FILE`); every section optional.
 struct SimSessionConfig {
   sim::SimConsoleConfig console;
@@ -35,12 +43,12 @@ struct SimSessionConfig {
                                       // derived from the follower world
   leader::LeaderConfig right = leader::default_leader_config(leader::Side::kRight);
   leader::LeaderConfig left = leader::default_leader_config(leader::Side::kLeft);
-  sim::OperatorConfig operator_model;              // base of every scripted segment
+  sim::OperatorConfig operator_model = procedure_operator();  // base of every scripted segment
   ArmCalibration calibration = ArmCalibration::kOracle;  // Eq. 1 parameters: of this simulated unit
-                                                   // (oracle) or as given in right/left.arm
-  double link_latency_s = 0.0002;                  // one-way console → follower latency, s
-  double bench_segment_s = 40.0;                   // length of each bench motion, s
-  double follower_record_rate_hz = 500.0;          // follower_state recording rate, Hz
+                                                         // (oracle) or as given in right/left.arm
+  double link_latency_s = 0.0002;                        // one-way console → follower latency, s
+  double bench_segment_s = 40.0;                         // length of each bench motion, s
+  double follower_record_rate_hz = 500.0;                // follower_state recording rate, Hz
   // Link faults injected between the console's MasterState output and the adapters (both
   // hands; `--inject SPEC`, link/fault_stage.hpp). Off by default. Each hand's stage is seeded
   // from link_fault.seed, the session seed and the hand, so a session is deterministic.

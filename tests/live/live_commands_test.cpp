@@ -6,7 +6,6 @@
 #include "live/live_commands.hpp"
 
 namespace openmaster::live {
-using namespace ::openmaster::record;  // the recording side of the live view
 namespace {
 
 LiveCommandResult parse(std::string_view topic, const std::string& json) {

@@ -1,0 +1,76 @@
+#pragma once
+// The two ends of the DDS link as the `console` and `follower` commands set them up (transport
+// set-up only: the sides themselves are session::ConsoleSession and session::FollowerSide).
+//
+// ConsoleDdsLink: per hand a MasterState publisher, its CRTK view (the session's MasterStateSink)
+// and a FollowerState subscriber (received on CycloneDDS's thread, counted, recorded on lane 1).
+// FollowerDdsLink: per hand a MasterState subscriber that offers each sample to the follower
+// side, and a FollowerState publisher fed by a thread of its own from the side's ring.
+
+#include <array>
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "link/dds_transport.hpp"
+#include "session/console_session.hpp"
+#include "session/follower_side.hpp"
+#include "session/session_recorder.hpp"
+
+namespace openmaster::app {
+
+struct ConsoleDdsLink final : session::MasterStateSink {
+  std::unique_ptr<link::DdsParticipant> participant;
+  std::array<std::unique_ptr<link::MasterStatePublisher>, 2> master;
+  std::array<std::unique_ptr<link::CrtkViewPublisher>, 2> view;
+  std::array<std::unique_ptr<link::FollowerStateSubscriber>, 2> follower;
+  std::array<std::atomic<int64_t>, 2> follower_last_rx_ns{};
+  std::array<std::atomic<int64_t>, 2> follower_max_gap_ns{};
+  std::array<std::atomic<uint64_t>, 2> follower_received{};
+  std::array<std::atomic<uint8_t>, 2> follower_state{};
+  std::atomic<uint64_t> write_failures{0};
+  std::mutex record_mutex;  // both hands' callbacks may run on different DDS threads: one lane
+
+  void publish(int hand, const link::MasterState& ms) noexcept override {
+    const auto a = static_cast<std::size_t>(hand);
+    const bool ok = master[a]->publish(ms) && view[a]->publish(ms, link::ros_time_now_ns());
+    if (!ok) write_failures.fetch_add(1, std::memory_order_relaxed);
+  }
+  void operating_state(link::CrtkState state) {
+    for (auto& v : view)
+      (void)v->publish_operating_state(state, true, false, link::ros_time_now_ns());
+  }
+  ~ConsoleDdsLink() override {
+    for (auto& f : follower) f.reset();  // no callback after this
+  }
+};
+
+// Opens the DDS end (throws with CycloneDDS's reason); returns nullptr when no follower matched
+// within wait_s (> 0).
+std::unique_ptr<ConsoleDdsLink> open_console_dds(const link::DdsConfig& cfg,
+                                                 session::SessionRecorder* rec, double wait_s);
+
+class FollowerDdsLink {
+ public:
+  FollowerDdsLink(const link::DdsConfig& cfg, session::FollowerSide& side);
+  ~FollowerDdsLink() { stop(); }
+  FollowerDdsLink(const FollowerDdsLink&) = delete;
+  FollowerDdsLink& operator=(const FollowerDdsLink&) = delete;
+
+  // Subscribers first (no handler runs after this), then the publisher thread. Idempotent.
+  void stop() noexcept;
+  [[nodiscard]] uint64_t publish_failures() const noexcept { return failures_.load(); }
+
+ private:
+  void publish_loop();
+  link::DdsParticipant participant_;
+  session::FollowerSide& side_;
+  std::array<std::unique_ptr<link::MasterStateSubscriber>, 2> subs_;
+  std::array<std::unique_ptr<link::FollowerStatePublisher>, 2> pubs_;
+  std::atomic<bool> stop_{false};
+  std::atomic<uint64_t> failures_{0};
+  std::thread publisher_;
+};
+
+}  // namespace openmaster::app
