@@ -14,6 +14,7 @@
 
 #include "openmaster/command.hpp"
 #include "live/live_replay.hpp"
+#include "live/live_ui.hpp"
 #include "live/live_server.hpp"
 #include "record/mcap_reader.hpp"
 
@@ -40,19 +41,6 @@ struct ReplayArgs {
 std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int /*sig*/) { g_stop.store(true); }
 
-// The page built by cmake/OpenMasterWeb.cmake sits in <build>/web; the executable in
-// <build>/apps/openmaster.
-fs::path default_web_dir() {
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) return {};
-  for (const fs::path& candidate :
-       {exe.parent_path().parent_path() / "web", exe.parent_path() / "web"}) {
-    if (fs::is_regular_file(candidate / "index.html", ec)) return candidate;
-  }
-  return {};
-}
-
 int run(const ReplayArgs& args) {
   if (!args.ui_given) {
     fmt::print(stderr,
@@ -74,7 +62,7 @@ int run(const ReplayArgs& args) {
   live::LiveServerConfig cfg;
   live::parse_listen_address(args.ui, cfg);
   cfg.allow_remote = args.allow_remote;
-  cfg.static_dir = args.web.empty() ? default_web_dir().string() : args.web;
+  cfg.static_dir = args.web.empty() ? live::default_web_dir().string() : args.web;
   cfg.models_dir =
       args.models.empty() ? std::string(OPENMASTER_SOURCE_DIR) + "/models" : args.models;
   cfg.name = "openmaster replay";

@@ -20,6 +20,57 @@
 
 namespace openmaster::session {
 
+namespace {
+
+// The in-process link: per hand a link::InprocChannel carrying MasterState wire bytes with the
+// configured latency, and an optional link::FaultStage on the follower side of the channel (what
+// the channel delivers passes through the stage, whose output goes to decode and the adapter),
+// seeded from link_fault.seed, the session seed and the hand.
+class InprocLink {
+ public:
+  InprocLink(double latency_s, const link::FaultConfig& faults, uint64_t session_seed)
+      : channel_{link::InprocChannel(core::s_to_ns(latency_s)),
+                 link::InprocChannel(core::s_to_ns(latency_s))} {
+    for (std::size_t a = 0; a < 2 && faults.any(); ++a) {
+      link::FaultConfig fc = faults;
+      fc.seed = faults.seed * 0x9E3779B97F4A7C15ULL + session_seed * 1000003ULL + a;
+      stage_[a] = std::make_unique<link::FaultStage>(fc);
+    }
+  }
+  void publish(std::size_t a, const link::MasterState& ms, int64_t now) noexcept {
+    link::encode(ms, wire_[a]);
+    (void)channel_[a].publish(wire_[a], now);
+  }
+  template <class F>
+  void deliver(std::size_t a, int64_t now, F&& to_side) {
+    if (!stage_[a]) {
+      channel_[a].deliver(now, to_side);
+      return;
+    }
+    channel_[a].deliver(now, [&](std::span<const uint8_t> bytes, int64_t publish_ns) {
+      (void)stage_[a]->push(bytes, publish_ns);
+    });
+    stage_[a]->pop(now, to_side);
+  }
+  void account(SimSessionResult& r) const {
+    for (std::size_t a = 0; a < 2; ++a) {
+      r.link_published += channel_[a].stats().published;
+      r.link_delivered += channel_[a].stats().delivered;
+      if (stage_[a]) {
+        r.link_faults += stage_[a]->stats();
+        r.link_fault_in_flight += stage_[a]->pending();
+      }
+    }
+  }
+
+ private:
+  std::array<link::InprocChannel, 2> channel_;
+  std::array<std::unique_ptr<link::FaultStage>, 2> stage_;
+  std::array<std::array<uint8_t, link::kMasterStateWireSize>, 2> wire_{};
+};
+
+}  // namespace
+
 SimSessionResult run_sim_session(const SimSessionOptions& o) {
   SimSessionConfig cfg = o.config;
   cfg.console.world.truth.seed = o.seed;
@@ -41,17 +92,7 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
                              {.record_rate_hz = cfg.follower_record_rate_hz});
   const follower::RcmConfig& rcm = follower_side.config().rcm;
 
-  // The link: MasterState bytes only, with an optional fault stage per hand on the follower side
-  // of the channel (seeded from link_fault.seed, the session seed and the hand).
-  const auto latency_ns = core::s_to_ns(cfg.link_latency_s);
-  std::array<link::InprocChannel, 2> channel{link::InprocChannel(latency_ns),
-                                             link::InprocChannel(latency_ns)};
-  std::array<std::unique_ptr<link::FaultStage>, 2> fault_stage;
-  for (std::size_t a = 0; a < 2 && cfg.link_fault.any(); ++a) {
-    link::FaultConfig fc = cfg.link_fault;
-    fc.seed = cfg.link_fault.seed * 0x9E3779B97F4A7C15ULL + o.seed * 1000003ULL + a;
-    fault_stage[a] = std::make_unique<link::FaultStage>(fc);
-  }
+  InprocLink link(cfg.link_latency_s, cfg.link_fault, o.seed);
 
   // Recording: the console on lane 0, the follower on lane 1.
   std::filesystem::create_directories(o.out_dir);
@@ -93,7 +134,6 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
   HandsOnLimits limits;
   limits.lever_travel_deg = cfg.operator_model.lever_travel_deg;
   std::array<HandsOnDriver, 2> hands_on{HandsOnDriver(limits), HandsOnDriver(limits)};
-  std::array<std::array<uint8_t, link::kMasterStateWireSize>, 2> wire{};
 
   // Live page commands (--ui), at the console rate: the adapters' commands, and the pedal and
   // handle of the simulated operator.
@@ -119,8 +159,7 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
     for (std::size_t a = 0; a < 2; ++a) {
       const int h = static_cast<int>(a);
       const link::MasterState ms = console_side.master_state(h);
-      link::encode(ms, wire[a]);
-      (void)channel[a].publish(wire[a], now);
+      link.publish(a, ms, now);
       // The publication time is the MCAP publish_time of master_state; the follower side writes
       // the timing record (one writer per channel keeps the recording deterministic).
       hand_rec[a].record(rec, rec.lane(0), console_side.hand(h), ms, now);
@@ -131,17 +170,9 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
   scheduler.add_node("follower", kFollowerPeriodNs, [&](int64_t now) {
     slots[1].cycle(now);
     for (std::size_t a = 0; a < 2; ++a) {
-      auto to_side = [&](std::span<const uint8_t> bytes, int64_t publish_ns) {
+      link.deliver(a, now, [&](std::span<const uint8_t> bytes, int64_t publish_ns) {
         follower_side.on_master_state(static_cast<int>(a), bytes, publish_ns, now);
-      };
-      if (fault_stage[a]) {
-        channel[a].deliver(now, [&](std::span<const uint8_t> bytes, int64_t publish_ns) {
-          (void)fault_stage[a]->push(bytes, publish_ns);
-        });
-        fault_stage[a]->pop(now, to_side);
-      } else {
-        channel[a].deliver(now, to_side);
-      }
+      });
     }
     follower_side.step(now);
   });
@@ -178,17 +209,12 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
   r.recorded = stats.written;
   r.record_dropped = stats.dropped();
   for (std::size_t a = 0; a < 2; ++a) {
-    r.link_published += channel[a].stats().published;
-    r.link_delivered += channel[a].stats().delivered;
-    if (fault_stage[a]) {
-      r.link_faults += fault_stage[a]->stats();
-      r.link_fault_in_flight += fault_stage[a]->pending();
-    }
     r.alignment_F_W[a] =
         (a == 0 ? follower_side.config().right : follower_side.config().left).alignment_F_W;
     r.scale[a] = follower_side.arm(static_cast<int>(a)).adapter().scale();
     r.live[a] = follower_side.page_stats(static_cast<int>(a));
   }
+  link.account(r);
   r.follower_lag_s = follower_side.lag_s();
   return r;
 }

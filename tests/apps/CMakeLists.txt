@@ -9,5 +9,10 @@ target_compile_definitions(test_apps PRIVATE
   OPENMASTER_EXE="$<TARGET_FILE:openmaster>")
 add_dependencies(test_apps openmaster)
 openmaster_target_defaults(test_apps)
+# One at a time (RESOURCE_LOCK): these tests run whole sessions, several of them paced to the wall
+# clock with two real-time processes over DDS, and compare figures that depend on the processes
+# keeping their 1 kHz / 200 Hz slots. Two of them side by side on a 2-core machine measure each
+# other (a DDS bench run beside the sides' DDS run shifted the fitted delay by one 5-ms console
+# period). Tests of the other executables still run beside them.
 gtest_discover_tests(test_apps WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                     DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+                     DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RESOURCE_LOCK openmaster_sessions)
