@@ -134,12 +134,13 @@ void FollowerArmRecord::record_sample(SessionRecorder& rec, record::RecordLane& 
 }
 
 void FollowerArmRecord::record_cycle(SessionRecorder& rec, record::RecordLane& lane,
-                                     const follower::FollowerArm& arm, double rcm_deviation_m,
-                                     int64_t cycle, int64_t now) noexcept {
+                                     const follower::FollowerArm& arm,
+                                     const sim::FollowerWorld& world, int64_t cycle,
+                                     int64_t now) noexcept {
   const HandChannels& ch = rec.channels(hand_);
   if (cycle % record_every_ == 0) {
     link::FollowerState fs = arm.state();
-    fs.rcm_deviation_m = rcm_deviation_m;  // the platform's truth
+    fs.rcm_deviation_m = world.rcm_deviation_m(hand_);  // the platform's truth
     rec.push(lane, ch.follower_state, fs.seq, now, now, fs);
   }
   if (cycle % 10 == 0) {

@@ -28,6 +28,7 @@
 #include "record/ros_msgs.hpp"
 #include "record/session_msgs.hpp"
 #include "session/session_recorder.hpp"
+#include "sim/follower_world.hpp"
 #include "sim/operator_model.hpp"
 
 namespace openmaster::session {
@@ -63,10 +64,12 @@ class FollowerArmRecord {
   void record_sample(SessionRecorder& rec, record::RecordLane& lane,
                      const follower::FollowerArm& arm, const link::MasterState& ms,
                      const SampleTiming& t, bool dropped, bool record_master) noexcept;
-  // follower_state and follower/measured_js at their rates (cycle = the 1 kHz cycle count).
+  // follower_state and follower/measured_js at their rates (cycle = the 1 kHz cycle count);
+  // rcm_deviation_m from the platform's truth, read only when follower_state is due (reading it
+  // brings the platform's kinematics up to date).
   void record_cycle(SessionRecorder& rec, record::RecordLane& lane,
-                    const follower::FollowerArm& arm, double rcm_deviation_m, int64_t cycle,
-                    int64_t now_ns) noexcept;
+                    const follower::FollowerArm& arm, const sim::FollowerWorld& world,
+                    int64_t cycle, int64_t now_ns) noexcept;
 
  private:
   int hand_;

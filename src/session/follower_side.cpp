@@ -207,8 +207,8 @@ void FollowerSide::step(int64_t now, int64_t woke_ns) noexcept {
       (void)outgoing_.try_push(out);
     }
     if (recorder_ != nullptr) {
-      record_[a].record_cycle(*recorder_, recorder_->lane(record_lane_), arm,
-                              world_->rcm_deviation_m(static_cast<int>(a)), cycles_, now);
+      record_[a].record_cycle(*recorder_, recorder_->lane(record_lane_), arm, *world_, cycles_,
+                              now);
     }
   }
   ++cycles_;
