@@ -12,10 +12,10 @@
 #include <string>
 #include <thread>
 
-#include "openmaster/command.hpp"
 #include "live/live_replay.hpp"
-#include "live/live_ui.hpp"
 #include "live/live_server.hpp"
+#include "live/live_ui.hpp"
+#include "openmaster/command.hpp"
 #include "record/mcap_reader.hpp"
 
 // In a namespace of its own: the commands are compiled several to a unit (apps/CMakeLists.txt).

@@ -38,8 +38,8 @@ namespace openmaster {
 namespace {
 
 namespace fs = std::filesystem;
-using nlohmann::json;
 using live::live_test::run_command;
+using nlohmann::json;
 
 using app_test::Proc;
 
@@ -58,8 +58,8 @@ json foxglove_client(const std::string& url, const std::string& subprotocol, con
   std::string req;
   for (const auto& t : required) req += (req.empty() ? "" : ",") + t;
   const auto r = run_command(
-      "node '" + (live::live_test::kLiveJsDir / "foxglove_client.mjs").string() + "' " + url +
-      " " + subprotocol + " 20 30000 '" + commands.dump() + "' '" + req + "' '" + until_true + "'");
+      "node '" + (live::live_test::kLiveJsDir / "foxglove_client.mjs").string() + "' " + url + " " +
+      subprotocol + " 20 30000 '" + commands.dump() + "' '" + req + "' '" + until_true + "'");
   output = r.output;
   // The summary is the client's last output line (a line of its own: the serverInfo inside it
   // holds {"subprotocol": …} too).

@@ -35,8 +35,8 @@ namespace openmaster {
 namespace {
 
 namespace fs = std::filesystem;
-using nlohmann::json;
 using live::live_test::run_command;
+using nlohmann::json;
 
 // A child process (sh -c 'exec CMD') with stdout+stderr on a pipe.
 struct Child {

@@ -14,9 +14,9 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
-#include "live_fixture_test.hpp"
 #include "live/live_replay.hpp"
 #include "live/live_server.hpp"
+#include "live_fixture_test.hpp"
 
 namespace openmaster::live {
 using namespace ::openmaster::record;  // the recording side of the live view
