@@ -36,9 +36,14 @@ test-build: deps
 demo: release
 	@scripts/demo $(RELEASE_DIR) $(DEMO_ARGS)
 
+# Runs every test, then prints how many were skipped or not run (tests/harness/ctest_skips.sh,
+# from ctest's JUnit file): with CI=true (.ci/run) any skip fails the target, even when every test
+# that ran passed. A missing tool (Chromium, node, npm packages, the built page) fails its tests.
 test: test-build
-	@ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-	  ctest --test-dir $(TEST_DIR) --output-on-failure -j $(JOBS)
+	@junit=$(abspath $(TEST_DIR))/ctest-junit.xml; rm -f "$$junit"; \
+	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  ctest --test-dir $(TEST_DIR) --output-on-failure -j $(JOBS) --output-junit "$$junit"; \
+	  rc=$$?; tests/harness/ctest_skips.sh "$$junit" || rc=1; exit $$rc
 
 bench: release-all
 	@scripts/bench $(RELEASE_DIR)

@@ -12,3 +12,13 @@ endforeach()
 add_subdirectory(apps)
 # Bounded libFuzzer runs of every decoder (fuzz.<target>, clang; see fuzz/CMakeLists.txt).
 add_subdirectory(${PROJECT_SOURCE_DIR}/fuzz ${PROJECT_BINARY_DIR}/fuzz)
+# The harness itself (issue 19, tests/harness): with Chromium, node, the npm packages or the built
+# page taken away in turn, the tests that need it fail naming it; the skip count `make test`
+# prints counts and names every test that did not run and fails CI on any.
+add_test(NAME harness.ctest_skips COMMAND ${PROJECT_SOURCE_DIR}/tests/harness/ctest_skips_test.sh)
+if(TARGET test_live AND TARGET test_apps)
+  add_test(NAME harness.missing_tools
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/harness/missing_tools.sh $<TARGET_FILE:test_live>
+                   $<TARGET_FILE:test_apps> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(harness.missing_tools PROPERTIES TIMEOUT 300 RESOURCE_LOCK openmaster_sessions)
+endif()

@@ -121,8 +121,7 @@ TEST_F(SidesUi, NonLoopbackAddressIsRefusedWithoutAllowRemote) {
 }
 
 TEST_F(SidesUi, ConsoleAndFollowerServeTheirChannelsAndApplyTheirPageCommands) {
-  std::string why = live::live_test::prepare_live_js();
-  if (!why.empty()) GTEST_SKIP() << why;
+  OPENMASTER_REQUIRE_TOOL(live::live_test::prepare_live_js());  // node and the npm tools, or fail
   // The simulated operator holds both handles still and never presses a pedal.
   const fs::path cfg = dir_ / "hold.yaml";
   { std::ofstream(cfg) << "operator:\n  script: hold\n  pedal_press_at_s: 1.0e9\n"; }

@@ -5,7 +5,8 @@
 //    follower's tip by the motion scale times the drag, in the follower frame per the adapter's
 //    alignment;
 //  - a client that subscribes to everything and never reads costs the session no deadline
-//    (its frames are dropped, the recording loses nothing).
+//    (its frames are dropped, the recording loses nothing, and the paced loops' lateness is no
+//    worse than the machine's own, measured beside the session).
 
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
@@ -94,26 +95,6 @@ std::string url_of(const std::string& line) {
   return line.substr(a, b - a + 1);
 }
 
-// The built page: <build>/web (cmake/OpenMasterWeb.cmake), else built here into <build>/web-test.
-std::string page_dir(std::string& why) {
-  const fs::path built = fs::path(OPENMASTER_BINARY_DIR) / "web";
-  if (fs::is_regular_file(built / "index.html")) return built.string();
-  const fs::path web = fs::path(OPENMASTER_SOURCE_DIR) / "web";
-  const fs::path out = fs::path(OPENMASTER_BINARY_DIR) / "web-test";
-  if (!fs::exists(web / "node_modules/vite/package.json")) {
-    why = "web/node_modules missing (scripts/install-deps installs the page's npm packages)";
-    return "";
-  }
-  const auto r =
-      run_command("cd '" + web.string() + "' && npx vite build --logLevel error --outDir '" +
-                  out.string() + "' --emptyOutDir");
-  if (r.exit_code != 0 || !fs::is_regular_file(out / "index.html")) {
-    why = "building the page failed:\n" + r.output;
-    return "";
-  }
-  return out.string();
-}
-
 using app_test::load;
 
 std::vector<double> numbers(const json& v) {
@@ -196,11 +177,12 @@ int stalled_client(uint16_t port, int channels, std::string& why) {
 }
 
 TEST(SimUi, PageEngagesAHandAndItsDragMovesTheFollowerByTheScaledAmount) {
-  if (!fs::exists("/usr/bin/chromium")) GTEST_SKIP() << "/usr/bin/chromium missing";
-  std::string why = live::live_test::prepare_live_js();
-  if (!why.empty()) GTEST_SKIP() << why;
-  const std::string page = page_dir(why);
-  if (page.empty()) GTEST_SKIP() << why;
+  // Chromium, node and the npm tools, and the page the build made: a missing one fails the
+  // test naming it (support/test_tools.hpp).
+  OPENMASTER_REQUIRE_TOOL(test_tools::need_chromium());
+  OPENMASTER_REQUIRE_TOOL(live::live_test::prepare_live_js());
+  std::string page;
+  OPENMASTER_REQUIRE_TOOL(test_tools::need_built_page(page));
 
   const fs::path out = fresh_dir("page");
   Child sim(std::string(OPENMASTER_EXE) +
@@ -319,16 +301,30 @@ TEST(SimUi, PageEngagesAHandAndItsDragMovesTheFollowerByTheScaledAmount) {
   fs::remove_all(out);
 }
 
-// One paced 6 s bench session with the live view, optionally with a stalled client; its summary.
-json paced_session(const fs::path& out, bool stalled) {
+// One paced 6 s bench session with the live view, optionally with a stalled client: its summary,
+// and the machine's own wake-up lateness over the session (app_test::MachineStallWatch).
+struct PacedRun {
+  json summary;
+  double machine_worst_ms = 0.0;  // the bare reference loops' worst lateness
+  std::size_t machine_late = 0;   // their wake-ups later than 2 ms
+};
+
+// The session thread (both loops) runs at SCHED_FIFO kPacedRt, so the machine's other work
+// (sanitized tests beside it, busy loops) does not preempt it and what is left of its lateness is
+// the machine's own (measured beside it, one priority above) and the session's own work.
+constexpr int kPacedRt = 10;
+
+PacedRun paced_session(const fs::path& out, bool stalled) {
   fs::create_directories(out);
   // Paced at half real time: the sanitized build on a shared 2-core machine needs the headroom
   // to keep the wall clock at all; what is compared is the client's effect.
   { std::ofstream(out / "pace.yaml") << "console:\n  scheduler:\n    real_time_factor: 0.5\n"; }
+  app_test::MachineStallWatch machine(kPacedRt + 1);
   Child sim(std::string(OPENMASTER_EXE) +
             " sim --scenario bench --duration 6 --seed 4 --ui 127.0.0.1:0 --ui-client-queue "
-            "65536 --config '" +
-            (out / "pace.yaml").string() + "' --out '" + out.string() + "'");
+            "65536 --rt-priority " +
+            std::to_string(kPacedRt) + " --config '" + (out / "pace.yaml").string() + "' --out '" +
+            out.string() + "'");
   const std::string url = url_of(sim.read_until("live view on"));
   EXPECT_FALSE(url.empty()) << sim.text;
   if (url.empty()) return {};
@@ -340,28 +336,47 @@ json paced_session(const fs::path& out, bool stalled) {
     EXPECT_GE(fd, 0) << why;
   }
   const int code = sim.wait();
+  machine.stop();
   if (fd >= 0) ::close(fd);
   EXPECT_EQ(code, 0) << sim.text;
-  return load(out / "summary.json");
+  EXPECT_EQ(sim.text.find("SCHED_FIFO"), std::string::npos) << "refused: " << sim.text;
+  PacedRun r;
+  r.summary = load(out / "summary.json");
+  for (const auto& l : machine.late()) {
+    r.machine_worst_ms = std::max(r.machine_worst_ms, static_cast<double>(l.late_ns) * 1e-6);
+  }
+  r.machine_late = machine.late().size();
+  return r;
 }
 
 TEST(SimUi, AClientThatNeverReadsCostsNoDeadlineAndNoRecordedMessage) {
   const fs::path out = fresh_dir("stall");
-  const json base = paced_session(out / "base", false);
-  const json s = paced_session(out / "stalled", true);
-  ASSERT_TRUE(base.contains("live") && s.contains("live"));
-  std::printf(
-      "stalled client: %s\nmissed deadlines %lld with the stalled client, %lld without "
-      "a client (of 7200 slots); real-time factor %.3f / %.3f (paced at 0.5)\n",
-      s["live"]["clients_at_end"].dump().c_str(), s["missed_deadlines"].get<long long>(),
-      base["missed_deadlines"].get<long long>(), s["realtime_factor"].get<double>(),
-      base["realtime_factor"].get<double>());
+  const PacedRun base = paced_session(out / "base", false);
+  const PacedRun run = paced_session(out / "stalled", true);
+  const json& s = run.summary;
+  ASSERT_TRUE(base.summary.contains("live") && s.contains("live"));
+  auto loop = [](const json& j, const char* name, const char* k) {
+    return j["loops"][name][k].get<double>();
+  };
+  for (const PacedRun* p : {&base, &run}) {
+    std::printf(
+        "%s: 200 Hz loop %g missed (%g overruns, max late %.2f ms), 1 kHz loop %g missed (%g "
+        "overruns, max late %.2f ms); machine: %zu reference wake-ups later than 2 ms, worst "
+        "%.2f ms; real-time factor %.3f (paced at 0.5)\n",
+        p == &base ? "no client     " : "stalled client",
+        loop(p->summary, "console_200hz", "missed_deadlines"),
+        loop(p->summary, "console_200hz", "overruns"),
+        loop(p->summary, "console_200hz", "max_late_ms"),
+        loop(p->summary, "follower_1khz", "missed_deadlines"),
+        loop(p->summary, "follower_1khz", "overruns"),
+        loop(p->summary, "follower_1khz", "max_late_ms"), p->machine_late, p->machine_worst_ms,
+        p->summary["realtime_factor"].get<double>());
+  }
+  std::printf("stalled client: %s\n", s["live"]["clients_at_end"].dump().c_str());
   // A producer that waited for the client would never finish: the client never reads, so a
   // blocking send would stall the session for good (and the test would time out). That the
   // paced session ends, the client was dropped frames, the producer rings dropped nothing and the
-  // recording is complete is the proof. The missed-slot counts and real-time factors above are
-  // printed, not asserted: on a shared 2-core machine they follow the load (preemptions of the
-  // sanitized process longer than one 1 ms slot), with or without a client.
+  // recording is complete shows the session did not wait for the client.
   EXPECT_EQ(s["recording"]["dropped"].get<int64_t>(), 0);
   EXPECT_EQ(s["recording"]["read_back"], s["recording"]["messages"]);
   EXPECT_EQ(s["live"]["dropped_producer"].get<int64_t>(), 0);
@@ -369,6 +384,21 @@ TEST(SimUi, AClientThatNeverReadsCostsNoDeadlineAndNoRecordedMessage) {
   const auto& c = s["live"]["clients_at_end"][0];
   EXPECT_EQ(c["subscriptions"].get<int>(), 22);
   EXPECT_GT(c["frames_dropped"].get<int64_t>(), 0) << "the client was never stalled";
+  // No deadline: the loops' own lateness behind the paced schedule (summary loops.*.max_late_ms,
+  // the slot monitor's wall-clock measure) is no worse with the client than what the machine
+  // itself cost — the larger of the run without a client and the bare reference loops' worst
+  // wake-up beside this run — plus two 200 Hz periods (10 ms). The margin: a session loop sees a
+  // stall of the machine up to 6.2 ms longer than the reference loops do (measured: 17.5 ms
+  // against 11.3 ms, no client, load about 1), and the session's own tick work under the
+  // sanitizers is below 1 ms. A wait for the client of even a few ms per stalled send would pile
+  // up beyond that within the 6 s. Measured (sanitized, 2 cores): 1 kHz loop 0.8–2.9 ms with the
+  // client against 0.9–17.6 ms without and 2.2–11.3 ms for the reference; beside two busy loops
+  // 1.2–1.5 ms against 1.9–10.5 ms and 5.0–13.9 ms.
+  for (const char* name : {"console_200hz", "follower_1khz"}) {
+    const double bound =
+        std::max(loop(base.summary, name, "max_late_ms"), run.machine_worst_ms) + 10.0;
+    EXPECT_LE(loop(s, name, "max_late_ms"), bound) << name;
+  }
   fs::remove_all(out);
 }
 

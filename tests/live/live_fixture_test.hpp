@@ -15,12 +15,12 @@
 #include "record/schema_catalogue.hpp"
 #include "record/session_layout.hpp"
 #include "record/session_msgs.hpp"
+#include "support/test_tools.hpp"
 
 namespace openmaster::live::live_test {
 using namespace ::openmaster::record;  // the recording side of the live view
 
-inline const std::filesystem::path kLiveJsDir =
-    std::filesystem::path(OPENMASTER_SOURCE_DIR) / "tests/live/live_js";
+inline const std::filesystem::path kLiveJsDir = test_tools::js_dir("tests/live/live_js");
 
 inline SchemaCatalogue project_catalogue() {
   SchemaCatalogue c = SchemaCatalogue::standard();
@@ -44,20 +44,13 @@ inline CommandResult run_command(const std::string& command) {
   return r;
 }
 
-// "" when node and the npm tools are ready (installing them on first use), else why not.
+// "" when node and the npm tools of tests/live/live_js are ready (installing them on first use),
+// else the failure message naming what is missing (support/test_tools.hpp).
 inline std::string prepare_live_js() {
-  if (run_command("command -v node").exit_code != 0) return "node is not installed";
-  if (std::filesystem::exists(kLiveJsDir / "node_modules/@foxglove/ws-protocol/package.json") &&
-      std::filesystem::exists(kLiveJsDir / "node_modules/playwright-core/package.json")) {
-    return "";
-  }
-  const std::string cmd = "cd '" + kLiveJsDir.string() +
-                          "' && flock /tmp/openmaster-live-npm.lock sh -c '[ -f "
-                          "node_modules/playwright-core/package.json ] || npm ci --offline "
-                          "--no-audit --no-fund || npm ci --no-audit --no-fund'";
-  const CommandResult r = run_command(cmd);
-  if (r.exit_code != 0) return "npm ci in " + kLiveJsDir.string() + " failed:\n" + r.output;
-  return "";
+  if (std::string why = test_tools::need_node(); !why.empty()) return why;
+  return test_tools::need_npm_packages(
+      kLiveJsDir, {"@foxglove/ws-protocol", "playwright-core", "ws", "@foxglove/rosmsg",
+                   "@foxglove/rosmsg2-serialization"});
 }
 
 template <class Msg>

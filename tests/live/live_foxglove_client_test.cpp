@@ -27,8 +27,7 @@ using nlohmann::json;
 class LiveFoxgloveClient : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(LiveFoxgloveClient, SubscribesAndDecodesEveryChannelWithTheAdvertisedSchema) {
-  const std::string why = live_test::prepare_live_js();
-  if (!why.empty()) GTEST_SKIP() << why;
+  OPENMASTER_REQUIRE_TOOL(live_test::prepare_live_js());  // node and the npm tools, or fail
   const std::string proto = GetParam();
   const auto file =
       std::filesystem::temp_directory_path() / ("om_live_client_" + std::to_string(::getpid()) +

@@ -24,25 +24,6 @@ namespace {
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-// The built page: <build>/web (cmake/OpenMasterWeb.cmake), else built here into <build>/web-test.
-std::string page_dir(std::string& why) {
-  const fs::path built = fs::path(OPENMASTER_BINARY_DIR) / "web";
-  if (fs::is_regular_file(built / "index.html")) return built.string();
-  const fs::path web = fs::path(OPENMASTER_SOURCE_DIR) / "web";
-  const fs::path out = fs::path(OPENMASTER_BINARY_DIR) / "web-test";
-  const auto r = live_test::run_command(
-      "cd '" + web.string() +
-      "' && flock /tmp/openmaster-web-npm.lock sh -c '[ -f node_modules/vite/package.json ] || "
-      "npm ci --offline --no-audit --no-fund || npm ci --no-audit --no-fund' && npx vite build "
-      "--logLevel error --outDir '" +
-      out.string() + "' --emptyOutDir");
-  if (r.exit_code != 0 || !fs::is_regular_file(out / "index.html")) {
-    why = "building the page failed:\n" + r.output;
-    return "";
-  }
-  return out.string();
-}
-
 std::vector<double> numbers(const json& v) {
   std::vector<double> out;
   std::stringstream ss(v.get<std::string>());
@@ -52,13 +33,12 @@ std::vector<double> numbers(const json& v) {
 }
 
 TEST(LivePage, DrawsBothArmsFollowsTheStreamAndSendsControls) {
-  if (!fs::exists("/usr/bin/chromium")) {
-    GTEST_SKIP() << "/usr/bin/chromium missing (scripts/install-deps installs chromium)";
-  }
-  std::string why = live_test::prepare_live_js();
-  if (!why.empty()) GTEST_SKIP() << why;
-  const std::string page = page_dir(why);
-  ASSERT_FALSE(page.empty()) << why;
+  // Chromium, node and the npm tools, and the page the build made: a missing one fails the
+  // test naming it (support/test_tools.hpp).
+  OPENMASTER_REQUIRE_TOOL(test_tools::need_chromium());
+  OPENMASTER_REQUIRE_TOOL(live_test::prepare_live_js());
+  std::string page;
+  OPENMASTER_REQUIRE_TOOL(test_tools::need_built_page(page));
 
   const auto file =
       fs::temp_directory_path() / ("om_live_page_" + std::to_string(::getpid()) + ".mcap");

@@ -1,6 +1,6 @@
 // `openmaster replay SESSION.mcap --ui 127.0.0.1:0` end to end: the CLI serves a recording the
 // test wrote, and the independent Foxglove client (tests/live/live_js) decodes every channel.
-// Needs the `openmaster` executable of this build (skipped when it was not built).
+// Needs the `openmaster` executable of this build (OPENMASTER_EXE; a failure when it is missing).
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -20,8 +20,7 @@ namespace fs = std::filesystem;
 TEST(LiveReplayCli, ServesARecordingToAFoxgloveClient) {
   const fs::path exe = OPENMASTER_EXE;
   ASSERT_TRUE(fs::is_regular_file(exe)) << exe << " not built";
-  const std::string why = live_test::prepare_live_js();
-  if (!why.empty()) GTEST_SKIP() << why;
+  OPENMASTER_REQUIRE_TOOL(live_test::prepare_live_js());  // node and the npm tools, or fail
   const auto file =
       fs::temp_directory_path() / ("om_live_cli_" + std::to_string(::getpid()) + ".mcap");
   live_test::write_session(file);
