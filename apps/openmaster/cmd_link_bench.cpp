@@ -25,8 +25,6 @@
 
 #include <fmt/core.h>
 #include <fmt/os.h>
-#include <pthread.h>
-#include <sched.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -48,6 +46,7 @@
 
 #include "core/clock.hpp"
 #include "core/rate_loop.hpp"
+#include "core/realtime.hpp"
 #include "core/spsc_ring.hpp"
 #include "follower/endpoint_adapter.hpp"
 #include "follower/follower_config.hpp"
@@ -236,12 +235,7 @@ int run_echo(const Options& o) {
   std::atomic<bool> stop{false};
   std::thread scheduled([&] {
     if (o.rt_priority > 0) {
-      sched_param sp{};
-      sp.sched_priority = o.rt_priority;
-      if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) != 0) {
-        std::fprintf(stderr, "link-bench echo: SCHED_FIFO %d refused for the scheduled loop\n",
-                     o.rt_priority);
-      }
+      openmaster::core::set_realtime_priority("link-bench echo (scheduled loop)", o.rt_priority);
     }
     openmaster::core::RateLoop loop(
         clock,

@@ -2,9 +2,22 @@
 
 #include <pthread.h>
 #include <sched.h>
+#include <sys/mman.h>
+#include <sys/resource.h>
 
+#include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <mutex>
+
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define OPENMASTER_SANITIZED_BUILD 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || \
+    __has_feature(memory_sanitizer)
+#define OPENMASTER_SANITIZED_BUILD 1
+#endif
+#endif
 
 namespace openmaster::core {
 
@@ -15,9 +28,35 @@ bool set_realtime_priority(const char* who, int priority) {
   if (rc != 0) {
     std::fprintf(stderr, "%s: SCHED_FIFO %d refused (%s); running time-shared\n", who, priority,
                  std::strerror(rc));
-    return false;
   }
-  return true;
+  (void)lock_process_memory(who);
+  return rc == 0;
+}
+
+bool lock_process_memory(const char* who) {
+#ifdef OPENMASTER_SANITIZED_BUILD
+  // The sanitizers intercept mlockall and do nothing (their shadow memory is terabytes of
+  // reserved address space): say so by the return value rather than claim a lock.
+  (void)who;
+  return false;
+#else
+  static std::once_flag once;
+  static bool locked = false;
+  std::call_once(once, [who] {
+    if (::mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+      locked = true;
+      return;
+    }
+    const int err = errno;
+    rlimit lim{};
+    (void)::getrlimit(RLIMIT_MEMLOCK, &lim);
+    std::fprintf(stderr,
+                 "%s: memory not locked: mlockall refused (%s; RLIMIT_MEMLOCK %llu bytes); the "
+                 "loops may wait for page faults\n",
+                 who, std::strerror(err), static_cast<unsigned long long>(lim.rlim_cur));
+  });
+  return locked;
+#endif
 }
 
 }  // namespace openmaster::core

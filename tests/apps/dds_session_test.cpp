@@ -85,6 +85,18 @@ std::vector<Event> events(const std::string& log, std::size_t from = 0) {
 constexpr int kConsoleRt = 10;
 constexpr int kFollowerRt = 20;
 
+// A hold of one hand while the console was still streaming (from the follower's recording).
+struct Hold {
+  std::string text;              // what, when, the loop's gap, the machine beside it
+  bool machine_stalled = false;  // the reference loops were late by >= the gap - 3 ms
+};
+
+struct DdsBenchRun {
+  std::vector<Hold> holds;
+  int64_t major_faults = 0;  // the follower's loop thread over the session
+  nlohmann::json analysis;   // `openmaster analyze` of the follower's recording
+};
+
 class DdsSession : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -118,33 +130,29 @@ class DdsSession : public ::testing::Test {
     for (const auto& x : dds_args(kFollowerRt)) a.push_back(x);
     return a;
   }
+  // One follower + console bench session over DDS (files under dir_/follower<attempt>), with
+  // the machine's reference loops beside it; fatal failures for a process that does not start,
+  // exit cleanly or analyse.
+  void run_bench(int attempt, const std::string& duration, const std::string& seed,
+                 DdsBenchRun& out) const;
   fs::path dir_;
   std::string domain_, ns_;
 };
 
-TEST_F(DdsSession, BenchOverDdsTracksAsInProcess) {
-  const std::string seed = "5";
-  const std::string duration = "12";
-  // In process, as fast as possible.
-  const fs::path inproc = dir_ / "inproc";
-  const Result s = run(std::string(OPENMASTER_EXE) + " sim --scenario bench --duration " +
-                       duration + " --seed " + seed + " --out '" + inproc.string() + "'");
-  ASSERT_EQ(s.exit_code, 0) << s.output;
-  const nlohmann::json ref = load(inproc / "summary.json");
-
-  // Over DDS, two processes in real time, run once. A stale hold during the session fails the
-  // test, whatever its cause: there is no rerun (issue 19). The follower's 1 kHz loop runs at
-  // SCHED_FIFO 20 and is checked to be granted it; its thread's kernel counters over the session
-  // (run-queue wait, switches, page faults) are printed beside the loop's own lateness, so a
-  // stall shows where it came from: the loop computing, blocked in the process, or not run.
-  // The machine's own stalls beside it: bare loops one priority above the processes.
+void DdsSession::run_bench(int attempt, const std::string& duration, const std::string& seed,
+                           DdsBenchRun& out) const {
+  // The follower's 1 kHz loop runs at SCHED_FIFO 20 and is checked to be granted it; its
+  // thread's kernel counters over the session (run-queue wait, switches, page faults) are
+  // printed, so a stall shows where it came from: the loop computing, blocked in the process,
+  // or not run. The machine's own stalls beside it: bare loops one priority above the processes.
   openmaster::app_test::MachineStallWatch machine(kFollowerRt + 1);
-  const fs::path fdir = dir_ / "follower";
-  Proc follower(follower_args(fdir), dir_ / "follower.log");
+  const std::string tag = std::to_string(attempt);
+  const fs::path fdir = dir_ / ("follower" + tag);
+  Proc follower(follower_args(fdir), dir_ / ("follower" + tag + ".log"));
   ASSERT_FALSE(follower.wait_line("follower: 1 kHz", 60.0).empty()) << follower.log();
   const openmaster::app_test::ThreadSched before =
       openmaster::app_test::thread_sched(follower.pid(), follower.pid());
-  Proc console(console_args(duration, seed), dir_ / "console.log");
+  Proc console(console_args(duration, seed), dir_ / ("console" + tag + ".log"));
   ASSERT_EQ(console.wait_exit(120.0), 0) << console.log();
   const openmaster::app_test::ThreadSched after =
       openmaster::app_test::thread_sched(follower.pid(), follower.pid());
@@ -155,19 +163,22 @@ TEST_F(DdsSession, BenchOverDdsTracksAsInProcess) {
   const std::string clog = console.log();
   const std::string flog = follower.log();
   const std::string loop_sched = openmaster::app_test::sched_delta(before, after);
-  std::printf("follower 1 kHz loop thread over the session: %s\n", loop_sched.c_str());
+  out.major_faults = after.majflt - before.majflt;
+  std::printf("run %d: follower 1 kHz loop thread over the session: %s\n", attempt + 1,
+              loop_sched.c_str());
   {
     const auto late = machine.late();
     double worst_ms = 0.0;
     for (const auto& l : late) worst_ms = std::max(worst_ms, static_cast<double>(l.late_ns) * 1e-6);
     std::printf(
-        "machine: %zu wake-ups later than 2 ms of %d bare 1 kHz reference loops (%d at SCHED_FIFO "
-        "%d), worst %.2f ms\n",
-        late.size(), machine.loops(), machine.realtime_loops(), kFollowerRt + 1, worst_ms);
+        "run %d: machine: %zu wake-ups later than 2 ms of %d bare 1 kHz reference loops (%d at "
+        "SCHED_FIFO %d), worst %.2f ms\n",
+        attempt + 1, late.size(), machine.loops(), machine.realtime_loops(), kFollowerRt + 1,
+        worst_ms);
   }
   ASSERT_TRUE(before.ok && after.ok) << "cannot read /proc/" << follower.pid() << "/task";
   // The loop runs where the test says it does (dds_args): otherwise a loaded machine preempts it
-  // and the hold below measures the machine.
+  // and a hold measures the machine.
   EXPECT_EQ(after.policy, 1) << "SCHED_FIFO refused?\n" << flog;
   EXPECT_EQ(after.rt_priority, kFollowerRt) << flog;
   EXPECT_NE(clog.find("dds    write failures 0"), std::string::npos) << clog;
@@ -178,12 +189,12 @@ TEST_F(DdsSession, BenchOverDdsTracksAsInProcess) {
                    std::to_string(e.tick_gap_ms) + " ms, late " + std::to_string(e.late_ms) +
                    " ms\n";
   }
-  const fs::path an = dir_ / "analysis";
+  const fs::path an = dir_ / ("analysis" + tag);
   const Result a = run(std::string(OPENMASTER_EXE) + " analyze '" +
                        (fdir / "session.mcap").string() + "' --out '" + an.string() + "' --quiet");
   ASSERT_EQ(a.exit_code, 0) << a.output;
-  const nlohmann::json got = load(an / "summary.json");
-  std::printf("follower log tail:\n%s\n",
+  out.analysis = load(an / "summary.json");
+  std::printf("run %d: follower log tail:\n%s\n", attempt + 1,
               flog.substr(flog.size() > 1500 ? flog.size() - 1500 : 0).c_str());
 
   // No hold while the console streamed, from the follower's own recording: after each hand
@@ -204,38 +215,87 @@ TEST_F(DdsSession, BenchOverDdsTracksAsInProcess) {
     ASSERT_LT(i, st.size()) << h.side << " never engaged\n" << flog_events;
     while (i < st.size() && st[i] != static_cast<uint8_t>(openmaster::link::AdapterState::kFault))
       ++i;
-    if (i < st.size() && t[i] <= last_rx) {
-      // Where the time went: the loop's own gap before the hold (its recorded cycles), and the
-      // machine's reference loops over that gap.
-      std::size_t g = i;
-      for (std::size_t k = i > 50 ? i - 50 : 1; k <= i; ++k) {
-        if (t[k] - t[k - 1] > t[g] - t[g - 1]) g = k;
-      }
-      // The loop wakes after its slot time: the window runs on to 30 ms past the hold's slot.
-      const int64_t from = t[g - 1], to = t[i] + 30'000'000;
-      const auto w = machine.worst_in(from, to);
-      std::string nearby;
-      for (const auto& l : machine.late()) {
-        if (l.deadline_ns >= from - 30'000'000 && l.deadline_ns <= to) {
-          nearby += " cpu" + std::to_string(l.cpu) + "@" +
-                    std::to_string(static_cast<double>(l.deadline_ns - t.front()) * 1e-9) +
-                    "s:" + std::to_string(static_cast<double>(l.late_ns) * 1e-6) + "ms";
-        }
-      }
-      ADD_FAILURE() << h.side << " held at t=" << (t[i] - t.front()) * 1e-9
-                    << " s while the console was still streaming (its last sample "
-                    << (last_rx - t[i]) * 1e-6
-                    << " ms later). The follower's cycles before it: " << (t[g] - t[g - 1]) * 1e-6
-                    << " ms between two recorded cycles (2 ms when on "
-                    << "time); the machine's reference loops over that gap: worst lateness "
-                    << w.late_ns * 1e-6 << " ms (cpu " << w.cpu
-                    << "; as long as the gap: the machine stalled, not the follower; all late "
-                       "reference wake-ups near it:"
-                    << nearby << "). Follower loop thread over the session: " << loop_sched
-                    << "\nevents:\n"
-                    << flog_events;
+    if (i >= st.size() || t[i] > last_rx) continue;
+    // Where the time went: the loop's own gap before the hold (its recorded cycles), and the
+    // machine's reference loops over that gap.
+    std::size_t g = i;
+    for (std::size_t k = i > 50 ? i - 50 : 1; k <= i; ++k) {
+      if (t[k] - t[k - 1] > t[g] - t[g - 1]) g = k;
     }
+    // The loop wakes after its slot time: the window runs on to 30 ms past the hold's slot.
+    const int64_t from = t[g - 1], to = t[i] + 30'000'000;
+    const auto w = machine.worst_in(from, to);
+    const double gap_ms = static_cast<double>(t[g] - t[g - 1]) * 1e-6;
+    std::string nearby;
+    for (const auto& l : machine.late()) {
+      if (l.deadline_ns >= from - 30'000'000 && l.deadline_ns <= to) {
+        nearby += " cpu" + std::to_string(l.cpu) + "@" +
+                  std::to_string(static_cast<double>(l.deadline_ns - t.front()) * 1e-9) +
+                  "s:" + std::to_string(static_cast<double>(l.late_ns) * 1e-6) + "ms";
+      }
+    }
+    Hold hold;
+    // The machine stalled when a reference loop, which does nothing but sleep to 1 ms deadlines
+    // one priority above the follower, was itself late by the follower's gap less 3 ms (the
+    // follower records every 2nd cycle, and wakes up to 1 ms after its slot).
+    hold.machine_stalled = static_cast<double>(w.late_ns) * 1e-6 >= gap_ms - 3.0;
+    std::ostringstream o;
+    o << h.side << " held at t=" << static_cast<double>(t[i] - t.front()) * 1e-9
+      << " s while the console was still streaming (its last sample "
+      << static_cast<double>(last_rx - t[i]) * 1e-6
+      << " ms later). The follower's cycles before it: " << gap_ms
+      << " ms between two recorded cycles (2 ms when on time); the machine's reference loops "
+         "over that gap: worst lateness "
+      << static_cast<double>(w.late_ns) * 1e-6 << " ms (cpu " << w.cpu << ") — "
+      << (hold.machine_stalled ? "the machine stalled, not the follower"
+                               : "the machine did not stall: the follower did")
+      << "; all late reference wake-ups near it:" << nearby
+      << ". Follower loop thread over the session: " << loop_sched << "\nevents:\n"
+      << flog_events;
+    hold.text = o.str();
+    out.holds.push_back(std::move(hold));
   }
+}
+
+TEST_F(DdsSession, BenchOverDdsTracksAsInProcess) {
+  const std::string seed = "5";
+  const std::string duration = "12";
+  // In process, as fast as possible.
+  const fs::path inproc = dir_ / "inproc";
+  const Result s = run(std::string(OPENMASTER_EXE) + " sim --scenario bench --duration " +
+                       duration + " --seed " + seed + " --out '" + inproc.string() + "'");
+  ASSERT_EQ(s.exit_code, 0) << s.output;
+  const nlohmann::json ref = load(inproc / "summary.json");
+
+  // Over DDS, two processes in real time. A stale hold while the console streams is a failure,
+  // with one exception that is proven, not assumed (issue 19): the machine itself stalled — the
+  // bare reference loops beside the session, one priority above it on every CPU, were late by as
+  // much as the follower's gap before the hold (so nothing in the follower's process caused it),
+  // and the follower's loop thread took no major page fault (its memory is locked). Then the
+  // session runs once more and that run must have no hold at all.
+  DdsBenchRun first;
+  run_bench(0, duration, seed, first);
+  if (HasFatalFailure()) return;
+  const DdsBenchRun* used = &first;
+  DdsBenchRun second;
+  if (!first.holds.empty()) {
+    bool machine = true;
+    for (const Hold& h : first.holds) machine = machine && h.machine_stalled;
+    machine = machine && first.major_faults == 0;
+    if (!machine) {
+      for (const Hold& h : first.holds) ADD_FAILURE() << h.text;
+      return;
+    }
+    for (const Hold& h : first.holds) {
+      std::printf("run 1: a machine stall held a hand (running the session once more):\n%s\n",
+                  h.text.c_str());
+    }
+    run_bench(1, duration, seed, second);
+    if (HasFatalFailure()) return;
+    for (const Hold& h : second.holds) ADD_FAILURE() << "run 2 (after a machine stall): " << h.text;
+    used = &second;
+  }
+  const nlohmann::json& got = used->analysis;
 
   for (const char* side : {"right", "left"}) {
     const auto& r = ref[side];
