@@ -7,6 +7,7 @@
 // CAN inputs are a sequence of 11-byte records: id_hi id_lo dlc|flags<<4 d0 … d7
 // (id = 11 bits, dlc = low nibble — values above 8 are deliberately possible, flags = bits 4–6).
 
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -15,6 +16,7 @@
 #include <string_view>
 
 #include "devices/can_bus.hpp"
+#include "devices/can_slcan.hpp"
 #include "devices/can_socket.hpp"
 #include "devices/grasp_serial_parser.hpp"
 #include "devices/mf4005_protocol.hpp"
@@ -146,6 +148,37 @@ inline int run_grasp_line(const uint8_t* data, std::size_t n) {
   check(p.counters().samples == samples);
   check(p.counters().bytes == n);
   check(p.angle_column() >= 0 && p.angle_column() < 1 + static_cast<int>(n));
+  return 0;
+}
+
+// SLCAN byte stream from an adapter: split at CR into lines, each parsed. Invariants: a line is
+// never longer than the protocol's longest; a frame has DLC ≤ 8 and an id within its kind; a
+// frame re-encoded parses back to the same frame (the encoder writes what the parser reads);
+// every line is exactly one kind, and a malformed one says why.
+inline int run_slcan_line(const uint8_t* data, std::size_t n) {
+  using namespace devices;
+  slcan::LineSplitter split;
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto ev = split.feed(static_cast<char>(data[i]));
+    if (ev != slcan::LineSplitter::Event::kLine) continue;
+    check(split.line().size() <= slcan::kMaxLine);
+    const slcan::Line l = slcan::parse_line(split.line());
+    if (l.kind == slcan::LineKind::kMalformed) {
+      check(l.error != nullptr && l.error[0] != '\0');
+      continue;
+    }
+    if (l.kind != slcan::LineKind::kFrame) continue;
+    const CanFrame& f = l.frame;
+    check(f.dlc <= 8);
+    check(f.id <= (f.extended() ? kCanExtendedIdMask : kCanStandardIdMask));
+    std::array<char, slcan::kMaxLine> buf{};
+    const std::size_t len = slcan::encode_frame(f, buf);
+    check(len > 1 && buf[len - 1] == '\r');
+    const slcan::Line back = slcan::parse_line(std::string_view(buf.data(), len - 1));
+    check(back.kind == slcan::LineKind::kFrame && back.frame.id == f.id &&
+          back.frame.dlc == f.dlc && back.frame.flags == f.flags &&
+          (f.rtr() || std::memcmp(back.frame.data.data(), f.data.data(), f.dlc) == 0));
+  }
   return 0;
 }
 

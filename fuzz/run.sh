@@ -28,12 +28,13 @@ declare -A sources=(
   [mf4005_reply]="src/devices/mf4005_protocol.cpp src/devices/can_bus.cpp"
   [can_error_frame]="src/devices/can_socket.cpp src/devices/can_bus.cpp"
   [grasp_line]="src/devices/grasp_serial_parser.cpp"
+  [slcan_line]="src/devices/can_slcan.cpp src/devices/can_bus.cpp"
   [evdev]=""
   [mcap]="src/record/mcap_reader.cpp src/record/crc32.cpp"
   [config]="src/core/config.cpp src/leader/config.cpp"
 )
 declare -A libs=([mcap]="-lzstd" [config]="-lyaml-cpp")
-all=(master_state piper_feedback mf4005_reply can_error_frame grasp_line evdev mcap config)
+all=(master_state piper_feedback mf4005_reply can_error_frame grasp_line slcan_line evdev mcap config)
 
 targets=()
 while [ $# -gt 0 ]; do

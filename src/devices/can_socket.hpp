@@ -28,6 +28,8 @@
 namespace openmaster::devices {
 
 struct SocketCanConfig {
+  // SocketCAN interface name; "slcan:PATH[@BITRATE]" names a USB-serial SLCAN adapter instead
+  // (can_slcan.hpp; CanBusOpener in can_open.hpp picks the backend, the other fields then unused).
   std::string interface = "can0";
   bool kernel_timestamps = true;     // SO_TIMESTAMPNS on receive
   bool receive_error_frames = true;  // CAN_RAW_ERR_FILTER = all error classes

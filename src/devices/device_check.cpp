@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "core/clock.hpp"
+#include "devices/can_open.hpp"
 #include "devices/can_virtual.hpp"
 #include "devices/emulator_grasp.hpp"
 #include "devices/emulator_mf4005.hpp"
@@ -175,7 +176,9 @@ std::vector<CheckRow> check_devices(const DevicesConfig& config_in, const CheckO
   core::SteadyClock clock;
   const bool emulated = config.backend == DeviceBackend::kEmulated;
   Emulation emu;
-  // buses used by the drivers, per hand: [arm, wrist0, wrist1]
+  // buses used by the drivers, per hand: [arm, wrist0, wrist1] (SocketCAN or SLCAN endpoints;
+  // the opener owns the SLCAN ports and outlives them)
+  CanBusOpener opener;
   std::vector<std::array<std::unique_ptr<CanBus>, 3>> buses(config.hands.size());
   std::vector<std::array<std::string, 3>> bus_errors(config.hands.size());
   int pedal_fd = -1;
@@ -227,7 +230,8 @@ std::vector<CheckRow> check_devices(const DevicesConfig& config_in, const CheckO
       const SocketCanConfig* cfgs[3] = {&hand.arm_can, &hand.wrist_can, &hand.wrist_can};
       for (int k = 0; k < 3; ++k) {
         try {
-          buses[h][static_cast<std::size_t>(k)] = std::make_unique<SocketCanBus>(*cfgs[k]);
+          buses[h][static_cast<std::size_t>(k)] =
+              opener.open(*cfgs[k], k == 0 ? hand.arm.name : hand.wrist[k - 1].name);
         } catch (const std::exception& e) {
           bus_errors[h][static_cast<std::size_t>(k)] = e.what();
         }

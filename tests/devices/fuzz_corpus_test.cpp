@@ -20,6 +20,7 @@ TEST(FuzzCorpus, PiperFeedback) {
 }
 TEST(FuzzCorpus, Mf4005Reply) { EXPECT_GE(replay_corpus("mf4005_reply", &run_mf4005_reply), 5U); }
 TEST(FuzzCorpus, GraspLine) { EXPECT_GE(replay_corpus("grasp_line", &run_grasp_line), 5U); }
+TEST(FuzzCorpus, SlcanLine) { EXPECT_GE(replay_corpus("slcan_line", &run_slcan_line), 5U); }
 TEST(FuzzCorpus, Evdev) { EXPECT_GE(replay_corpus("evdev", &run_evdev), 5U); }
 TEST(FuzzCorpus, CanErrorFrame) {
   EXPECT_GE(replay_corpus("can_error_frame", &run_can_error_frame), 5U);
@@ -30,8 +31,9 @@ TEST(FuzzCorpus, HarnessesSurviveEveryShortInput) {
   // format swept over 16 byte values: a CAN record with 0…8 data bytes (3…11 bytes), a SocketCAN
   // error-frame record (13 bytes) and one struct input_event. A violated invariant aborts
   // (check() in fuzz_harness.hpp); every harness must return 0 on every input.
-  const std::array<Harness, 5> harnesses{&run_piper_feedback, &run_mf4005_reply, &run_grasp_line,
-                                         &run_evdev, &run_can_error_frame};
+  const std::array<Harness, 6> harnesses{&run_piper_feedback,  &run_mf4005_reply,
+                                         &run_grasp_line,      &run_evdev,
+                                         &run_can_error_frame, &run_slcan_line};
   std::vector<uint8_t> buf(devices::EvdevDecoder::kRecordSize, 0);
   uint64_t inputs = 0, nonzero = 0;
   auto run_all = [&](std::size_t len) {

@@ -1,0 +1,222 @@
+// Simulated SLCAN adapter on a pseudo-terminal.
+
+#include "devices/emulator_slcan.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <stdexcept>
+
+namespace openmaster::devices {
+
+SlcanAdapterEmulator::SlcanAdapterEmulator(SlcanAdapterEmulatorConfig config, VirtualCanBus& bus)
+    : config_(std::move(config)) {
+  if (config_.link_path.empty()) throw std::invalid_argument("SLCAN emulator: link_path empty");
+  const int m = ::posix_openpt(O_RDWR | O_NOCTTY | O_CLOEXEC);
+  if (m < 0 || ::grantpt(m) != 0 || ::unlockpt(m) != 0) {
+    const int err = errno;
+    if (m >= 0) ::close(m);
+    throw std::runtime_error(std::string("SLCAN emulator: posix_openpt failed: ") +
+                             std::strerror(err));
+  }
+  ::fcntl(m, F_SETFL, ::fcntl(m, F_GETFL) | O_NONBLOCK);
+  char name[128];
+  if (::ptsname_r(m, name, sizeof(name)) != 0) {
+    ::close(m);
+    throw std::runtime_error("SLCAN emulator: ptsname_r failed");
+  }
+  slave_ = name;
+  slave_keep_ = ::open(name, O_RDWR | O_NOCTTY | O_CLOEXEC);
+  termios tio{};
+  if (slave_keep_ >= 0 && ::tcgetattr(slave_keep_, &tio) == 0) {
+    ::cfmakeraw(&tio);  // raw from the start: no echo of the host's commands back to it
+    ::tcsetattr(slave_keep_, TCSANOW, &tio);
+  }
+  ::unlink(config_.link_path.c_str());
+  if (::symlink(slave_.c_str(), config_.link_path.c_str()) != 0) {
+    const int err = errno;
+    ::close(m);
+    if (slave_keep_ >= 0) ::close(slave_keep_);
+    throw std::runtime_error("SLCAN emulator: symlink " + config_.link_path + " → " + slave_ +
+                             " failed: " + std::strerror(err));
+  }
+  master_ = m;
+  endpoint_ = bus.open("slcan-adapter");
+  endpoint_->set_listener(this);
+}
+
+SlcanAdapterEmulator::~SlcanAdapterEmulator() {
+  stop();
+  endpoint_->set_listener(nullptr);
+  endpoint_.reset();
+  hang_up();
+  ::unlink(config_.link_path.c_str());
+}
+
+void SlcanAdapterEmulator::start() {
+  if (thread_.joinable()) return;
+  stop_.store(false);
+  thread_ = std::thread([this] { run(); });
+}
+
+void SlcanAdapterEmulator::stop() {
+  stop_.store(true);
+  if (thread_.joinable()) thread_.join();
+}
+
+void SlcanAdapterEmulator::hang_up() {
+  hung_up_.store(true);  // the command thread ends within one poll period
+  if (thread_.joinable() && std::this_thread::get_id() != thread_.get_id()) thread_.join();
+  std::lock_guard lk(write_mutex_);
+  if (master_ < 0) return;
+  open_.store(false);
+  if (slave_keep_ >= 0) ::close(slave_keep_);
+  slave_keep_ = -1;
+  // Closing the master hangs the line up: the host's reads of the slave return EIO.
+  ::close(master_);
+  master_ = -1;
+}
+
+SlcanAdapterEmulatorStats SlcanAdapterEmulator::stats() const {
+  SlcanAdapterEmulatorStats s;
+  s.host_frames = host_frames_.load();
+  s.bus_frames = bus_frames_.load();
+  s.bus_dropped = bus_dropped_.load();
+  s.commands = commands_.load();
+  s.bells = bells_.load();
+  s.opens = opens_.load();
+  s.bitrate_code = bitrate_code_.load();
+  s.open = open_.load();
+  return s;
+}
+
+bool SlcanAdapterEmulator::write_all(const char* data, std::size_t n) noexcept {
+  // With write_mutex_ held. The pty takes a few kB; a full one drops the line whole.
+  if (master_ < 0) return false;
+  const ssize_t w = ::write(master_, data, n);
+  return w == static_cast<ssize_t>(n);
+}
+
+bool SlcanAdapterEmulator::write_raw(std::string_view bytes) {
+  std::lock_guard lk(write_mutex_);
+  return write_all(bytes.data(), bytes.size());
+}
+
+void SlcanAdapterEmulator::on_frame(const CanFrame& frame) noexcept {
+  if (!open_.load() || unresponsive_.load()) {
+    bus_dropped_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  std::array<char, slcan::kMaxLine> line{};
+  const std::size_t n = slcan::encode_frame(frame, line);
+  std::lock_guard lk(write_mutex_);
+  if (n > 0 && write_all(line.data(), n)) {
+    bus_frames_.fetch_add(1, std::memory_order_relaxed);
+  } else {
+    bus_dropped_.fetch_add(1, std::memory_order_relaxed);
+  }
+}
+
+void SlcanAdapterEmulator::reply(std::string_view text) noexcept {
+  std::array<char, 40> b{};
+  const std::size_t n = std::min(text.size(), b.size() - 1);
+  std::copy_n(text.begin(), n, b.begin());
+  b[n] = '\r';
+  std::lock_guard lk(write_mutex_);
+  (void)write_all(b.data(), n + 1);
+}
+
+void SlcanAdapterEmulator::bell() noexcept {
+  bells_.fetch_add(1, std::memory_order_relaxed);
+  std::lock_guard lk(write_mutex_);
+  (void)write_all("\a", 1);
+}
+
+void SlcanAdapterEmulator::command(std::string_view line) {
+  if (unresponsive_.load()) return;
+  if (line.empty()) {  // an empty command: the adapter answers CR
+    reply("");
+    return;
+  }
+  const char c = line[0];
+  if (c == 't' || c == 'T' || c == 'r' || c == 'R') {
+    const slcan::Line l = slcan::parse_line(line);
+    if (l.kind != slcan::LineKind::kFrame || !open_.load()) {
+      bell();
+      return;
+    }
+    CanFrame f = l.frame;
+    if (!endpoint_->send(f)) {
+      bell();
+      return;
+    }
+    host_frames_.fetch_add(1, std::memory_order_relaxed);
+    if (config_.acknowledge_frames) {
+      reply(c == 't' || c == 'r' ? "z" : "Z");
+    } else {
+      reply("");
+    }
+    return;
+  }
+  commands_.fetch_add(1, std::memory_order_relaxed);
+  if (c == 'O' && line.size() == 1) {
+    if (open_.load() || bitrate_code_.load() > 8) {
+      bell();  // already open, or no bitrate set
+      return;
+    }
+    open_.store(true);
+    opens_.fetch_add(1, std::memory_order_relaxed);
+    reply("");
+  } else if (c == 'C' && line.size() == 1) {
+    if (!open_.exchange(false)) {
+      bell();
+      return;
+    }
+    reply("");
+  } else if (c == 'S' && line.size() == 2 && line[1] >= '0' && line[1] <= '8') {
+    if (open_.load()) {
+      bell();  // the bitrate is set with the channel closed
+      return;
+    }
+    bitrate_code_.store(static_cast<uint32_t>(line[1] - '0'));
+    reply("");
+  } else if (c == 'F' && line.size() == 1) {
+    char b[4];
+    std::snprintf(b, sizeof(b), "F%02X", status_flags_.load());
+    reply(b);
+  } else if (c == 'V' && line.size() == 1) {
+    reply("V" + config_.version);
+  } else {
+    bell();
+  }
+}
+
+void SlcanAdapterEmulator::run() {
+  slcan::LineSplitter split;
+  std::array<char, 512> buf{};
+  while (!stop_.load() && !hung_up_.load()) {
+    pollfd p{master_, POLLIN, 0};
+    const int rc = ::poll(&p, 1, 20);
+    if (rc <= 0 || (p.revents & POLLIN) == 0) continue;
+    const ssize_t n = ::read(master_, buf.data(), buf.size());
+    if (n <= 0) continue;
+    for (ssize_t i = 0; i < n; ++i) {
+      const auto ev = split.feed(buf[static_cast<std::size_t>(i)]);
+      if (ev == slcan::LineSplitter::Event::kLine) {
+        command(split.line());
+      } else if (ev == slcan::LineSplitter::Event::kOverlong ||
+                 ev == slcan::LineSplitter::Event::kBell) {
+        bell();
+      }
+    }
+  }
+}
+
+}  // namespace openmaster::devices

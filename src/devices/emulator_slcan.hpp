@@ -1,0 +1,89 @@
+#pragma once
+// Simulated SLCAN USB-CAN adapter (the device side of can_slcan.hpp): a pseudo-terminal whose
+// slave side the host opens as its serial port (reached through a symlink, like
+// /dev/serial/by-id/…), bridged to an endpoint of a VirtualCanBus on which the console's device
+// emulators (PiPER, MF4005) listen. So a host process drives the emulated devices over the real
+// SLCAN protocol through a real tty, and the emulators can live in a process of their own.
+//
+//   VirtualCanBus bus(clock, "arm-right");
+//   PiperEmulator arm(cfg, bus, clock);
+//   SlcanAdapterEmulator adapter({.link_path = "/tmp/om/arm-right"}, bus);
+//   adapter.start();       // the host: SlcanPort({.path = "/tmp/om/arm-right"})
+//
+// It answers as an adapter does: CR for C/O/Sn, BEL for what it refuses (a frame while the
+// channel is closed, an unknown command, a malformed frame), z/Z after each t/T it put on the
+// bus, Fhh for the status flags, Vhhhh for its version. Frames from the bus are written to the
+// host only while the channel is open. Fault injection: stop answering, set the status flags,
+// hang up (unplug: the host reads EIO).
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "devices/can_slcan.hpp"
+#include "devices/can_virtual.hpp"
+
+namespace openmaster::devices {
+
+struct SlcanAdapterEmulatorConfig {
+  std::string link_path;           // symlink to the pty's slave side (required)
+  std::string version = "1013";    // "V" reply digits
+  bool acknowledge_frames = true;  // z / Z after a transmitted frame (Lawicel); off: CR
+};
+
+struct SlcanAdapterEmulatorStats {
+  uint64_t host_frames = 0;    // frames from the host put on the bus
+  uint64_t bus_frames = 0;     // frames from the bus written to the host
+  uint64_t bus_dropped = 0;    // frames from the bus the pty could not take (or channel closed)
+  uint64_t commands = 0;       // non-frame commands answered
+  uint64_t opens = 0;          // O commands accepted (channel opened)
+  uint64_t bells = 0;          // BEL replies
+  uint32_t bitrate_code = 99;  // the last Sn (99: never set)
+  bool open = false;           // channel open
+};
+
+class SlcanAdapterEmulator final : private CanListener {
+ public:
+  SlcanAdapterEmulator(SlcanAdapterEmulatorConfig config, VirtualCanBus& bus);
+  ~SlcanAdapterEmulator() override;
+  SlcanAdapterEmulator(const SlcanAdapterEmulator&) = delete;
+  SlcanAdapterEmulator& operator=(const SlcanAdapterEmulator&) = delete;
+
+  void start();  // the thread that reads the host's commands
+  void stop();
+  [[nodiscard]] const std::string& slave_path() const noexcept { return slave_; }
+  [[nodiscard]] SlcanAdapterEmulatorStats stats() const;
+
+  // Faults.
+  void set_unresponsive(bool on) { unresponsive_.store(on); }  // reads, answers nothing
+  void set_status_flags(uint8_t flags) { status_flags_.store(flags); }
+  void hang_up();  // closes the pty: the host's reads fail with EIO (unplugged)
+  // Writes raw bytes to the host now (garbage injection); false when hung up or the pty is full.
+  bool write_raw(std::string_view bytes);
+
+ private:
+  void on_frame(const CanFrame& frame) noexcept override;  // bus → host (sender's thread)
+  void run();
+  void command(std::string_view line);
+  void reply(std::string_view text) noexcept;  // appends CR
+  void bell() noexcept;
+  bool write_all(const char* data, std::size_t n) noexcept;
+
+  SlcanAdapterEmulatorConfig config_;
+  std::unique_ptr<VirtualCanEndpoint> endpoint_;
+  int master_ = -1;
+  int slave_keep_ = -1;  // the emulator holds the slave open: no EIO between host opens
+  std::string slave_;
+  std::mutex write_mutex_;  // the command thread and bus senders both write to the pty
+  std::atomic<bool> open_{false}, unresponsive_{false}, stop_{false}, hung_up_{false};
+  std::atomic<uint8_t> status_flags_{0};
+  std::atomic<uint32_t> bitrate_code_{99};
+  std::atomic<uint64_t> host_frames_{0}, bus_frames_{0}, bus_dropped_{0}, commands_{0}, bells_{0},
+      opens_{0};
+  std::thread thread_;
+};
+
+}  // namespace openmaster::devices
