@@ -3,6 +3,10 @@
 #   sudo ip link set can0 type can bitrate 1000000 restart-ms 100 && sudo ip link set can0 up
 #   (same for can1 … can3; name the USB-CAN adapters with udev rules so they keep their names)
 # Units: ms, N·m, A, deg as in each key's name; IDs as integers (0x140 = 320, 0x180 = 384).
+# MF4005 generation: reply_id_base 320 (V2.35 drives, replies on 0x140 + ID) or 384 (LK V2.36,
+# 0x180 + ID); status_layout stays at auto, which follows it. `openmaster check` reads the drive's
+# reply and refuses a unit that answers on the other generation's ID, naming the value to set.
+# Interfaces: a SocketCAN name (can0) or a USB-serial SLCAN adapter, "slcan:/dev/ttyACM0@1000000".
 backend: hardware
 hands:
   - side: right

@@ -78,9 +78,12 @@ void Mf4005Emulator::on_frame(const CanFrame& f) noexcept {
         if (!cause_present_) errors_ = 0;
         [[fallthrough]];
       case mf4005::kCmdReadStatus1:
-        reply = mf4005::encode_status1_reply(rid, cmd, config_.status_layout, temperature_c_,
-                                             config_.bus_voltage_v,
-                                             on_ ? std::abs(iq_cmd_a_) * 0.3 : 0.0, !on_, errors_);
+        reply = mf4005::encode_status1_reply(
+            rid, cmd,
+            mf4005::resolve_layout(config_.status_layout,
+                                   static_cast<uint32_t>(config_.reply_id_base)),
+            temperature_c_, config_.bus_voltage_v, on_ ? std::abs(iq_cmd_a_) * 0.3 : 0.0, !on_,
+            errors_);
         break;
       case mf4005::kCmdReadMultiTurn: {
         const double centideg = core::rad_to_deg(angle_ - multi_turn_offset_rad_) * 100.0;

@@ -22,7 +22,8 @@ namespace openmaster::devices {
 struct Mf4005EmulatorConfig {
   int motor_id = 2;
   int reply_id_base = 0x140;
-  mf4005::StatusLayout status_layout = mf4005::StatusLayout::kV236;
+  // The layout of its status replies; auto: that of reply_id_base's generation (as a real drive).
+  mf4005::StatusLayout status_layout = mf4005::StatusLayout::kAuto;
   double reported_ratio = 0.631;  // drive-reported / commanded current
   double kt_nm_per_a = 0.0613;    // N·m/A (paper)
   double inertia_kgm2 = 6e-5;     // rotor + link, kg·m²

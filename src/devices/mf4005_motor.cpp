@@ -10,7 +10,12 @@ namespace openmaster::devices {
 
 namespace {
 constexpr int64_t kNsPerMs = 1'000'000;
+std::string hex_id(uint32_t v) {
+  char b[16];
+  std::snprintf(b, sizeof(b), "0x%X", v);
+  return b;
 }
+}  // namespace
 
 Mf4005Motor::Mf4005Motor(Mf4005Config config, CanBus& bus, const core::Clock& clock)
     : config_(std::move(config)), bus_(bus), clock_(clock) {}
@@ -22,8 +27,7 @@ void Mf4005Motor::handle(const CanFrame& f) noexcept {
     return;
   }
   mf4005::Reply r;
-  if (!mf4005::decode_reply(f, id(), static_cast<uint32_t>(config_.reply_id_base),
-                            config_.status_layout, r)) {
+  if (!mf4005::decode_reply(f, id(), static_cast<uint32_t>(config_.reply_id_base), layout_, r)) {
     ++counters_.malformed;
     return;
   }
@@ -108,17 +112,49 @@ void Mf4005Motor::configure() {
   if (config_.status_every_n_writes < 1) {
     throw std::invalid_argument(at + ": status_every_n_writes must be ≥ 1");
   }
+  const auto base = static_cast<uint32_t>(config_.reply_id_base);
+  const mf4005::StatusLayout generation = mf4005::layout_for_reply_base(base);
+  if (config_.status_layout != mf4005::StatusLayout::kAuto && config_.status_layout != generation) {
+    throw std::invalid_argument(
+        at + ": status_layout " + mf4005::status_layout_name(config_.status_layout) +
+        " is not the layout of reply_id_base " + hex_id(base) + " (that generation's is " +
+        mf4005::status_layout_name(generation) + "; leave status_layout at auto)");
+  }
+  layout_ = generation;
   counts_per_turn_ = std::ldexp(1.0, config_.encoder_bits);
   unwrap_ = core::AngleUnwrapper(counts_per_turn_);
+  // Which generation the drive speaks: listen on both reply IDs for the status reply.
+  const uint32_t other_base = base == 0x140 ? 0x180 : 0x140;
+  const std::array<CanFilter, 2> both{
+      {{reply_id(), 0x7FF, false}, {other_base + id(), 0x7FF, false}}};
+  bus_.set_filters(both);
+  drain();
+  if (bus_.send(mf4005::encode_simple(mf4005::kCmdReadStatus1, id()))) {
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::milliseconds(config_.reply_timeout_ms);
+    CanFrame f;
+    while (std::chrono::steady_clock::now() < deadline) {
+      if (!bus_.wait_receive(f, 2 * kNsPerMs)) continue;
+      if (f.id == other_base + id() && f.is_standard_data(8) &&
+          f.data[0] == mf4005::kCmdReadStatus1) {
+        throw std::runtime_error(
+            at + ": the drive replies on " + hex_id(f.id) + " (reply_id_base " +
+            hex_id(other_base) + ", status layout " +
+            mf4005::status_layout_name(mf4005::layout_for_reply_base(other_base)) +
+            ") but the configuration names reply_id_base " + hex_id(base) + " (" +
+            std::to_string(base) + "): set reply_id_base: " + std::to_string(other_base));
+      }
+      handle(f);
+      if (f.id == reply_id()) break;
+    }
+  }
   const std::array<CanFilter, 1> filters{{{reply_id(), 0x7FF, false}}};
   bus_.set_filters(filters);
   mf4005::Reply r;
   if (!request(mf4005::kCmdReadStatus1, r)) {
-    char id_hex[16];
-    std::snprintf(id_hex, sizeof(id_hex), "0x%X", reply_id());
-    throw std::runtime_error(at + ": no reply to status request 0x9A on ID " + std::string(id_hex) +
-                             " within " + std::to_string(config_.reply_timeout_ms) +
-                             " ms (powered? ID? reply_id_base 0x140 vs 0x180?)");
+    throw std::runtime_error(at + ": no reply to status request 0x9A on ID " + hex_id(reply_id()) +
+                             " or " + hex_id(other_base + id()) + " within " +
+                             std::to_string(config_.reply_timeout_ms) + " ms (powered? ID?)");
   }
   if (r.error_bits != 0) {
     char bits_hex[8];

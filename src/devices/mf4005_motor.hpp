@@ -2,8 +2,10 @@
 // One LK MF4005 wrist axis on a CAN bus (implements WristMotor). Two axes per hand share one
 // physical bus: give each Mf4005Motor its own CanBus endpoint/socket (it filters on its reply ID).
 //
-// configure(): reads status 1 (0x9A: presence, errors), the multi-turn angle (0x92) and the
-//   encoder (0x9C); throws with context when the unit does not answer or reports errors.
+// configure(): reads status 1 (0x9A: presence, errors) listening on both reply IDs, and refuses a
+//   drive that answers on the other generation's ID than reply_id_base names (or a status_layout
+//   of the other generation); then the multi-turn angle (0x92) and the encoder (0x9C); throws
+//   with context when the unit does not answer or reports errors.
 // activate(): motor on (0x88, echo awaited).
 // write_current() (RT): one 0xA1 torque frame with iq = clamp(sign·i, ±current_limit_a) rounded
 //   to 33/4096 A; every status_every_n_writes calls also a 0x9A status request.
@@ -29,7 +31,9 @@ struct Mf4005Config {
   std::string name = "wrist";
   int motor_id = 2;           // LK ID 1…32 (command ID 0x140 + id)
   int reply_id_base = 0x140;  // 0x140 (V2.35, console units) or 0x180 (V2.36)
-  mf4005::StatusLayout status_layout = mf4005::StatusLayout::kV236;
+  // Status-1 layout: auto (default) follows reply_id_base's generation (0x140 → v235, 0x180 →
+  // v236); an explicit layout of the other generation is refused at configure().
+  mf4005::StatusLayout status_layout = mf4005::StatusLayout::kAuto;
   double sign = 1.0;               // +1 or −1 (axis direction)
   double current_limit_a = 1.5;    // host clamp of the iq command, A (paper: 1.5 A per axis)
   int watchdog_ms = 20;            // max time without a reply while active, ms
@@ -42,7 +46,9 @@ struct Mf4005Config {
     v("motor_id", motor_id);
     v("reply_id_base", reply_id_base);
     v.choice("status_layout", status_layout,
-             {{"v236", mf4005::StatusLayout::kV236}, {"v235", mf4005::StatusLayout::kV235}});
+             {{"auto", mf4005::StatusLayout::kAuto},
+              {"v236", mf4005::StatusLayout::kV236},
+              {"v235", mf4005::StatusLayout::kV235}});
     v("sign", sign);
     v("current_limit_a", current_limit_a);
     v("watchdog_ms", watchdog_ms);
@@ -108,6 +114,7 @@ class Mf4005Motor final : public WristMotor {
   WristFeedback feedback_{};
   bool has_feedback_ = false;
   double counts_per_turn_ = 65536.0;
+  mf4005::StatusLayout layout_ = mf4005::StatusLayout::kV235;  // resolved at configure()
   double angle0_rad_ = 0.0;  // drive multi-turn angle at configure (drive sign)
   core::AngleUnwrapper unwrap_{65536.0};
   double encoder0_ = 0.0;

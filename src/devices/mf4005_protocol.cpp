@@ -39,6 +39,18 @@ CanFrame encode_torque(uint8_t motor_id, double iq_a) {
   return make_frame(kCommandBase + motor_id, d);
 }
 
+const char* status_layout_name(StatusLayout layout) {
+  switch (layout) {
+    case StatusLayout::kV236:
+      return "v236";
+    case StatusLayout::kV235:
+      return "v235";
+    case StatusLayout::kAuto:
+      return "auto";
+  }
+  return "?";
+}
+
 bool decode_reply(const CanFrame& f, uint8_t motor_id, uint32_t reply_base, StatusLayout layout,
                   Reply& out) {
   if (!f.is_standard_data(8) || f.id != reply_base + motor_id) return false;

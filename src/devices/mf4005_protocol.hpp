@@ -36,11 +36,25 @@ inline constexpr uint8_t kStall = 1U << 6;
 inline constexpr uint8_t kInputTimeout = 1U << 7;
 }  // namespace error_bits
 
-// Status-1 layout revision (bytes 2–5 differ; the error byte 7 is common).
+// Status-1 layout revision (bytes 2–5 differ; the error byte 7 is common). It goes with the
+// protocol generation that also sets the reply ID (hardware-protocols §3.1, §3.4): V2.35 drives
+// reply on 0x140 + ID, LK V2.36 (LK236) drives on 0x180 + ID.
 enum class StatusLayout : uint8_t {
   kV236,  // LK V2.36: voltage int16 0.01 V, bus current int16 0.01 A, motorState byte 6
   kV235,  // V2.35-era: voltage uint16 0.1 V, no current/motorState
+  kAuto,  // configuration only: the layout of the reply ID's generation (layout_for_reply_base)
 };
+
+// The status layout of the generation whose replies come on `reply_base` + ID: 0x180 → kV236,
+// 0x140 → kV235.
+constexpr StatusLayout layout_for_reply_base(uint32_t reply_base) {
+  return reply_base == 0x180 ? StatusLayout::kV236 : StatusLayout::kV235;
+}
+// `layout`, with kAuto resolved from the reply base.
+constexpr StatusLayout resolve_layout(StatusLayout layout, uint32_t reply_base) {
+  return layout == StatusLayout::kAuto ? layout_for_reply_base(reply_base) : layout;
+}
+const char* status_layout_name(StatusLayout layout);
 
 // Simple request (all payload bytes 0) of command `cmd` for motor `motor_id` (1…32).
 CanFrame encode_simple(uint8_t cmd, uint8_t motor_id);

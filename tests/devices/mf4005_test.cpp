@@ -254,11 +254,43 @@ TEST(Mf4005Motor, WrongReplyIdIsASetupErrorNamingIt) {
     m.configure();
     FAIL();
   } catch (const std::runtime_error& err) {
-    EXPECT_NE(std::string(err.what()).find("reply_id_base"), std::string::npos) << err.what();
+    // The drive's own reply tells its generation: the refusal names what was read and the fix.
+    const std::string what = err.what();
+    EXPECT_NE(what.find("replies on 0x142"), std::string::npos) << what;
+    EXPECT_NE(what.find("status layout v235"), std::string::npos) << what;
+    EXPECT_NE(what.find("set reply_id_base: 320"), std::string::npos) << what;
   }
+  EXPECT_EQ(m.state(), DeviceState::kUnconfigured);
   c.reply_id_base = 0x150;
   Mf4005Motor bad(c, *host, clock);
   EXPECT_THROW(bad.configure(), std::invalid_argument);
+}
+
+TEST(Mf4005Motor, TheStatusLayoutFollowsTheReplyIdGeneration) {
+  // auto: the V2.35 unit (0x140 + ID) reports its bus voltage in the V2.35 layout (uint16
+  // 0.1 V), the V2.36 unit (0x180 + ID) in LK236's (int16 0.01 V); both read back 12.4 V.
+  Hand hand;
+  hand.start();
+  hand.advance(5);
+  EXPECT_NEAR(hand.m2.bus_voltage_v(), 12.4, 0.05 + 1e-9);
+  EXPECT_NEAR(hand.m4.bus_voltage_v(), 12.4, 0.005 + 1e-9);
+  // An explicit layout of the other generation is refused before anything is sent.
+  core::SimClock clock;
+  VirtualCanBus bus(clock, "can1");
+  auto host = bus.open("host");
+  Mf4005Config c = Hand::cfg(2, 0x140, 1.0);
+  c.status_layout = mf4005::StatusLayout::kV236;
+  Mf4005Motor m(c, *host, clock);
+  try {
+    m.configure();
+    FAIL();
+  } catch (const std::invalid_argument& err) {
+    const std::string what = err.what();
+    EXPECT_NE(what.find("status_layout v236 is not the layout of reply_id_base 0x140"),
+              std::string::npos)
+        << what;
+  }
+  EXPECT_EQ(host->stats().tx_frames, 0U);
 }
 
 TEST(Mf4005Motor, MalformedRepliesAreCountedAndDropped) {
