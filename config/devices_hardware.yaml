@@ -32,6 +32,12 @@ hands:
       path: /dev/serial/by-id/usb-Seeed_XIAO_nRF52840_Sense-if00
       format: {delimiter: ",", angle_column: 0, header_angle_name: angle}
       stale_after_ms: 50
+    pedal:                           # this hand's foot pedal (the console has one per hand)
+      name: clutch_right
+      path: /dev/input/by-id/usb-PCsensor_FootSwitch-event-kbd
+      key_code: 48        # evtest shows what your pedal sends (48 = KEY_B)
+      debounce_ms: 0      # the leader's clutch logic debounces
+      grab: true          # keep the key press away from the desktop
   - side: left
     arm_can: {interface: can2}
     arm:
@@ -44,9 +50,12 @@ hands:
     grasp:
       name: grasp_left
       path: /dev/serial/by-id/usb-Seeed_XIAO_nRF52840_Sense-if00-left
-pedal:
-  name: clutch
-  path: /dev/input/by-id/usb-PCsensor_FootSwitch-event-kbd
-  key_code: 48        # evtest shows what your pedal sends
-  debounce_ms: 0      # the leader's clutch logic debounces
-  grab: true
+    pedal:
+      # A second USB pedal on its own node. One multi-pedal unit on one node instead: give both
+      # hands its path with each pedal's key code and grab: false (evdev gives every reader each
+      # event; a grab would hide them from the other hand).
+      name: clutch_left
+      path: /dev/input/by-id/usb-PCsensor_FootSwitch-event-kbd-left
+      key_code: 48
+      debounce_ms: 0
+      grab: true

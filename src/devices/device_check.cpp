@@ -45,7 +45,7 @@ struct Emulation {
   std::vector<std::unique_ptr<PiperEmulator>> arms;
   std::vector<std::unique_ptr<Mf4005Emulator>> wrists;
   std::vector<std::unique_ptr<GraspEmulator>> grasps;
-  std::unique_ptr<PedalEmulator> pedal;
+  std::vector<std::unique_ptr<PedalEmulator>> pedals;
   std::unique_ptr<EmulatorRunner> runner;
   ~Emulation() {
     if (runner) runner->stop();
@@ -171,6 +171,7 @@ CheckRow check_pedal(EvdevPedal& p, const std::string& address, double window_s)
 }  // namespace
 
 std::vector<CheckRow> check_devices(const DevicesConfig& config_in, const CheckOptions& options) {
+  validate_devices_config(config_in);  // the whole file before anything is opened
   DevicesConfig config = config_in;
   std::vector<CheckRow> rows;
   core::SteadyClock clock;
@@ -181,7 +182,7 @@ std::vector<CheckRow> check_devices(const DevicesConfig& config_in, const CheckO
   CanBusOpener opener;
   std::vector<std::array<std::unique_ptr<CanBus>, 3>> buses(config.hands.size());
   std::vector<std::array<std::string, 3>> bus_errors(config.hands.size());
-  int pedal_fd = -1;
+  std::vector<int> pedal_fds(config.hands.size(), -1);
   if (emulated) {
     char tmpl[] = "/tmp/openmaster-check-XXXXXX";
     if (::mkdtemp(tmpl) != nullptr) emu.dir = tmpl;
@@ -214,9 +215,12 @@ std::vector<CheckRow> check_devices(const DevicesConfig& config_in, const CheckO
       emu.buses.push_back(std::move(arm_bus));
       emu.buses.push_back(std::move(wrist_bus));
     }
-    emu.pedal = std::make_unique<PedalEmulator>(static_cast<uint16_t>(config.pedal.key_code));
-    pedal_fd = emu.pedal->take_read_fd();
-    if (stopped(options, config.pedal.name)) emu.pedal->unplug();
+    for (std::size_t h = 0; h < config.hands.size(); ++h) {
+      const EvdevPedalConfig& pc = config.hands[h].pedal;
+      emu.pedals.push_back(std::make_unique<PedalEmulator>(static_cast<uint16_t>(pc.key_code)));
+      pedal_fds[h] = emu.pedals.back()->take_read_fd();
+      if (stopped(options, pc.name)) emu.pedals.back()->unplug();
+    }
     emu.runner = std::make_unique<EmulatorRunner>(
         [&emu](int64_t now) {
           for (auto& a : emu.arms) a->step(now);
@@ -262,13 +266,13 @@ std::vector<CheckRow> check_devices(const DevicesConfig& config_in, const CheckO
     CheckRow gr = check_grasp(g, options.measure_s);
     gr.address = hand.grasp.path;
     rows.push_back(gr);
-  }
-  if (emulated) {
-    EvdevPedal p(config.pedal, clock, pedal_fd);
-    rows.push_back(check_pedal(p, "emulator pipe", options.measure_s));
-  } else {
-    EvdevPedal p(config.pedal, clock);
-    rows.push_back(check_pedal(p, config.pedal.path, options.measure_s));
+    if (emulated) {
+      EvdevPedal p(hand.pedal, clock, pedal_fds[h]);
+      rows.push_back(check_pedal(p, "emulator pipe", options.measure_s));
+    } else {
+      EvdevPedal p(hand.pedal, clock);
+      rows.push_back(check_pedal(p, hand.pedal.path, options.measure_s));
+    }
   }
   return rows;
 }

@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <linux/input.h>
+#include <sys/stat.h>
 #include <sys/time.h>
 #include <unistd.h>
 
@@ -21,9 +22,27 @@ PedalEmulator::PedalEmulator(uint16_t key_code) : key_code_(key_code) {
   write_fd_ = fds[1];
 }
 
+PedalEmulator::PedalEmulator(uint16_t key_code, std::string fifo_path)
+    : key_code_(key_code), fifo_path_(std::move(fifo_path)) {
+  ::unlink(fifo_path_.c_str());
+  if (::mkfifo(fifo_path_.c_str(), 0600) != 0) {
+    throw std::runtime_error("pedal emulator: mkfifo " + fifo_path_ + ": " + std::strerror(errno));
+  }
+  // O_RDWR: a FIFO opened for writing alone blocks until a reader comes (and fails non-blocking);
+  // read-write keeps it open whatever the reader does. Writes never block: a full FIFO (a reader
+  // that stopped reading) drops the event, as the kernel's evdev buffer does.
+  write_fd_ = ::open(fifo_path_.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
+  if (write_fd_ < 0) {
+    const int err = errno;
+    ::unlink(fifo_path_.c_str());
+    throw std::runtime_error("pedal emulator: open " + fifo_path_ + ": " + std::strerror(err));
+  }
+}
+
 PedalEmulator::~PedalEmulator() {
   if (read_fd_ >= 0) ::close(read_fd_);
   if (write_fd_ >= 0) ::close(write_fd_);
+  if (!fifo_path_.empty()) ::unlink(fifo_path_.c_str());
 }
 
 int PedalEmulator::take_read_fd() {

@@ -5,12 +5,17 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 
 namespace openmaster::devices {
 
 class PedalEmulator {
  public:
   explicit PedalEmulator(uint16_t key_code);
+  // A named FIFO at `fifo_path` instead of a pipe, for a reader in another process that opens
+  // the path as its pedal device (EvdevPedal with path = fifo_path). The emulator holds the FIFO
+  // open for writing until unplug(); the path is removed with the emulator.
+  PedalEmulator(uint16_t key_code, std::string fifo_path);
   ~PedalEmulator();
   PedalEmulator(const PedalEmulator&) = delete;
   PedalEmulator& operator=(const PedalEmulator&) = delete;
@@ -27,6 +32,7 @@ class PedalEmulator {
  private:
   void event(uint16_t type, uint16_t code, int32_t value);
   uint16_t key_code_;
+  std::string fifo_path_;
   int read_fd_ = -1;
   int write_fd_ = -1;
 };

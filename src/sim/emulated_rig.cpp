@@ -191,8 +191,8 @@ EmulatedConsole::EmulatedConsole(const EmulatedConsoleConfig& config, core::SimC
     gec.link_path = gc.path;
     gec.rate_hz = sc.grasp.rate_hz;
     h->grasp_emu = std::make_unique<devices::GraspEmulator>(gec);
-    h->pedal_emu = std::make_unique<devices::PedalEmulator>(
-        static_cast<uint16_t>(config_.devices.pedal.key_code));
+    h->pedal_emu =
+        std::make_unique<devices::PedalEmulator>(static_cast<uint16_t>(hc->pedal.key_code));
 
     h->arm_host = h->arm_bus->open("host");
     h->piper = std::make_unique<devices::PiperArm>(hc->arm, *h->arm_host, clock_);
@@ -201,8 +201,7 @@ EmulatedConsole::EmulatedConsole(const EmulatedConsoleConfig& config, core::SimC
       h->wrist[k] = std::make_unique<devices::Mf4005Motor>(hc->wrist[k], *h->wrist_host[k], clock_);
     }
     h->grasp = std::make_unique<devices::GraspSerial>(gc, clock_);
-    devices::EvdevPedalConfig pdc = config_.devices.pedal;
-    pdc.name = pdc.name + "_" + side;
+    devices::EvdevPedalConfig pdc = hc->pedal;
     h->pedal = std::make_unique<devices::EvdevPedal>(pdc, clock_, h->pedal_emu->take_read_fd());
     hands_[idx(a)] = std::move(h);
   }

@@ -17,10 +17,10 @@ TEST(DeviceCheck, EveryEmulatedDevicePasses) {
   CheckOptions o;
   o.measure_s = 0.2;
   const auto rows = check_devices(emulated(), o);
-  ASSERT_EQ(rows.size(), 2U * 4U + 1U);  // per hand: arm, 2 wrist axes, grasp; + pedal
+  ASSERT_EQ(rows.size(), 2U * 5U);  // per hand: arm, 2 wrist axes, grasp, pedal
   for (const auto& r : rows) EXPECT_TRUE(r.pass) << r.device << ": " << r.details;
   const std::string table = format_check_table(rows);
-  EXPECT_NE(table.find("9/9 devices pass"), std::string::npos) << table;
+  EXPECT_NE(table.find("10/10 devices pass"), std::string::npos) << table;
   EXPECT_NE(table.find("S-V1.8-8"), std::string::npos) << table;
 }
 
