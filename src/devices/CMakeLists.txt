@@ -1,1 +1,1 @@
-openmaster_add_part(devices DEPS openmaster::core Threads::Threads)
+openmaster_add_part(devices DEPS openmaster::core Threads::Threads fmt::fmt)

@@ -24,8 +24,7 @@ ConsoleEmulator::ConsoleEmulator(const DevicesConfig& config, ConsoleEmulatorOpt
     h.side = hc.side;
     h.arm_bus = std::make_unique<VirtualCanBus>(clock_, "arm-" + hc.side);
     h.wrist_bus = std::make_unique<VirtualCanBus>(clock_, "wrist-" + hc.side);
-    PiperEmulatorConfig pc;
-    pc.firmware = options_.piper_firmware;
+    PiperEmulatorConfig pc = options_.piper;
     pc.variant = hc.arm.variant;
     h.piper = std::make_unique<PiperEmulator>(pc, *h.arm_bus, t0);
     for (std::size_t k = 0; k < 2; ++k) {
@@ -100,7 +99,7 @@ std::vector<std::string> ConsoleEmulator::device_lines() const {
   const DevicesConfig c = console_config();
   for (const HandDevicesConfig& hc : c.hands) {
     out.push_back(hc.side + " arm    " + hc.arm_can.interface + "  (PiPER " +
-                  options_.piper_firmware + ")");
+                  options_.piper.firmware + ")");
     out.push_back(hc.side + " wrist  " + hc.wrist_can.interface + "  (MF4005 IDs " +
                   std::to_string(hc.wrist[0].motor_id) + ", " +
                   std::to_string(hc.wrist[1].motor_id) + ")");

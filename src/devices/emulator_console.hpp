@@ -31,10 +31,11 @@
 namespace openmaster::devices {
 
 struct ConsoleEmulatorOptions {
-  std::string dir;                          // directory for the device links (created if missing)
-  std::string piper_firmware = "S-V1.8-8";  // what the emulated arms report on 0x4AF
-  double grasp_rate_hz = 167.0;             // the XIAO's stream rate
-  double grasp_angle_deg = 120.0;           // the grasp's angle at start (open), deg
+  std::string dir;                 // directory for the device links (created if missing)
+  PiperEmulatorConfig piper;       // the emulated arms (firmware they report on 0x4AF,
+                                   // plant, start posture)
+  double grasp_rate_hz = 167.0;    // the XIAO's stream rate
+  double grasp_angle_deg = 120.0;  // the grasp's angle at start (open), deg
 };
 
 class ConsoleEmulator {

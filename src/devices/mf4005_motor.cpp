@@ -233,6 +233,13 @@ void Mf4005Motor::deactivate() noexcept {
   if (state_ == DeviceState::kActive) state_ = DeviceState::kInactive;
 }
 
+void Mf4005Motor::motor_off() noexcept {
+  if (state_ == DeviceState::kUnconfigured) return;
+  if (!bus_.send(mf4005::encode_simple(mf4005::kCmdMotorOff, id()))) ++counters_.tx_failed;
+  // Off clears the drive's multi-turn count: the angle must be read again (configure()).
+  state_ = DeviceState::kUnconfigured;
+}
+
 bool Mf4005Motor::clear_fault() noexcept {
   if (state_ != DeviceState::kFault) return state_ == DeviceState::kInactive;
   try {

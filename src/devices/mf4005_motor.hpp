@@ -81,6 +81,9 @@ class Mf4005Motor final : public WristMotor {
   void configure() override;
   void activate() override;
   void deactivate() noexcept override;
+  // Motor off (0x80; the e-stop): the drive disables itself and clears its multi-turn count and
+  // last command, so the next start configures it again. RT-safe.
+  void motor_off() noexcept;
   [[nodiscard]] DeviceState state() const noexcept override { return state_; }
   [[nodiscard]] Fault fault() const noexcept override { return fault_; }
   bool clear_fault() noexcept override;

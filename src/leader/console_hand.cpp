@@ -54,6 +54,21 @@ void ConsoleHand::deactivate() noexcept {
   for (devices::Device* d : all) d->deactivate();
 }
 
+void ConsoleHand::set_output_gain(double gain) noexcept {
+  gain_ = gain < 0.0 ? 0.0 : (gain > 1.0 ? 1.0 : gain);
+}
+
+void ConsoleHand::damped_hold_cycle(int64_t /*now_ns*/) noexcept {
+  (void)devices_.arm->read(arm_fb_);
+  for (std::size_t i = 0; i < 2; ++i) (void)devices_.wrist[i]->read(wrist_fb_[i]);
+  devices::MitCommand hold;
+  hold.kd = config_.arm.hold_kd_nm_s_per_rad;
+  hold.p_des_rad = arm_fb_.q_rad;  // kp is 0: the position only keeps the frame well-formed
+  arm_cmd_ = hold;
+  (void)devices_.arm->write(hold);
+  for (std::size_t i = 0; i < 2; ++i) (void)devices_.wrist[i]->write_current(0.0);
+}
+
 void ConsoleHand::set_wrist_mode(WristMode mode) {
   for (auto& w : wrist_) w.set_mode(mode);
 }
@@ -75,9 +90,12 @@ const MasterSample& ConsoleHand::cycle(int64_t now_ns) noexcept {
 
   // 2. Controllers, 3. commands.
   const ArmStatus& arm_status = arm_.update(arm_fb_, q_w_, now_ns, arm_cmd_);
+  if (gain_ < 1.0) {
+    for (double& t : arm_cmd_.tau_ff_nm) t *= gain_;
+  }
   (void)devices_.arm->write(arm_cmd_);
   for (std::size_t i = 0; i < 2; ++i) {
-    (void)devices_.wrist[i]->write_current(wrist_[i].update(wrist_fb_[i], q_w_, now_ns));
+    (void)devices_.wrist[i]->write_current(gain_ * wrist_[i].update(wrist_fb_[i], q_w_, now_ns));
   }
   const GraspStatus& grasp = grasp_.update(grasp_sample_, have_grasp, now_ns);
   const ClutchStatus& clutch = clutch_.update(now_ns, pedal_alive_ns_);

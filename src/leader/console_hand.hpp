@@ -60,6 +60,16 @@ class ConsoleHand {
   [[nodiscard]] bool pedal_edge_this_cycle() const { return pedal_edges_ > 0; }
   void set_wrist_mode(WristMode mode);
 
+  // Scales what cycle() sends — the arm's feed-forward torque (gravity compensation and bias)
+  // and the wrist currents — by `gain`, clamped to [0, 1]: the safe start ramps it 0 → 1. The
+  // controllers themselves run unscaled (their state and the master state are the same).
+  void set_output_gain(double gain) noexcept;
+  [[nodiscard]] double output_gain() const noexcept { return gain_; }
+  // One cycle of damped hold instead of the controllers (safe stop, a runaway at start): reads
+  // the devices, sends the arm a pure damping command (kp 0, kd = the arm config's
+  // hold_kd_nm_s_per_rad, no feed-forward) and zero wrist current. Never allocates or blocks.
+  void damped_hold_cycle(int64_t now_ns) noexcept;
+
  private:
   LeaderConfig config_;
   ConsoleHandDevices devices_;
@@ -78,6 +88,7 @@ class ConsoleHand {
   devices::GraspSample grasp_sample_;
   int64_t pedal_alive_ns_ = -1;
   int pedal_edges_ = 0;
+  double gain_ = 1.0;
 };
 
 }  // namespace openmaster::leader

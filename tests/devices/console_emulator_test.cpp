@@ -26,6 +26,12 @@ DevicesConfig shipped_hardware() {
                                         "/config/devices_hardware.yaml");
 }
 
+ConsoleEmulatorOptions in_dir(const fs::path& dir) {
+  ConsoleEmulatorOptions o;
+  o.dir = dir.string();
+  return o;
+}
+
 fs::path fresh_dir(const std::string& name) {
   const fs::path d =
       fs::temp_directory_path() / ("openmaster_consemu_" + std::to_string(::getpid()) + name);
@@ -35,7 +41,7 @@ fs::path fresh_dir(const std::string& name) {
 
 TEST(ConsoleEmulator, TheHardwareCheckPassesAgainstItOverSlcanPtysAndFifos) {
   const fs::path dir = fresh_dir("check");
-  ConsoleEmulator emu(shipped_hardware(), {.dir = dir.string()});
+  ConsoleEmulator emu(shipped_hardware(), in_dir(dir));
   emu.start();
   const DevicesConfig console = emu.console_config();
   EXPECT_EQ(console.backend, DeviceBackend::kHardware);
@@ -56,7 +62,7 @@ TEST(ConsoleEmulator, TheHardwareCheckPassesAgainstItOverSlcanPtysAndFifos) {
 
 TEST(ConsoleEmulator, EachHandsPedalIsItsOwn) {
   const fs::path dir = fresh_dir("pedal");
-  ConsoleEmulator emu(shipped_hardware(), {.dir = dir.string()});
+  ConsoleEmulator emu(shipped_hardware(), in_dir(dir));
   emu.start();
   const DevicesConfig console = emu.console_config();
   core::SteadyClock clock;
