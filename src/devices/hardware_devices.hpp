@@ -45,6 +45,13 @@ struct PreflightOptions {
   // How far inside the §1.7 limits each joint must be at start, rad.
   double joint_limit_margin_rad = 0.0;
   double feedback_wait_s = 0.5;  // how long to wait for the first joint feedback, s
+  template <class V>
+  void visit(V& v) {
+    v("expect_firmware", expect_firmware);
+    v("allow_firmware_mismatch", allow_firmware_mismatch);
+    v("joint_limit_margin_rad", joint_limit_margin_rad);
+    v("feedback_wait_s", feedback_wait_s);
+  }
 };
 
 // PiPER joint limits (hardware-protocols §1.7, SDK/firmware defaults), rad.

@@ -42,6 +42,7 @@ struct HardwareConsoleConfig {
     v("devices", devices);
     v("right", right);
     v("left", left);
+    v("preflight", preflight);
     v("ramp_s", ramp_s);
     v("runaway_rad_s", runaway_rad_s);
     v("stop_hold_s", stop_hold_s);
