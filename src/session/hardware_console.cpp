@@ -77,6 +77,7 @@ StopCause HardwareConsole::run(const std::atomic<bool>& stop_flag, double durati
   core::RateLoop loop(clock_, kConsolePeriodNs);
   loop.start();
   const int64_t t0 = clock_.now_ns();
+  stats_.run_start_ns = t0;
   StopCause cause = StopCause::kEnd;
   try {
     while (true) {

@@ -58,6 +58,7 @@ struct HardwareConsoleStats {
   int64_t overruns = 0;       // cycles that missed their 5 ms slot
   double max_late_ms = 0.0;   // worst wake-up lateness
   double ramp_done_s = -1.0;  // when the outputs reached 1 (−1: not reached)
+  int64_t run_start_ns = -1;  // steady clock at run()'s start: the ramp's zero, ns
 };
 
 class HardwareConsole {

@@ -89,10 +89,8 @@ TEST(HardwareConsole, StartsRampsRunsAndStopsOnceThroughTheDampedHold) {
   EXPECT_NE(lines[0].find("S-V1.8-8"), std::string::npos) << lines[0];
   std::atomic<bool> stop{false};
   double t_first = -1.0, gain_first = -1.0;  // the first cycle at or after 0.1 s
-  int64_t t0 = -1;
   const StopCause cause = console.run(stop, 0.0, [&](int64_t now) {
-    if (t0 < 0) t0 = now;
-    const double t = static_cast<double>(now - t0) * 1e-9;
+    const double t = static_cast<double>(now - console.stats().run_start_ns) * 1e-9;
     if (t_first < 0.0 && t >= 0.1) {
       t_first = t;
       gain_first = console.side().hand(0).output_gain();
