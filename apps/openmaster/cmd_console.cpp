@@ -8,6 +8,11 @@
 // same channel mapping as `sim` (session/channels.hpp). With --transport dds each hand's
 // MasterState and its CRTK view are published and the follower's FollowerState is received
 // (counted, recorded, its longest silence reported); it then always runs paced to the wall clock.
+// --console-id NAME is the identity its MasterState writers announce (USER_DATA
+// "openmaster.console=NAME;"; default dds.identity, else the host name), which a follower binds
+// to and may check against its allow-list. Each hand takes FollowerState from ONE follower writer
+// (printed when bound: "console: right listens to follower ..."); another writer's samples are
+// rejected and counted.
 // --ui serves the live view of this side: the channels it records and the page's pedal commands
 // per hand (session::PageClutch: engage / release / disable / estop with its latch).
 //
@@ -122,6 +127,20 @@ bool print_links(session::ConsoleSession& session, app::ConsoleDdsLink* dds, liv
           a == 0 ? "right" : "left", fig[a].samples, dds->follower_received[a].load(), st.dropped,
           static_cast<double>(dds->follower_max_gap_ns[a].load()) * 1e-6,
           link::adapter_state_name(static_cast<link::AdapterState>(dds->follower_state[a].load())));
+      uint64_t rejected = 0;
+      std::size_t others = 0;
+      {
+        const std::lock_guard lock(dds->gate_mutex[a]);
+        const link::SourceGate& g = dds->follower_gate[a];
+        rejected = g.rejected_total();
+        for (const link::WriterCount& c : g.writers()) {
+          if (!(g.bound() && c.writer == g.bound_source().writer)) ++others;
+        }
+      }
+      const std::string to = dds->listening_to(static_cast<int>(a));
+      fmt::print(
+          "dds    {}: listening to follower {}; {} follower_state from {} other writers rejected\n",
+          a == 0 ? "right" : "left", to.empty() ? "(none)" : to, rejected, others);
     }
     fmt::print("dds    write failures {}\n", dds->write_failures.load());
     ok = ok && dds->write_failures.load() == 0;
@@ -235,6 +254,7 @@ void setup(CLI::App& app) {
     int domain = -2;
     std::string ns;
     int rt_priority = 0;
+    std::string console_id;
     live::LiveUiOptions ui;
   };
   auto args = std::make_shared<Args>();
@@ -262,6 +282,9 @@ void setup(CLI::App& app) {
                  "with dds: wait up to S s for a follower to match before starting (0: don't)");
   app.add_option("--domain", args->domain, "DDS domain (default: dds.domain_id / ROS_DOMAIN_ID)");
   app.add_option("--namespace", args->ns, "DDS topic namespace (default: dds.topic_namespace)");
+  app.add_option("--console-id", args->console_id,
+                 "identity announced by the MasterState writers (default: dds.identity, else the "
+                 "host name)");
   app.add_option("--rt-priority", args->rt_priority,
                  "SCHED_FIFO priority of the 200 Hz cycle and CycloneDDS's threads (0: off)")
       ->check(CLI::Range(0, 99));
@@ -286,6 +309,7 @@ void setup(CLI::App& app) {
     o.dds_wait_s = args->dds_wait_s;
     if (args->domain != -2) o.config.dds.domain_id = args->domain;
     if (!args->ns.empty()) o.config.dds.topic_namespace = args->ns;
+    if (!args->console_id.empty()) o.config.dds.identity = args->console_id;
     o.rt_priority = args->rt_priority;
     if (o.rt_priority > 0) o.config.dds.realtime_priority = o.rt_priority;
     o.ui = args->ui;

@@ -18,24 +18,49 @@
 // disabled adapter (engaging itself is the console's pedal), disable, estop (latched until
 // disable), scale (refused unless released). Release and hands-on input are refused: the pedal
 // and the handles are on the console.
+//
+// One console per arm (issue 18 item 6): each hand is bound to ONE master-state writer when its
+// adapter is enabled (the first sample of an allowed writer after enable binds it). Samples of
+// any other writer are rejected before the adapter — counted per writer, printed at the end and
+// in DIR/summary.json ("dds") — and while such a writer is present the hand holds with
+// `second_source` (the bound console does not keep control: someone else believes they drive
+// this arm, so neither does). Changing the bound console takes disable → enable (the page's, or
+// --commands); a console that restarts with the same identity (its DDS writer is new) is re-bound
+// once the old writer has been silent for rebind_silence_s. --allow-console NAME (repeatable;
+// config `allow_consoles`) accepts master states only from consoles announcing NAME
+// (`openmaster console --console-id NAME`, USER_DATA "openmaster.console=NAME;").
+// --commands FILE reads page commands as JSON lines ({"cmd":"disable","side":"right"},
+// {"cmd":"engage","side":"right"} = enable, estop, scale) from FILE (a FIFO or a file that grows;
+// read as it grows, on a thread of its own), applied by the 1 kHz loop like the page's.
 
+#include <fcntl.h>
 #include <fmt/core.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <array>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
+#include <span>
+#include <stdexcept>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "core/clock.hpp"
 #include "core/config.hpp"
 #include "core/rate_loop.hpp"
 #include "core/realtime.hpp"
+#include "core/spsc_ring.hpp"
 #include "core/units.hpp"
+#include "live/live_commands.hpp"
 #include "openmaster/command.hpp"
 #include "openmaster/dds_ends.hpp"
 #include "openmaster/live_ui.hpp"
@@ -55,6 +80,12 @@ struct FollowerRunConfig {
   link::DdsConfig dds;
   double record_rate_hz = 500.0;  // follower_state recording rate, Hz
   double state_rate_hz = 200.0;   // FollowerState publication rate, Hz
+  // Console identities whose master states may drive the arms (empty: any single console).
+  std::vector<std::string> allow_consoles;
+  // A second master-state writer counts as present this long after its last sample, s.
+  double second_source_window_s = 0.5;
+  // Silence of the bound writer after which a writer of the same identity is re-bound, s.
+  double rebind_silence_s = 0.5;
   template <class V>
   void visit(V& v) {
     v("follower_world", follower_world);
@@ -62,6 +93,9 @@ struct FollowerRunConfig {
     v("dds", dds);
     v("record_rate_hz", record_rate_hz);
     v("state_rate_hz", state_rate_hz);
+    v("allow_consoles", allow_consoles);
+    v("second_source_window_s", second_source_window_s);
+    v("rebind_silence_s", rebind_silence_s);
   }
 };
 
@@ -71,7 +105,65 @@ struct Options {
   double follower_tau_s = -1.0;
   int rt_priority = 0;     // SCHED_FIFO priority of the 1 kHz loop and the DDS threads (0: off)
   live::LiveUiOptions ui;  // --ui
+  std::string commands;    // --commands FILE
   FollowerRunConfig config;
+};
+
+// --commands FILE: page commands as JSON lines, read on a thread of its own as the file grows
+// (a regular file or a FIFO), parsed with the page's parser and queued for the 1 kHz loop.
+class CommandFile {
+ public:
+  explicit CommandFile(const std::string& path) : path_(path) {
+    fd_ = open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd_ < 0) {
+      throw std::runtime_error("--commands " + path + ": " + std::strerror(errno));
+    }
+    thread_ = std::thread([this] { read_loop(); });
+  }
+  ~CommandFile() {
+    stop_.store(true);
+    if (thread_.joinable()) thread_.join();
+    close(fd_);
+  }
+  CommandFile(const CommandFile&) = delete;
+  CommandFile& operator=(const CommandFile&) = delete;
+  bool poll(live::LiveCommand& cmd) noexcept { return ring_.try_pop(cmd); }
+
+ private:
+  void read_loop() {
+    std::string pending;
+    std::array<char, 512> buf{};
+    while (!stop_.load()) {
+      const ssize_t n = read(fd_, buf.data(), buf.size());
+      if (n <= 0) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        continue;
+      }
+      pending.append(buf.data(), static_cast<std::size_t>(n));
+      std::size_t nl = 0;
+      while ((nl = pending.find('\n')) != std::string::npos) {
+        const std::string line = pending.substr(0, nl);
+        pending.erase(0, nl + 1);
+        if (line.empty()) continue;
+        const auto bytes =
+            std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(line.data()), line.size());
+        const live::LiveCommandResult r = live::parse_live_command(live::kLiveControlTopic, bytes);
+        if (!r.ok) {
+          fmt::print(stderr, "follower: command '{}' refused: {}\n", line, r.error);
+        } else if (!ring_.try_push(r.command)) {
+          fmt::print(stderr, "follower: command '{}' dropped (queue full)\n", line);
+        } else {
+          fmt::print("follower: command '{}' queued\n", line);
+        }
+        std::fflush(stdout);
+      }
+    }
+  }
+  std::string path_;
+  int fd_ = -1;
+  std::atomic<bool> stop_{false};
+  core::SpscRing<live::LiveCommand, 64> ring_;
+  std::thread thread_;
 };
 
 std::atomic<bool> g_stop{false};
@@ -97,6 +189,69 @@ void print_figures(const session::FollowerSide& side, const core::RateLoopStats&
              side.robot_failures(), publish_failures, side.events_dropped());
 }
 
+// Each hand's master-state sources: the bound writer and every writer seen, with its counts.
+nlohmann::json source_figures(const session::FollowerSide& side, const app::FollowerDdsLink& dds,
+                              const link::DdsConfig& cfg) {
+  nlohmann::json j;
+  j["identity"] = link::dds_identity(cfg);
+  j["allow_consoles"] = dds.allow_consoles();
+  for (int a = 0; a < 2; ++a) {
+    const link::SourceGate& g = side.source_gate(a);
+    const session::FollowerArmFigures f = side.figures(a);
+    const char* hand = a == 0 ? "right" : "left";
+    nlohmann::json h;
+    h["bound"] = nullptr;
+    if (g.bound()) {
+      const link::WriterInfo w = dds.writer(a, g.bound_source().writer);
+      h["bound"] = {{"writer", fmt::format("{:x}", g.bound_source().writer)},
+                    {"guid", w.guid},
+                    {"console", w.identity}};
+    }
+    h["binds"] = g.binds();
+    h["rebinds"] = g.rebinds();
+    h["rejected"] = g.rejected_total();
+    h["second_source_holds"] = f.second_source_holds;
+    h["writers_overflow"] = g.writers_overflow();
+    nlohmann::json ws = nlohmann::json::array();
+    for (const link::WriterCount& c : g.writers()) {
+      const link::WriterInfo w = dds.writer(a, c.writer);
+      ws.push_back({{"writer", fmt::format("{:x}", c.writer)},
+                    {"guid", w.guid},
+                    {"console", w.identity},
+                    {"allowed", c.allowed},
+                    {"accepted", c.accepted},
+                    {"rejected", c.rejected}});
+      fmt::print(
+          "  {:5s}: master-state writer {:x} (console '{}', guid {}){}: {} accepted, {} "
+          "rejected{}\n",
+          hand, c.writer, w.identity, w.guid,
+          g.bound() && g.bound_source().writer == c.writer ? " [bound]" : "", c.accepted,
+          c.rejected, c.allowed ? "" : " (not on the allow-list)");
+    }
+    h["writers"] = ws;
+    fmt::print(
+        "  {:5s}: {} samples of other writers rejected, {} second-source holds, {} binds, {} "
+        "rebinds\n",
+        hand, g.rejected_total(), f.second_source_holds, g.binds(), g.rebinds());
+    j[hand] = h;
+  }
+  return j;
+}
+
+// DIR/summary.json gains "dds" (kept beside whatever else the file already holds).
+void write_summary(const fs::path& dir, const nlohmann::json& dds) {
+  const fs::path p = dir / "summary.json";
+  nlohmann::json doc = nlohmann::json::object();
+  if (fs::exists(p)) {
+    std::ifstream in(p);
+    doc = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+    if (!doc.is_object()) doc = nlohmann::json::object();
+  }
+  doc["command"] = "follower";
+  doc["dds"] = dds;
+  std::ofstream(p) << doc.dump(2) << "\n";
+}
+
 int run_follower(const Options& o) {
   FollowerRunConfig cfg = o.config;
   session::apply_follower_tau(cfg.follower, o.follower_tau_s);
@@ -111,6 +266,10 @@ int run_follower(const Options& o) {
   session::FollowerSide side(
       cfg.follower_world, cfg.follower,
       {.record_rate_hz = cfg.record_rate_hz, .state_rate_hz = cfg.state_rate_hz, .events = true});
+  side.set_source_gate({.presence_window_ns = core::s_to_ns(cfg.second_source_window_s),
+                        .rebind_silence_ns = core::s_to_ns(cfg.rebind_silence_s)});
+  std::unique_ptr<CommandFile> commands;
+  if (!o.commands.empty()) commands = std::make_unique<CommandFile>(o.commands);
   const follower::RcmConfig& rcm = side.config().rcm;
   std::optional<session::SessionRecorder> rec;
   if (!o.out.empty()) {
@@ -131,7 +290,7 @@ int run_follower(const Options& o) {
     live->start();
   }
   session::EventPrinter events(side.events(), stdout);
-  app::FollowerDdsLink dds(cfg.dds, side);
+  app::FollowerDdsLink dds(cfg.dds, side, cfg.allow_consoles);
 
   struct sigaction sa {};
   sa.sa_handler = on_stop_signal;
@@ -159,6 +318,7 @@ int run_follower(const Options& o) {
     if (now >= end_ns) break;
     live::LiveCommand cmd;
     while (live && live->poll(cmd)) side.apply_page_command(cmd, now);
+    while (commands && commands->poll(cmd)) side.apply_page_command(cmd, now);
     side.step(now, woke_ns);
   }
   const double wall_s = core::ns_to_s(clock.now_ns() - t0);
@@ -166,6 +326,7 @@ int run_follower(const Options& o) {
   dds.stop();
   events.stop();
   print_figures(side, loop.stats(), wall_s, dds.publish_failures());
+  const nlohmann::json sources = source_figures(side, dds, cfg.dds);
   if (live) {
     fmt::print("{}\n", live->summary_line());
     for (int a = 0; a < 2; ++a) {
@@ -181,6 +342,7 @@ int run_follower(const Options& o) {
     fmt::print("record {} messages written, {} dropped: {}\n", st.written, st.dropped(),
                rec->path().string());
   }
+  if (!o.out.empty()) write_summary(o.out, sources);
   if (live) live->stop();
   return side.robot_failures() == 0 && dds.publish_failures() == 0 ? 0 : 1;
 }
@@ -196,6 +358,9 @@ void setup(CLI::App& app) {
     std::string ns;
     bool dump_config = false;
     live::LiveUiOptions ui;
+    std::vector<std::string> allow_console;
+    std::string follower_id;
+    std::string commands;
   };
   auto args = std::make_shared<Args>();
   app.add_option("--config", args->config, "YAML overrides (see --dump-config)");
@@ -209,11 +374,20 @@ void setup(CLI::App& app) {
   app.add_option("--rt-priority", args->rt_priority,
                  "SCHED_FIFO priority of the 1 kHz loop and CycloneDDS's threads (0: off)")
       ->check(CLI::Range(0, 99));
+  app.add_option("--allow-console", args->allow_console,
+                 "accept master states only from this console identity (repeatable; adds to "
+                 "allow_consoles)");
+  app.add_option("--follower-id", args->follower_id,
+                 "this follower's identity in its FollowerState writers (default: dds.identity, "
+                 "else the host name)");
+  app.add_option("--commands", args->commands,
+                 "read page commands as JSON lines from FILE (a FIFO or a growing file)");
   app.add_flag("--dump-config", args->dump_config, "print the effective configuration and exit");
   CLI::Option* ui = app::add_live_ui_options(app, args->ui);
   app.callback([args, ui] {
     app::finish_live_ui_options(ui, args->ui);
     Options o;
+    o.commands = args->commands;
     o.rt_priority = args->rt_priority;
     o.out = args->out;
     o.duration_s = args->duration_s;
@@ -224,6 +398,8 @@ void setup(CLI::App& app) {
     if (args->domain != -2) o.config.dds.domain_id = args->domain;
     if (!args->ns.empty()) o.config.dds.topic_namespace = args->ns;
     if (o.rt_priority > 0) o.config.dds.realtime_priority = o.rt_priority;
+    if (!args->follower_id.empty()) o.config.dds.identity = args->follower_id;
+    for (const auto& name : args->allow_console) o.config.allow_consoles.push_back(name);
     if (args->dump_config) {
       fmt::print("{}", core::to_yaml(o.config));
       return;

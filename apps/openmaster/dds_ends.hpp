@@ -5,13 +5,20 @@
 // ConsoleDdsLink: per hand a MasterState publisher, its CRTK view (the session's MasterStateSink)
 // and a FollowerState subscriber (received on CycloneDDS's thread, counted, recorded on lane 1).
 // FollowerDdsLink: per hand a MasterState subscriber that offers each sample to the follower
-// side, and a FollowerState publisher fed by a thread of its own from the side's ring.
+// side with the writer it came from (the side binds each hand to one writer, link::SourceGate),
+// and a FollowerState publisher fed by a thread of its own from the side's ring.
+// Both ends print each new writer of a hand once (GUID, announced identity), and the console
+// takes FollowerState from one follower writer per hand (the first; another writer's samples are
+// rejected and counted; a restarted follower of the same identity is taken once the bound one
+// has been silent for 0.5 s).
 
 #include <array>
 #include <atomic>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "link/dds_transport.hpp"
 #include "session/console_session.hpp"
@@ -20,8 +27,21 @@
 
 namespace openmaster::app {
 
+// Prints a writer of `topic` the first time one of its samples arrives (CycloneDDS's thread).
+class NewWriterLog {
+ public:
+  // True (and printed, prefixed by `who`) when `writer` was not seen before.
+  bool note(const char* who, const std::string& topic, const link::WriterInfo& info);
+
+ private:
+  std::mutex m_;
+  std::array<uint64_t, 16> seen_{};
+  std::size_t n_ = 0;
+};
+
 struct ConsoleDdsLink final : session::MasterStateSink {
   std::unique_ptr<link::DdsParticipant> participant;
+  std::array<NewWriterLog, 2> new_writers;
   std::array<std::unique_ptr<link::MasterStatePublisher>, 2> master;
   std::array<std::unique_ptr<link::CrtkViewPublisher>, 2> view;
   std::array<std::unique_ptr<link::FollowerStateSubscriber>, 2> follower;
@@ -30,6 +50,11 @@ struct ConsoleDdsLink final : session::MasterStateSink {
   std::array<std::atomic<uint64_t>, 2> follower_received{};
   std::array<std::atomic<uint8_t>, 2> follower_state{};
   std::atomic<uint64_t> write_failures{0};
+  // FollowerState source per hand (used on CycloneDDS's thread; read under the mutex).
+  std::array<link::SourceGate, 2> follower_gate{};
+  mutable std::array<std::mutex, 2> gate_mutex;
+  // "<identity> (writer <guid>)" of the follower each hand listens to ("" while none).
+  [[nodiscard]] std::string listening_to(int hand) const;
   std::mutex record_mutex;  // both hands' callbacks may run on different DDS threads: one lane
 
   void publish(int hand, const link::MasterState& ms) noexcept override {
@@ -53,7 +78,9 @@ std::unique_ptr<ConsoleDdsLink> open_console_dds(const link::DdsConfig& cfg,
 
 class FollowerDdsLink {
  public:
-  FollowerDdsLink(const link::DdsConfig& cfg, session::FollowerSide& side);
+  // allow_consoles: identities whose master states may drive the arms (empty: any).
+  FollowerDdsLink(const link::DdsConfig& cfg, session::FollowerSide& side,
+                  const std::vector<std::string>& allow_consoles = {});
   ~FollowerDdsLink() { stop(); }
   FollowerDdsLink(const FollowerDdsLink&) = delete;
   FollowerDdsLink& operator=(const FollowerDdsLink&) = delete;
@@ -61,13 +88,22 @@ class FollowerDdsLink {
   // Subscribers first (no handler runs after this), then the publisher thread. Idempotent.
   void stop() noexcept;
   [[nodiscard]] uint64_t publish_failures() const noexcept { return failures_.load(); }
+  // Writer details of a hand's master-state writers (after stop() too).
+  [[nodiscard]] link::WriterInfo writer(int hand, uint64_t handle) const;
+  [[nodiscard]] const std::vector<std::string>& allow_consoles() const { return allow_names_; }
 
  private:
   void publish_loop();
+  [[nodiscard]] link::SampleSource source_of(const link::ReceiveInfo& info) const noexcept;
+  [[nodiscard]] link::SampleSource source_of(uint64_t writer, uint64_t identity) const noexcept;
   link::DdsParticipant participant_;
   session::FollowerSide& side_;
   std::array<std::unique_ptr<link::MasterStateSubscriber>, 2> subs_;
   std::array<std::unique_ptr<link::FollowerStatePublisher>, 2> pubs_;
+  std::vector<std::string> allow_names_;
+  std::vector<uint64_t> allow_;  // identity hashes (read-only after construction)
+  std::array<NewWriterLog, 2> new_writers_;
+  std::array<std::vector<link::WriterInfo>, 2> writers_at_stop_;
   std::atomic<bool> stop_{false};
   std::atomic<uint64_t> failures_{0};
   std::thread publisher_;

@@ -69,6 +69,7 @@ void EndpointAdapter::disable() {
   state_ = AdapterState::kDisabled;
   reason_ = HoldReason::kDisabled;
   estop_ = false;
+  second_source_ = false;
   release_seen_ = false;
   hold_at_measured(target_.stamp_ns);
 }
@@ -82,6 +83,13 @@ void EndpointAdapter::set_follower_fault(bool fault, int64_t now_ns) {
   follower_fault_ = fault;
   if (fault && state_ != AdapterState::kDisabled && !estop_) {
     enter_fault(HoldReason::kFollowerFault, now_ns);
+  }
+}
+
+void EndpointAdapter::set_second_source(bool present, int64_t now_ns) {
+  second_source_ = present;
+  if (present && state_ != AdapterState::kDisabled && !estop_ && !follower_fault_) {
+    enter_fault(HoldReason::kSecondSource, now_ns);
   }
 }
 
@@ -135,6 +143,7 @@ void EndpointAdapter::update_jaw(const link::MasterState& s, double dt_s) {
 AdapterEvent EndpointAdapter::on_decode_error(int64_t now_ns) {
   if (state_ == AdapterState::kDisabled) return AdapterEvent::kNone;
   if (estop_) return AdapterEvent::kNone;
+  if (second_source_ && state_ == AdapterState::kFault) return AdapterEvent::kNone;
   enter_fault(HoldReason::kDecodeError, now_ns);
   return AdapterEvent::kFaulted;
 }
@@ -143,7 +152,8 @@ AdapterEvent EndpointAdapter::tick(int64_t now_ns) {
   if (state_ == AdapterState::kDisabled) return AdapterEvent::kNone;
   AdapterEvent ev = AdapterEvent::kNone;
   if (now_ns - last_valid_rx_ns_ > core::s_to_ns(cfg_.stale_timeout_s) && !estop_ &&
-      !(state_ == AdapterState::kFault && reason_ == HoldReason::kFollowerFault)) {
+      !(state_ == AdapterState::kFault && reason_ == HoldReason::kFollowerFault) &&
+      !(state_ == AdapterState::kFault && second_source_)) {
     if (state_ != AdapterState::kFault) ev = AdapterEvent::kFaulted;
     enter_fault(HoldReason::kStale, now_ns);
   }
@@ -186,7 +196,9 @@ AdapterEvent EndpointAdapter::on_master_state(const link::MasterState& s, int64_
   if (bad != HoldReason::kNone) {
     if (estop_) return AdapterEvent::kNone;
     const bool was_fault = state_ == AdapterState::kFault;
-    if (!(was_fault && reason_ == HoldReason::kFollowerFault)) enter_fault(bad, now_ns);
+    if (!(was_fault && (reason_ == HoldReason::kFollowerFault || second_source_))) {
+      enter_fault(bad, now_ns);
+    }
     return was_fault ? AdapterEvent::kNone : AdapterEvent::kFaulted;
   }
 
@@ -211,7 +223,7 @@ AdapterEvent EndpointAdapter::on_master_state(const link::MasterState& s, int64_
     case AdapterState::kDisabled:
       return AdapterEvent::kNone;
     case AdapterState::kFault:
-      if (estop_ || follower_fault_) {
+      if (estop_ || follower_fault_ || second_source_) {
         hold_at_measured(now_ns);
         return AdapterEvent::kAccepted;
       }

@@ -11,9 +11,13 @@
 //   Released/Engaged --stream failure (stale, decode, flags, gap)--> Fault(reason)
 //   Engaged  --motion failure (jump, workspace, insertion depth, unreachable)--> Fault(reason)
 //   any enabled --follower fault / estop()--> Fault(kFollowerFault / kEStop)
+//   any enabled --set_second_source(true)--> Fault(kSecondSource), held while it stays set
 //   Fault    --valid sample, clutch 0, no fault/estop latched--> Released
 //   Fault    --valid sample, clutch 1--> Fault(kNeedsReengage)
 // kEStop is cleared only by disable(). Outside Engaged the target holds at the measured tip.
+// Second source (link::SourceGate saw another writer for this hand): the hand holds with
+// kSecondSource as long as it is set (samples keep it held; stale or malformed streams do not
+// change the reason); once cleared, recovery is a fault's: a released sample, then engage.
 //
 // Eq. 4: p_s = p_s0 + s·A·(p_m − p_m0); roll = roll_0 + roll_sign·twist(R_m0⁻¹·R_m about the tool
 // axis), the twist unwrapped across ±π. While released the target is the measured tip, so a new
@@ -53,6 +57,9 @@ class EndpointAdapter {
   void disable();
   void estop();
   void set_follower_fault(bool fault, int64_t now_ns);
+  // A second master-state source for this hand is present (true) or has gone (false).
+  void set_second_source(bool present, int64_t now_ns);
+  [[nodiscard]] bool second_source() const { return second_source_; }
   // The RCM controller refused the target (not reachable through the trocar): while engaged,
   // Fault(kWorkspace: outside the reachable workspace) and hold at the measured tip; the operator
   // releases and re-engages.
@@ -102,6 +109,7 @@ class EndpointAdapter {
   link::HoldReason reason_ = link::HoldReason::kDisabled;
   bool estop_ = false;
   bool follower_fault_ = false;
+  bool second_source_ = false;
   bool release_seen_ = false;
 
   // Stream bookkeeping.

@@ -201,6 +201,99 @@ struct Counters {
   }
 };
 
+// The value of `key` in USER_DATA text "k1=v1;k2=v2;" ("" if absent).
+std::string user_data_value(std::string_view text, std::string_view key) {
+  std::size_t pos = 0;
+  while (pos < text.size()) {
+    std::size_t end = text.find(';', pos);
+    if (end == std::string_view::npos) end = text.size();
+    const std::string_view item = text.substr(pos, end - pos);
+    const std::size_t eq = item.find('=');
+    if (eq != std::string_view::npos && item.substr(0, eq) == key) {
+      return std::string(item.substr(eq + 1));
+    }
+    pos = end + 1;
+  }
+  return "";
+}
+
+// USER_DATA of this end's writers of one role ("console", "follower").
+std::string announce(const DdsConfig& config, std::string_view role) {
+  return "openmaster." + std::string(role) + "=" + dds_identity(config) +
+         ";pid=" + std::to_string(getpid()) + ";";
+}
+
+// The writers a reader has received from, with the identity their USER_DATA announces. Looked
+// up on CycloneDDS's thread at a writer's first sample (the lookup allocates; after it the
+// handler only scans this fixed table). A failed lookup is retried at the writer's next samples,
+// a few times.
+class WriterTable {
+ public:
+  explicit WriterTable(std::string_view role_key) : key_(role_key) {}
+
+  // Identity hash of `handle`'s writer (0: none announced, or not known yet).
+  uint64_t identity(dds_entity_t reader, uint64_t handle) {
+    const std::lock_guard lock(m_);
+    for (std::size_t i = 0; i < n_; ++i) {
+      Entry& e = entries_[i];
+      if (e.info.handle != handle) continue;
+      if (!e.info.resolved && e.tries < kMaxTries) resolve(reader, e);
+      return e.info.identity_hash;
+    }
+    if (n_ == entries_.size()) return 0;
+    Entry& e = entries_[n_++];
+    e.info.handle = handle;
+    resolve(reader, e);
+    return e.info.identity_hash;
+  }
+  std::vector<WriterInfo> snapshot() const {
+    const std::lock_guard lock(m_);
+    std::vector<WriterInfo> out;
+    for (std::size_t i = 0; i < n_; ++i) out.push_back(entries_[i].info);
+    return out;
+  }
+  WriterInfo find(uint64_t handle) const {
+    const std::lock_guard lock(m_);
+    for (std::size_t i = 0; i < n_; ++i) {
+      if (entries_[i].info.handle == handle) return entries_[i].info;
+    }
+    return {};
+  }
+
+ private:
+  static constexpr int kMaxTries = 5;
+  struct Entry {
+    WriterInfo info;
+    int tries = 0;
+  };
+  void resolve(dds_entity_t reader, Entry& e) {
+    ++e.tries;
+    dds_builtintopic_endpoint_t* ep = dds_get_matched_publication_data(reader, e.info.handle);
+    if (ep == nullptr) return;
+    static constexpr char kHex[] = "0123456789abcdef";
+    e.info.guid.clear();
+    for (const uint8_t b : ep->key.v) {
+      e.info.guid += kHex[b >> 4];
+      e.info.guid += kHex[b & 0xF];
+    }
+    void* ud = nullptr;
+    std::size_t sz = 0;
+    if (ep->qos != nullptr && dds_qget_userdata(ep->qos, &ud, &sz) && ud != nullptr) {
+      e.info.user_data.assign(static_cast<const char*>(ud), sz);
+      dds_free(ud);
+    }
+    e.info.identity = user_data_value(e.info.user_data, key_);
+    e.info.identity_hash = identity_hash(e.info.identity);
+    e.info.resolved = true;
+    dds_builtintopic_free_endpoint(ep);
+  }
+
+  std::string key_;
+  mutable std::mutex m_;
+  std::array<Entry, 16> entries_{};
+  std::size_t n_ = 0;
+};
+
 // A readable file, else std::invalid_argument naming the key and the path.
 void check_file(const std::string& path, const char* key) {
   if (path.empty()) {
@@ -316,6 +409,20 @@ int dds_resolve_domain_id(const DdsConfig& config) {
   return static_cast<int>(v);
 }
 
+std::string dds_identity(const DdsConfig& config) {
+  std::string id = config.identity;
+  if (id.empty()) {
+    std::array<char, 256> host{};
+    if (gethostname(host.data(), host.size() - 1) == 0) id = host.data();
+    if (id.empty()) id = "unknown-host";
+  }
+  if (id.size() > 64 || id.find_first_of(";=") != std::string::npos) {
+    throw std::invalid_argument("DdsConfig.identity: '" + id +
+                                "': expected at most 64 bytes without ';' or '='");
+  }
+  return id;
+}
+
 std::string dds_topic_name(const DdsConfig& config, Side side, std::string_view leaf) {
   std::string name = "rt/";
   if (!config.topic_namespace.empty()) name += config.topic_namespace + "/";
@@ -395,8 +502,10 @@ struct DdsParticipant::Impl {
     if (t < 0) throw std::runtime_error(dds_error("dds_create_topic", t) + " (topic " + name + ")");
     return t;
   }
-  dds_entity_t writer(const dds_topic_descriptor_t* desc, const std::string& name) const {
+  dds_entity_t writer(const dds_topic_descriptor_t* desc, const std::string& name,
+                      const std::string& user_data = {}) const {
     const Qos qos(config.history_depth, config.partition);
+    if (!user_data.empty()) dds_qset_userdata(qos.q, user_data.data(), user_data.size());
     const dds_entity_t w = dds_create_writer(participant, topic(desc, name), qos.q, nullptr);
     if (w < 0)
       throw std::runtime_error(dds_error("dds_create_writer", w) + " (topic " + name + ")");
@@ -450,7 +559,8 @@ MasterStatePublisher::MasterStatePublisher(DdsParticipant& participant, Side sid
     : impl_(std::make_unique<Impl>()) {
   impl_->topic = dds_topic_name(participant.config(), side, "master_state");
   impl_->writer =
-      participant.impl().writer(&openmaster_msgs_msg_dds__MasterState__desc, impl_->topic);
+      participant.impl().writer(&openmaster_msgs_msg_dds__MasterState__desc, impl_->topic,
+                                announce(participant.config(), "console"));
 }
 
 MasterStatePublisher::~MasterStatePublisher() { dds_delete(impl_->writer); }
@@ -489,17 +599,22 @@ struct MasterStateSubscriber::Impl {
   MasterStateHandler on_sample;
   DropHandler on_drop;
   Counters counters;
+  WriterTable writers{"openmaster.console"};
   dds_entity_t reader = 0;
+  dds_entity_t cb_reader = 0;         // the reader as the listener was given it
+  uint64_t writer = 0, identity = 0;  // of the sample being handled
 
   void drop(DropReason reason, const char* field, std::size_t body_bytes, int64_t now) {
     counters.by_reason[static_cast<std::size_t>(reason)].fetch_add(1, std::memory_order_relaxed);
-    if (on_drop) on_drop(SampleDrop{reason, field, body_bytes, now});
+    if (on_drop) on_drop(SampleDrop{reason, field, body_bytes, now, writer, identity});
   }
 
   // One serialized sample: 4-byte encapsulation header, then the XCDR1 body.
   void handle(const ddsi_serdata* sd, const dds_sample_info_t& si) {
     const int64_t now = monotonic_now_ns();
     counters.received.fetch_add(1, std::memory_order_relaxed);
+    writer = si.publication_handle;
+    identity = writers.identity(cb_reader, writer);
     const std::size_t size = ddsi_serdata_size(sd);
     if (size < kCdrHeaderBytes || size > kMaxSampleBytes) {
       drop(DropReason::kWrongSize, "", size < kCdrHeaderBytes ? 0 : size - kCdrHeaderBytes, now);
@@ -528,13 +643,14 @@ struct MasterStateSubscriber::Impl {
       return;
     }
     counters.accepted.fetch_add(1, std::memory_order_relaxed);
-    on_sample(state, ReceiveInfo{now, si.source_timestamp});
+    on_sample(state, ReceiveInfo{now, si.source_timestamp, writer, identity});
   }
 
   static void on_data_available(dds_entity_t reader, void* arg) {
     auto* self = static_cast<Impl*>(arg);
     ddsi_serdata* sd = nullptr;
     dds_sample_info_t si{};
+    self->cb_reader = reader;
     while (dds_takecdr(reader, &sd, 1, &si, DDS_ANY_STATE) > 0) {
       if (si.valid_data) self->handle(sd, si);
       ddsi_serdata_unref(sd);
@@ -569,6 +685,10 @@ MasterStateSubscriber::~MasterStateSubscriber() {
 }
 
 SubscriberStats MasterStateSubscriber::stats() const { return impl_->counters.snapshot(); }
+std::vector<WriterInfo> MasterStateSubscriber::writers() const { return impl_->writers.snapshot(); }
+WriterInfo MasterStateSubscriber::writer(uint64_t handle) const {
+  return impl_->writers.find(handle);
+}
 int MasterStateSubscriber::matched_publishers() const {
   return subscription_matched(impl_->reader);
 }
@@ -586,7 +706,7 @@ FollowerCheck validate(const FollowerState& s) noexcept {
   if (static_cast<uint8_t>(s.state) > static_cast<uint8_t>(AdapterState::kFault)) {
     return {false, DropReason::kBadEnum, "state"};
   }
-  if (static_cast<uint8_t>(s.reason) > static_cast<uint8_t>(HoldReason::kNeedsReengage)) {
+  if (static_cast<uint8_t>(s.reason) > static_cast<uint8_t>(kLastHoldReason)) {
     return {false, DropReason::kBadEnum, "reason"};
   }
   if (s.version != kFollowerStateVersion) return {false, DropReason::kUnknownVersion, "version"};
@@ -613,7 +733,8 @@ FollowerStatePublisher::FollowerStatePublisher(DdsParticipant& participant, Side
     : impl_(std::make_unique<Impl>()) {
   impl_->topic = dds_topic_name(participant.config(), side, "follower_state");
   impl_->writer =
-      participant.impl().writer(&openmaster_msgs_msg_dds__FollowerState__desc, impl_->topic);
+      participant.impl().writer(&openmaster_msgs_msg_dds__FollowerState__desc, impl_->topic,
+                                announce(participant.config(), "follower"));
 }
 
 FollowerStatePublisher::~FollowerStatePublisher() { dds_delete(impl_->writer); }
@@ -651,22 +772,27 @@ struct FollowerStateSubscriber::Impl {
   FollowerStateHandler on_sample;
   DropHandler on_drop;
   Counters counters;
+  WriterTable writers{"openmaster.follower"};
   dds_entity_t reader = 0;
+  dds_entity_t cb_reader = 0;         // the reader as the listener was given it
+  uint64_t writer = 0, identity = 0;  // of the sample being handled
 
   void drop(DropReason reason, const char* field, int64_t now) {
     counters.by_reason[static_cast<std::size_t>(reason)].fetch_add(1, std::memory_order_relaxed);
-    if (on_drop) on_drop(SampleDrop{reason, field, 104, now});
+    if (on_drop) on_drop(SampleDrop{reason, field, 104, now, writer, identity});
   }
 
   void handle(const openmaster_msgs_msg_dds__FollowerState_& m, const dds_sample_info_t& si) {
     const int64_t now = monotonic_now_ns();
     counters.received.fetch_add(1, std::memory_order_relaxed);
+    writer = si.publication_handle;
+    identity = writers.identity(cb_reader, writer);
     // Range-check the raw octets before they become enums.
     if (m.side > 1) return drop(DropReason::kBadSide, "side", now);
     if (m.state > static_cast<uint8_t>(AdapterState::kFault)) {
       return drop(DropReason::kBadEnum, "state", now);
     }
-    if (m.reason > static_cast<uint8_t>(HoldReason::kNeedsReengage)) {
+    if (m.reason > static_cast<uint8_t>(kLastHoldReason)) {
       return drop(DropReason::kBadEnum, "reason", now);
     }
     FollowerState s;
@@ -687,7 +813,7 @@ struct FollowerStateSubscriber::Impl {
     if (!check.ok) return drop(check.reason, check.field, now);
     if (s.side != side) return drop(DropReason::kSideMismatch, "side", now);
     counters.accepted.fetch_add(1, std::memory_order_relaxed);
-    on_sample(s, ReceiveInfo{now, si.source_timestamp});
+    on_sample(s, ReceiveInfo{now, si.source_timestamp, writer, identity});
   }
 
   static void on_data_available(dds_entity_t reader, void* arg) {
@@ -695,6 +821,7 @@ struct FollowerStateSubscriber::Impl {
     openmaster_msgs_msg_dds__FollowerState_ m{};
     void* samples[1] = {&m};
     dds_sample_info_t si{};
+    self->cb_reader = reader;
     while (dds_take(reader, samples, &si, 1, 1) > 0) {
       if (si.valid_data) self->handle(m, si);
     }
@@ -725,6 +852,12 @@ FollowerStateSubscriber::FollowerStateSubscriber(DdsParticipant& participant, Si
 FollowerStateSubscriber::~FollowerStateSubscriber() { dds_delete(impl_->reader); }
 
 SubscriberStats FollowerStateSubscriber::stats() const { return impl_->counters.snapshot(); }
+std::vector<WriterInfo> FollowerStateSubscriber::writers() const {
+  return impl_->writers.snapshot();
+}
+WriterInfo FollowerStateSubscriber::writer(uint64_t handle) const {
+  return impl_->writers.find(handle);
+}
 int FollowerStateSubscriber::matched_publishers() const {
   return subscription_matched(impl_->reader);
 }

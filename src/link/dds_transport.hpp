@@ -30,6 +30,7 @@
 
 #include "link/codec.hpp"
 #include "link/messages.hpp"
+#include "link/source_gate.hpp"
 
 namespace openmaster::link {
 
@@ -95,6 +96,12 @@ struct DdsConfig {
   std::string extra_xml;
   // DDS Security (off by default).
   DdsSecurityConfig security;
+  // This end's name, carried in the USER_DATA QoS of its MasterState writers
+  // ("openmaster.console=<identity>;pid=<pid>;") and FollowerState writers
+  // ("openmaster.follower=<identity>;pid=<pid>;"); receivers bind to one writer and may check the
+  // name against an allow-list (link::SourceGate). "": this machine's host name. Not
+  // authenticated unless DDS Security is on (then only permitted participants write at all).
+  std::string identity;
 
   template <class V>
   void visit(V& v) {
@@ -110,6 +117,7 @@ struct DdsConfig {
     v("realtime_priority", realtime_priority);
     v("extra_xml", extra_xml);
     v("security", security);
+    v("identity", identity);
   }
 };
 
@@ -122,6 +130,11 @@ struct DdsConfig {
 // Domain id of `config` after applying ROS_DOMAIN_ID; throws std::invalid_argument (naming the
 // variable and the value) if it is not an integer in 0..232.
 [[nodiscard]] int dds_resolve_domain_id(const DdsConfig& config);
+
+// The identity this end announces: config.identity, else the host name. Throws
+// std::invalid_argument if it contains ';' or '=' (the USER_DATA separators) or is longer than
+// 64 bytes.
+[[nodiscard]] std::string dds_identity(const DdsConfig& config);
 
 // DDS topic name "rt/<namespace>/<side>/<leaf>".
 [[nodiscard]] std::string dds_topic_name(const DdsConfig& config, Side side, std::string_view leaf);
@@ -170,12 +183,27 @@ struct SampleDrop {
   const char* field = "";      // offending field ("" if none)
   std::size_t body_bytes = 0;  // size of the CDR body as received, bytes
   int64_t receive_ns = 0;      // CLOCK_MONOTONIC at reception, ns
+  uint64_t writer = 0;         // DDS publication handle of the writer
+  uint64_t identity = 0;       // identity_hash() of the writer's announced identity (0: none)
 };
 
 // Arrival details passed to handlers.
 struct ReceiveInfo {
   int64_t receive_ns = 0;           // CLOCK_MONOTONIC when the sample was taken, ns
   int64_t source_timestamp_ns = 0;  // DDS source timestamp set by the writer (wall clock), ns
+  uint64_t writer = 0;              // DDS publication handle of the writer (never 0 over DDS)
+  uint64_t identity = 0;            // identity_hash() of its announced identity (0: none)
+};
+
+// A writer a subscriber has received from: looked up once per writer on CycloneDDS's thread when
+// its first sample arrives (dds_get_matched_publication_data), never on a control path.
+struct WriterInfo {
+  uint64_t handle = 0;         // DDS publication handle (ReceiveInfo::writer)
+  std::string guid;            // writer GUID, 32 hex digits
+  std::string identity;        // name after "openmaster.console=" / "openmaster.follower="
+  uint64_t identity_hash = 0;  // identity_hash(identity)
+  std::string user_data;       // the writer's USER_DATA as text
+  bool resolved = false;       // the lookup succeeded
 };
 
 // Counters of a subscriber (read from any thread).
@@ -231,6 +259,10 @@ class MasterStateSubscriber {
   MasterStateSubscriber& operator=(const MasterStateSubscriber&) = delete;
 
   [[nodiscard]] SubscriberStats stats() const;
+  // Every writer a sample came from, in order of first sample (at most 16 are remembered).
+  [[nodiscard]] std::vector<WriterInfo> writers() const;
+  // The writer with this handle ({} with handle 0 if unknown).
+  [[nodiscard]] WriterInfo writer(uint64_t handle) const;
   [[nodiscard]] int matched_publishers() const;
   [[nodiscard]] bool wait_for_publishers(int count, int64_t timeout_ns) const;
   [[nodiscard]] const std::string& topic() const;
@@ -276,6 +308,8 @@ class FollowerStateSubscriber {
   FollowerStateSubscriber& operator=(const FollowerStateSubscriber&) = delete;
 
   [[nodiscard]] SubscriberStats stats() const;
+  [[nodiscard]] std::vector<WriterInfo> writers() const;
+  [[nodiscard]] WriterInfo writer(uint64_t handle) const;
   [[nodiscard]] int matched_publishers() const;
   [[nodiscard]] bool wait_for_publishers(int count, int64_t timeout_ns) const;
   [[nodiscard]] const std::string& topic() const;

@@ -30,6 +30,8 @@ const char* hold_reason_name(HoldReason r) {
       return "e-stop";
     case HoldReason::kNeedsReengage:
       return "re-engage required";
+    case HoldReason::kSecondSource:
+      return "second source";
   }
   return "unknown";
 }

@@ -60,7 +60,9 @@ enum class HoldReason : uint8_t {
   kFollowerFault,   // follower controller reports a fault
   kEStop,           // emergency stop latched
   kNeedsReengage,   // after a fault: clutch must be released and re-engaged
+  kSecondSource,    // a second master-state writer publishes for this hand (link::SourceGate)
 };
+inline constexpr HoldReason kLastHoldReason = HoldReason::kSecondSource;
 const char* hold_reason_name(HoldReason r);
 
 // Patient-side adapter → RCM controller, per hand.

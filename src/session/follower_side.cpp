@@ -27,9 +27,10 @@ std::string format_event(const AdapterEventLine& e) {
   }
   return fmt::format(
       "event t_s={:.4f} hand={} state={} reason={} since_rx_ms={:.2f} since_valid_ms={:.2f} "
-      "tick_gap_ms={:.2f} late_ms={:.2f} jump_mm={:.4f} resyncs={}",
+      "tick_gap_ms={:.2f} late_ms={:.2f} jump_mm={:.4f} resyncs={} source={:x} rejected={}",
       core::ns_to_s(e.t_ns), e.hand == 0 ? "right" : "left", link::adapter_state_name(e.state),
-      reason, e.since_rx_ms, e.since_valid_ms, e.tick_gap_ms, e.late_ms, e.jump_mm, e.resyncs);
+      reason, e.since_rx_ms, e.since_valid_ms, e.tick_gap_ms, e.late_ms, e.jump_mm, e.resyncs,
+      e.source, e.rejected);
 }
 
 EventPrinter::EventPrinter(EventRing& ring, std::FILE* out) : ring_(ring), out_(out) {
@@ -90,6 +91,7 @@ bool FollowerSide::start(int64_t now_ns) {
   for (std::size_t a = 0; a < 2; ++a) {
     last_state_[a] = arms_[a]->adapter().state();
     last_reason_[a] = arms_[a]->adapter().reason();
+    sync_gate(a);
   }
   return ok;
 }
@@ -123,19 +125,22 @@ void FollowerSide::on_master_state(int hand, std::span<const uint8_t> wire, int6
 }
 
 void FollowerSide::offer(int hand, const link::MasterState& state, int64_t receive_ns,
-                         int64_t published_ns) noexcept {
+                         int64_t published_ns, const link::SampleSource& source) noexcept {
   Incoming in;
   in.state = state;
   in.receive_ns = receive_ns;
   in.published_ns = published_ns;
+  in.source = source;
   if (!incoming_[idx(hand)].try_push(in)) {
     ring_overflow_[idx(hand)].fetch_add(1, std::memory_order_relaxed);
   }
 }
 
-void FollowerSide::offer_malformed(int hand, int64_t receive_ns) noexcept {
+void FollowerSide::offer_malformed(int hand, int64_t receive_ns,
+                                   const link::SampleSource& source) noexcept {
   Incoming in;
   in.receive_ns = receive_ns;
+  in.source = source;
   in.malformed = true;
   if (!incoming_[idx(hand)].try_push(in)) {
     ring_overflow_[idx(hand)].fetch_add(1, std::memory_order_relaxed);
@@ -146,8 +151,25 @@ void FollowerSide::apply_page_command(const live::LiveCommand& cmd, int64_t now_
   for (std::size_t a = 0; a < 2; ++a) {
     if (live::for_hand(cmd.side, a)) {
       apply_adapter_command(cmd, arms_[a]->adapter(), now_ns, page_[a]);
+      // Disable unbinds the hand's source, whatever follows in the same cycle.
+      if (cmd.kind == live::LiveCommandKind::kDisable) gates_[a].close();
+      sync_gate(a);
     }
   }
+}
+
+void FollowerSide::sync_gate(std::size_t a) noexcept {
+  const bool enabled = arms_[a]->adapter().state() != link::AdapterState::kDisabled;
+  if (enabled && !gates_[a].is_open()) gates_[a].open();
+  if (!enabled && gates_[a].is_open()) gates_[a].close();
+}
+
+bool FollowerSide::admit(std::size_t a, const Incoming& in, int64_t now_ns) noexcept {
+  if (in.source.writer == 0) return true;  // one source by construction
+  const link::SourceVerdict v = gates_[a].admit(in.source, now_ns, !in.malformed);
+  if (!link::rejected(v)) return true;
+  ++fig_[a].rejected;
+  return false;
 }
 
 void FollowerSide::apply(std::size_t a, const link::MasterState& ms, const SampleTiming& t,
@@ -181,8 +203,10 @@ void FollowerSide::step(int64_t now, int64_t woke_ns) noexcept {
   last_slot_ns_ = now;
   for (std::size_t a = 0; a < 2; ++a) {
     follower::FollowerArm& arm = *arms_[a];
+    sync_gate(a);
     Incoming in;
     while (incoming_[a].try_pop(in)) {
+      if (!admit(a, in, now)) continue;  // another writer's sample: never reaches the adapter
       last_rx_ns_[a] = in.receive_ns;
       if (in.malformed) {
         ++fig_[a].malformed;
@@ -195,6 +219,11 @@ void FollowerSide::step(int64_t now, int64_t woke_ns) noexcept {
       t.received_ns = in.receive_ns;
       t.applied_ns = now;
       apply(a, in.state, t, woke_ns);
+    }
+    const bool second = gates_[a].second_source(now);
+    if (second != arm.adapter().second_source()) {
+      if (second) ++fig_[a].second_source_holds;
+      arm.adapter().set_second_source(second, now);
     }
     if (!arm.step(now)) ++robot_failures_;
     detect_event(a, now, slots);
@@ -231,9 +260,11 @@ void FollowerSide::detect_event(std::size_t a, int64_t now, int64_t slots) noexc
   before_[a] = after;
   const link::AdapterState st = arm.adapter().state();
   const link::HoldReason why = arm.adapter().reason();
-  if (st == last_state_[a] && why == last_reason_[a]) return;
+  const uint64_t source = gates_[a].bound() ? gates_[a].bound_source().writer : 0;
+  if (st == last_state_[a] && why == last_reason_[a] && source == last_source_[a]) return;
   last_state_[a] = st;
   last_reason_[a] = why;
+  last_source_[a] = source;
   if (!options_.events) return;
   AdapterEventLine e;
   e.t_ns = now - t0_ns_;
@@ -246,6 +277,8 @@ void FollowerSide::detect_event(std::size_t a, int64_t now, int64_t slots) noexc
   e.late_ms = static_cast<double>(apply_late_ns_[a] + cycle_late_max_ns_[a]) * 1e-6;
   e.jump_mm = step_mm;
   e.resyncs = arm.adapter().resyncs();
+  e.source = source;
+  e.rejected = gates_[a].rejected_total();
   if (!events_.try_push(e)) ++events_dropped_;
 }
 

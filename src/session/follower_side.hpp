@@ -22,6 +22,10 @@
 //         late_ms=<the loop's lateness since the last sample arrived: how much later than one
 //         period after its arrival it was applied, plus the worst wake-up of any cycle since>
 //         jump_mm=<target change at this tick> resyncs=<new streams adopted>
+//         source=<bound writer's DDS publication handle, hex; 0: none> rejected=<samples of
+//         other writers rejected so far>
+// A line is also printed when the bound writer changes (bound after enable, or re-bound to a
+// restarted console of the same identity).
 // With ticks on time (late_ms ~ 0), a stale stream holds at since_valid_ms in (18, 19] and
 // since_rx_ms <= 20; a late OS wake-up adds at most late_ms to the wall-clock figure.
 
@@ -37,6 +41,7 @@
 #include "core/spsc_ring.hpp"
 #include "follower/follower_arm.hpp"
 #include "follower/follower_config.hpp"
+#include "link/source_gate.hpp"
 #include "live/live_commands.hpp"
 #include "session/channels.hpp"
 #include "session/page_control.hpp"
@@ -59,6 +64,8 @@ struct AdapterEventLine {
   double since_rx_ms = -1.0, since_valid_ms = 0.0, tick_gap_ms = 0.0, late_ms = 0.0;
   double jump_mm = 0.0;
   uint32_t resyncs = 0;
+  uint64_t source = 0;    // bound writer (publication handle), 0: none
+  uint64_t rejected = 0;  // samples of other writers rejected so far
 };
 using EventRing = core::SpscRing<AdapterEventLine, 256>;
 
@@ -93,7 +100,9 @@ struct FollowerSideOptions {
 
 struct FollowerArmFigures {
   uint64_t received = 0, malformed = 0, ring_overflow = 0, engagements = 0;
-  double max_step_mm = 0.0;  // largest target change per tick outside holds, mm
+  uint64_t rejected = 0;             // samples of writers other than the bound one (never applied)
+  uint64_t second_source_holds = 0;  // times a second source made the hand hold
+  double max_step_mm = 0.0;          // largest target change per tick outside holds, mm
 };
 
 struct OutgoingState {
@@ -121,6 +130,13 @@ class FollowerSide {
     record_master_ = record_master;
   }
 
+  // One master-state source per hand (offer() with a SampleSource): the presence window of a
+  // second writer and the silence after which a restarted console of the same identity is
+  // re-bound. Call before start().
+  void set_source_gate(const link::SourceGateConfig& config) noexcept {
+    for (auto& g : gates_) g = link::SourceGate(config);
+  }
+
   // Starts both arms at now (adapters enabled). False: a robot gives no feedback.
   [[nodiscard]] bool start(int64_t now_ns);
   // Safe stop: both adapters disabled (the follower holds). Idempotent.
@@ -130,9 +146,16 @@ class FollowerSide {
   void on_master_state(int hand, std::span<const uint8_t> wire, int64_t publish_ns,
                        int64_t now_ns) noexcept;
   // Transport thread (one per hand): a decoded sample, or a malformed one, for the next step().
-  void offer(int hand, const link::MasterState& state, int64_t receive_ns,
-             int64_t published_ns) noexcept;
-  void offer_malformed(int hand, int64_t receive_ns) noexcept;
+  // `source`: the writer it came from. With a writer (!= 0) the hand takes samples from ONE
+  // writer, bound when its adapter is enabled (link::SourceGate): samples of any other writer are
+  // rejected (counted, never applied or recorded) and, while such a writer is present, the hand
+  // holds with kSecondSource. The bound writer changes only through disable → enable (or when it
+  // fell silent and a writer of the same identity, a restarted console, takes over). Without a
+  // writer (0) every sample is applied (one source by construction).
+  void offer(int hand, const link::MasterState& state, int64_t receive_ns, int64_t published_ns,
+             const link::SampleSource& source = {}) noexcept;
+  void offer_malformed(int hand, int64_t receive_ns,
+                       const link::SampleSource& source = {}) noexcept;
   // Page commands addressed to the arms (engage/disable/estop/scale; see page_control.hpp).
   void apply_page_command(const live::LiveCommand& cmd, int64_t now_ns) noexcept;
 
@@ -153,6 +176,9 @@ class FollowerSide {
     f.ring_overflow = ring_overflow_[idx(h)].load(std::memory_order_relaxed);
     return f;
   }
+  // The hand's source binding and per-writer counts (read it from the loop's thread, or after
+  // the loop has stopped).
+  [[nodiscard]] const link::SourceGate& source_gate(int h) const { return gates_[idx(h)]; }
   [[nodiscard]] const LiveHandStats& page_stats(int h) const { return page_[idx(h)]; }
   [[nodiscard]] LiveHandStats& page_stats(int h) { return page_[idx(h)]; }
   [[nodiscard]] int64_t cycles() const noexcept { return cycles_; }
@@ -166,6 +192,7 @@ class FollowerSide {
     link::MasterState state;
     int64_t receive_ns = 0;
     int64_t published_ns = 0;
+    link::SampleSource source;
     bool malformed = false;
   };
   using IncomingRing = core::SpscRing<Incoming, 256>;
@@ -173,6 +200,9 @@ class FollowerSide {
   void apply(std::size_t a, const link::MasterState& ms, const SampleTiming& t,
              int64_t woke_ns) noexcept;
   void detect_event(std::size_t a, int64_t now_ns, int64_t slots) noexcept;
+  void sync_gate(std::size_t a) noexcept;
+  // Whether the sample passes the hand's source gate (counts the rejected ones).
+  [[nodiscard]] bool admit(std::size_t a, const Incoming& in, int64_t now_ns) noexcept;
 
   FollowerSideOptions options_;
   SessionRecorder* recorder_ = nullptr;
@@ -192,6 +222,8 @@ class FollowerSide {
   std::array<link::ToolTarget, 2> before_{};
   std::array<link::AdapterState, 2> last_state_{};
   std::array<link::HoldReason, 2> last_reason_{};
+  std::array<link::SourceGate, 2> gates_;
+  std::array<uint64_t, 2> last_source_{0, 0};
   std::array<int64_t, 2> last_rx_ns_{0, 0};
   std::array<int64_t, 2> apply_late_ns_{0, 0}, cycle_late_max_ns_{0, 0};
   std::array<uint32_t, 2> fs_seq_{0, 0};

@@ -510,5 +510,38 @@ TEST_F(AdapterTest, EventsAllocateNothing) {
   EXPECT_EQ(guard.allocations(), 0);
 }
 
+// A second master-state source (link::SourceGate via FollowerSide): the hand holds with
+// kSecondSource from any enabled state while it is set — the bound stream's samples, a stale
+// window or a malformed sample leave the reason as it is — and once cleared it recovers as from
+// a fault: released first, then engaged, anchored at the held tip.
+TEST_F(AdapterTest, SecondSourceHoldsUntilClearedThenNeedsARelease) {
+  EndpointAdapter a = make();
+  engage(a);
+  a.set_second_source(true, now);
+  expect_hold_at_measured(a, HoldReason::kSecondSource);
+  move(a, Vec3(0.01, 0.0, 0.0));  // the bound console moves on: nothing follows
+  send(a, 0);                     // and releases: still held
+  expect_hold_at_measured(a, HoldReason::kSecondSource);
+  EXPECT_EQ(a.on_decode_error(now), AdapterEvent::kNone);
+  now += 40 * kMs;
+  a.tick(now);
+  expect_hold_at_measured(a, HoldReason::kSecondSource);
+  a.set_second_source(false, now);
+  EXPECT_EQ(a.reason(), HoldReason::kSecondSource);  // cleared, still held until released
+  expect_needs_reengage(a);
+  // From Released too (a second source forbids engaging), and e-stop keeps its own reason.
+  send(a, 0);
+  a.set_second_source(true, now);
+  expect_hold_at_measured(a, HoldReason::kSecondSource);
+  a.estop();
+  a.set_second_source(true, now);
+  EXPECT_EQ(a.reason(), HoldReason::kEStop);
+  // disable() clears it.
+  a.disable();
+  EXPECT_FALSE(a.second_source());
+  a.enable(now);
+  EXPECT_EQ(a.state(), AdapterState::kReleased);
+}
+
 }  // namespace
 }  // namespace openmaster::follower
