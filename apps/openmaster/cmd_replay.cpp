@@ -1,5 +1,8 @@
 // `openmaster replay SESSION.mcap --ui [ADDR:PORT] [--speed X] [--loop]`: streams a recording
-// with its original timing into the live server, so the live page (and Foxglove) show it.
+// with its original timing into the live server, so the live page (and Foxglove) show it. View
+// only: a recording cannot be commanded, so no client is offered clientPublish and every
+// publication is refused (counted, reason read_only). The Host/Origin gates apply as in a live
+// session; --allow-remote requires --ui-cert/--ui-key (TLS).
 
 #include <fmt/core.h>
 #include <unistd.h>
@@ -11,6 +14,7 @@
 #include <filesystem>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "live/live_replay.hpp"
 #include "live/live_server.hpp"
@@ -34,6 +38,8 @@ struct ReplayArgs {
   bool allow_remote = false;
   std::string web;
   std::string models;
+  std::string tls_cert, tls_key;
+  std::vector<std::string> origins, hosts;
   double duration_s = 0.0;
   double linger_s = 0.0;
 };
@@ -66,6 +72,11 @@ int run(const ReplayArgs& args) {
   cfg.models_dir =
       args.models.empty() ? std::string(OPENMASTER_SOURCE_DIR) + "/models" : args.models;
   cfg.name = "openmaster replay";
+  cfg.read_only = true;  // never commands
+  cfg.tls_cert_file = args.tls_cert;
+  cfg.tls_key_file = args.tls_key;
+  cfg.allowed_origins = args.origins;
+  cfg.allowed_hosts = args.hosts;
   if (!cfg.static_dir.empty() && !fs::is_regular_file(fs::path(cfg.static_dir) / "index.html")) {
     fmt::print(stderr, "openmaster replay: --web {}: no index.html\n", cfg.static_dir);
     return 2;
@@ -73,21 +84,24 @@ int run(const ReplayArgs& args) {
 
   live::LiveServer server(record::SchemaCatalogue::standard(), cfg);
   const auto channel_map = live::advertise_recording(reader, server);
-  server.set_client_message_handler([](const live::LiveClientMessage& m) {
-    fmt::print(stderr, "replay: client {} on {} ignored (a recording cannot be controlled)\n",
-               m.client_id, m.topic);
-  });
-  server.start();
+  try {
+    server.start();
+  } catch (const std::invalid_argument& e) {  // address, --allow-remote without TLS, cert/key
+    fmt::print(stderr, "openmaster replay: {}\n", e.what());
+    return 2;
+  }
   const std::string host =
       cfg.address.find(':') != std::string::npos ? "[" + cfg.address + "]" : cfg.address;
+  const char* s = server.tls() ? "s" : "";
   fmt::print(
-      "openmaster replay: {} ({} channels, {} messages, {:.3f} s) on http://{}:{}/ and "
-      "ws://{}:{}/ (foxglove.sdk.v1, foxglove.websocket.v1){}\n",
+      "openmaster replay: {} ({} channels, {} messages, {:.3f} s) on http{}://{}:{}/ and "
+      "ws{}://{}:{}/ (view only; foxglove.sdk.v1, foxglove.websocket.v1){}\n",
       args.session, channel_map.size(), reader.statistics().message_count,
       static_cast<double>(reader.statistics().message_end_time -
                           reader.statistics().message_start_time) *
           1e-9,
-      host, server.port(), host, server.port(), cfg.static_dir.empty() ? " — no page built" : "");
+      s, host, server.port(), s, host, server.port(),
+      cfg.static_dir.empty() ? " — no page built" : "");
   std::fflush(stdout);
 
   std::signal(SIGINT, on_signal);
@@ -115,15 +129,18 @@ int run(const ReplayArgs& args) {
   }
   g_stop.store(true);
   if (timer.joinable()) timer.join();
-  const live::LiveServerStats s = server.stats();
+  const live::LiveServerStats ls = server.stats();
   server.stop();
   uint64_t client_drops = 0;
-  for (const auto& c : s.clients) client_drops += c.frames_dropped;
+  for (const auto& c : ls.clients) client_drops += c.frames_dropped;
+  uint64_t refused = 0;
+  for (const uint64_t n : ls.access.refused) refused += n;
   fmt::print(
       "openmaster replay: {} messages published in {} pass(es), {} dropped in the ring, "
-      "{} WebSocket connection(s), {} frames dropped for slow clients{}\n",
-      rep.messages, rep.passes, rep.dropped + s.dropped_producer, s.connections, client_drops,
-      rep.status.ok() ? std::string() : "; file problem: " + rep.status.message);
+      "{} WebSocket connection(s), {} frames dropped for slow clients, {} client "
+      "publication(s) or connection(s) refused{}\n",
+      rep.messages, rep.passes, rep.dropped + ls.dropped_producer, ls.connections, client_drops,
+      refused, rep.status.ok() ? std::string() : "; file problem: " + rep.status.message);
   return rep.status.ok() ? 0 : 1;
 }
 
@@ -140,7 +157,13 @@ const openmaster::cli::Registration kRegistration{
           ->check(CLI::PositiveNumber);
       sub.add_flag("--loop", args->loop, "Repeat the recording until stopped");
       sub.add_flag("--allow-remote", args->allow_remote,
-                   "Allow a non-loopback --ui address (the page can send console commands)");
+                   "Serve the view to other hosts (a non-loopback --ui address); requires "
+                   "--ui-cert and --ui-key (TLS)");
+      sub.add_option("--ui-cert", args->tls_cert, "TLS certificate (PEM): https/wss");
+      sub.add_option("--ui-key", args->tls_key, "TLS private key (PEM) of --ui-cert");
+      sub.add_option("--ui-origin", args->origins,
+                     "Further accepted WebSocket origin, e.g. https://app.foxglove.dev");
+      sub.add_option("--ui-host", args->hosts, "Further accepted Host name of this machine");
       sub.add_option("--web", args->web, "Directory of the built page (default <build>/web)");
       sub.add_option("--models", args->models, "Directory served as /models/ (URDFs)");
       sub.add_option("--duration", args->duration_s, "Stop after this many seconds (0: no limit)");

@@ -126,7 +126,8 @@ nlohmann::json summary_json(const SimArgs& args, const session::SimSessionOption
                    {"client_frames_dropped", client_drops},
                    {"page_commands", page_stats.commands},
                    {"page_refused", page_stats.refused},
-                   {"commands", hands}};
+                   {"commands", hands},
+                   {"access", live->access_json()}};
   }
   for (const char* side : {"right", "left"}) {
     if (doc.contains(side)) doc[side]["missed_deadlines"] = r.missed_deadlines;

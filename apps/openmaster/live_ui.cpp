@@ -20,11 +20,23 @@ CLI::Option* add_live_ui_options(CLI::App& sub, live::LiveUiOptions& o) {
                      "127.0.0.1:8765; port 0 picks a free one); implies pacing to wall clock")
           ->expected(0, 1);
   sub.add_flag("--allow-remote", o.allow_remote,
-               "Allow a non-loopback --ui address (the page can command the session)");
+               "Serve the live view to other hosts (a non-loopback --ui address); requires "
+               "--ui-cert and --ui-key (TLS)");
   sub.add_option("--web", o.web_dir, "Directory of the built page (default <build>/web)");
   sub.add_option("--ui-client-queue", o.client_queue_bytes,
                  "Per-client send backlog of the live view before its frames are dropped, bytes")
       ->capture_default_str();
+  sub.add_flag("--ui-readonly", o.read_only,
+               "View only: no client may command (no session token, no clientPublish)");
+  sub.add_option("--ui-token-file", o.token_file,
+                 "Fixed session token for commands: a file holding 32 hex digits (default: a "
+                 "random token each run, printed in the page URL)");
+  sub.add_option("--ui-cert", o.tls_cert, "TLS certificate (PEM) of the live view: https/wss");
+  sub.add_option("--ui-key", o.tls_key, "TLS private key (PEM) of --ui-cert");
+  sub.add_option("--ui-origin", o.origins,
+                 "Further accepted WebSocket origin, e.g. https://app.foxglove.dev (repeatable)");
+  sub.add_option("--ui-host", o.hosts,
+                 "Further accepted Host name of this machine, e.g. console.lab (repeatable)");
   return ui;
 }
 
@@ -39,7 +51,7 @@ bool open_live_ui(const live::LiveUiOptions& options, const std::string& source_
   if (!options.enabled) return true;
   try {
     out = std::make_unique<live::LiveUi>(options, source_dir, name);
-  } catch (const std::invalid_argument& e) {  // non-loopback without --allow-remote, --web
+  } catch (const std::exception& e) {  // address, --allow-remote without TLS, --web, token
     fmt::print(stderr, "{}: {}\n", name, e.what());
     return false;
   }

@@ -1,4 +1,5 @@
-// LiveServer: Foxglove WebSocket protocol and static HTTP over Boost.Beast, one server thread.
+// LiveServer: Foxglove WebSocket protocol and static HTTP over Boost.Beast (plain TCP, or TLS over
+// OpenSSL), one server thread; the access gates of live_access.hpp at every request.
 
 #include "live/live_server.hpp"
 
@@ -10,9 +11,12 @@
 #include <utility>  // before asio: it uses std::exchange
 
 #include <boost/asio.hpp>
+#include <boost/asio/ssl.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/ssl.hpp>
 #include <boost/beast/websocket.hpp>
+#include <boost/beast/websocket/ssl.hpp>
 #include <nlohmann/json.hpp>
 
 #include <pthread.h>
@@ -40,8 +44,11 @@ namespace asio = boost::asio;
 namespace beast = boost::beast;
 namespace http = beast::http;
 namespace websocket = beast::websocket;
+namespace ssl = asio::ssl;
 using tcp = asio::ip::tcp;
 using nlohmann::json;
+using PlainStream = beast::tcp_stream;
+using TlsStream = beast::ssl_stream<beast::tcp_stream>;
 
 namespace {
 
@@ -50,6 +57,22 @@ constexpr std::string_view kSubprotocolClassic = "foxglove.websocket.v1";
 constexpr uint8_t kOpMessageData = 0x01;        // server → client
 constexpr uint8_t kOpClientMessageData = 0x01;  // client → server
 constexpr std::size_t kMaxDrainPerTick = 1u << 16;
+constexpr std::size_t kMaxClientMessageBytes = 64u << 10;  // larger client frames close the socket
+constexpr std::size_t kMaxRecordDetail = 160;              // characters of detail in a record
+constexpr int64_t kRateStatusPeriodNs = 1'000'000'000;     // at most one rate status per second
+
+int64_t steady_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+std::string clip(std::string_view s, std::size_t n = kMaxRecordDetail) {
+  return std::string(s.substr(0, n));
+}
+
+constexpr std::string_view kRecordSchema =
+    R"schema({"type":"object","title":"openmaster/LiveCommandRecord","description":"One command of the live view (accepted or refused) or one refused connection","properties":{"client":{"type":"integer","description":"client id (0: refused before it was a client)"},"remote":{"type":"string","description":"peer address:port"},"event":{"type":"string","enum":["command","upgrade","http"]},"topic":{"type":"string"},"cmd":{"type":"string"},"side":{"type":"string"},"accepted":{"type":"boolean"},"reason":{"type":"string","enum":["accepted","origin","host","token","read_only","rate","validation","not_applied","not_polled"]},"detail":{"type":"string"}},"required":["client","event","accepted","reason"]})schema";
 
 struct Channel {
   uint16_t id = 0;
@@ -95,7 +118,15 @@ std::string pick_subprotocol(std::string_view offered) {
 
 }  // namespace
 
-class WsSession;
+// A connected WebSocket client, whatever its transport (plain or TLS).
+class WsClient {
+ public:
+  virtual ~WsClient() = default;
+  virtual void deliver(uint16_t channel, int64_t log_time_ns, std::span<const uint8_t> payload) = 0;
+  virtual void send_json(const std::string& text) = 0;
+  virtual void close() = 0;
+  [[nodiscard]] virtual LiveClientStats stats() const = 0;
+};
 
 struct LiveServer::Impl {
   Impl(SchemaCatalogue cat, LiveServerConfig cfg)
@@ -107,8 +138,12 @@ struct LiveServer::Impl {
   void accept();
   void drain_tick();
   void drain();
-  void remove(const std::shared_ptr<WsSession>& s);
+  void remove(const WsClient* s);
   void broadcast_json(const std::string& text);
+  // Counts one command verdict or refused connection and writes its record (server thread).
+  void account(uint32_t client, const std::string& remote, std::string_view event,
+               std::string_view topic, std::span<const uint8_t> payload, LiveRefusal reason,
+               std::string_view detail);
 
   SchemaCatalogue catalogue;
   LiveServerConfig config;
@@ -120,11 +155,19 @@ struct LiveServer::Impl {
   mutable std::mutex mutex;  // channels, lanes, sessions (never taken by producers)
   std::vector<Channel> channels;
   std::vector<std::unique_ptr<RecordLane>> lanes;
-  std::vector<std::shared_ptr<WsSession>> sessions;
-  ClientMessageHandler handler;
+  std::vector<std::shared_ptr<WsClient>> sessions;
+  CommandHandler handler;
   RecordSlot slot;
+  std::optional<ssl::context> tls;  // set in start() when a certificate is configured
+  LiveHostPolicy policy;            // set in start() (the bound port)
+  RecordLane* record_lane = nullptr;
+  uint16_t record_channel = 0;
+  std::atomic<int64_t> last_log_ns{0};  // newest log time drained: the session's clock
 
   std::atomic<uint64_t> drained{0}, client_messages{0}, connections{0}, http_requests{0};
+  std::atomic<uint64_t> accepted{0}, records_dropped{0};
+  std::atomic<uint32_t> peak_rate{0};  // most publications of one client in one second
+  std::array<std::atomic<uint64_t>, kLiveRefusalCount> refused{};
   uint32_t next_client_id = 1;
   std::atomic<uint16_t> bound_port{0};
   std::atomic<bool> running{false};
@@ -133,31 +176,35 @@ struct LiveServer::Impl {
 };
 
 // One WebSocket client. Lives on the server thread only (except the atomic counters).
-class WsSession : public std::enable_shared_from_this<WsSession> {
+template <class Stream>
+class WsSession : public WsClient, public std::enable_shared_from_this<WsSession<Stream>> {
  public:
-  WsSession(tcp::socket socket, LiveServer::Impl& server, uint32_t id, std::string subprotocol,
-            std::string remote)
-      : ws_(std::move(socket)),
+  WsSession(Stream stream, LiveServer::Impl& server, uint32_t id, std::string subprotocol,
+            std::string remote, bool may_command)
+      : ws_(std::move(stream)),
         server_(server),
         id_(id),
         subprotocol_(std::move(subprotocol)),
-        remote_(std::move(remote)) {}
+        remote_(std::move(remote)),
+        may_command_(may_command),
+        bucket_(server.config.rate_limit) {}
 
   void run(http::request<http::string_body> req) {
+    ws_.read_message_max(kMaxClientMessageBytes);
     ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
     ws_.set_option(
         websocket::stream_base::decorator([proto = subprotocol_](websocket::response_type& res) {
           res.set(http::field::sec_websocket_protocol, proto);
           res.set(http::field::server, "openmaster");
         }));
-    ws_.async_accept(req, [self = shared_from_this()](beast::error_code ec) {
+    ws_.async_accept(req, [self = this->shared_from_this()](beast::error_code ec) {
       if (ec) return;
       self->on_accept();
     });
   }
 
   // A message data frame for every subscription of this client on `channel`.
-  void deliver(uint16_t channel, int64_t log_time_ns, std::span<const uint8_t> payload) {
+  void deliver(uint16_t channel, int64_t log_time_ns, std::span<const uint8_t> payload) override {
     for (const auto& [sub_id, ch] : subscriptions_) {
       if (ch != channel) continue;
       const std::size_t size = 1 + 4 + 8 + payload.size();
@@ -178,20 +225,25 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     }
   }
 
-  void send_json(const std::string& text) { enqueue(std::make_shared<std::string>(text), true); }
+  void send_json(const std::string& text) override {
+    enqueue(std::make_shared<std::string>(text), true);
+  }
 
-  void close() {
+  void close() override {
     closed_ = true;
     beast::error_code ec;
     beast::get_lowest_layer(ws_).socket().shutdown(tcp::socket::shutdown_both, ec);
     beast::get_lowest_layer(ws_).socket().close(ec);
   }
 
-  [[nodiscard]] LiveClientStats stats() const {
+  [[nodiscard]] LiveClientStats stats() const override {
     LiveClientStats s;
     s.client_id = id_;
     s.subprotocol = subprotocol_;
     s.remote = remote_;
+    s.may_command = may_command_;
+    s.commands = commands_.load(std::memory_order_relaxed);
+    s.commands_refused = commands_refused_.load(std::memory_order_relaxed);
     s.frames_sent = frames_sent_.load(std::memory_order_relaxed);
     s.frames_dropped = frames_dropped_.load(std::memory_order_relaxed);
     s.queued_bytes = queued_bytes_atomic_.load(std::memory_order_relaxed);
@@ -212,13 +264,15 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     server_.connections.fetch_add(1, std::memory_order_relaxed);
     {
       std::lock_guard lock(server_.mutex);
-      server_.sessions.push_back(shared_from_this());
+      server_.sessions.push_back(this->shared_from_this());
+      // clientPublish (and the encodings it needs) only for a client that may command.
       json info{{"op", "serverInfo"},
                 {"name", server_.config.name},
-                {"capabilities", json::array({"clientPublish"})},
-                {"supportedEncodings", json::array({"json", "cdr"})},
-                {"metadata", json::object({{"subprotocol", subprotocol_}})},
+                {"capabilities", may_command_ ? json::array({"clientPublish"}) : json::array()},
+                {"metadata", json::object({{"subprotocol", subprotocol_},
+                                           {"access", may_command_ ? "command" : "view"}})},
                 {"sessionId", std::to_string(server_.session_start_ns)}};
+      if (may_command_) info["supportedEncodings"] = json::array({"json", "cdr"});
       send_json(info.dump());
       json adv{{"op", "advertise"}, {"channels", json::array()}};
       for (const auto& c : server_.channels) adv["channels"].push_back(channel_json(c));
@@ -228,7 +282,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   }
 
   void do_read() {
-    ws_.async_read(rbuf_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+    ws_.async_read(rbuf_, [self = this->shared_from_this()](beast::error_code ec, std::size_t) {
       if (ec) {
         self->fail();
         return;
@@ -306,23 +360,83 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     }
     uint32_t channel = 0;
     for (int i = 0; i < 4; ++i) channel |= static_cast<uint32_t>(bytes[1 + i]) << (8 * i);
+    const auto payload = bytes.subspan(5);
+    const int64_t now = steady_ns();
+    count_rate(now);
     const auto it = client_channels_.find(channel);
     if (it == client_channels_.end()) {
-      status(1, "live server: message on unadvertised client channel " + std::to_string(channel));
+      const std::string why = "message on unadvertised client channel " + std::to_string(channel);
+      refuse("", payload, LiveRefusal::kValidation, why, "live server: " + why);
+      return;
+    }
+    const std::string& topic = it->second.topic;
+    // Gate 3: the token (or a view-only session).
+    if (!may_command_) {
+      const bool ro = server_.config.read_only;
+      refuse(topic, payload, ro ? LiveRefusal::kReadOnly : LiveRefusal::kToken,
+             ro ? "view-only session" : "no valid session token",
+             "refused " + topic +
+                 (ro ? ": this session is view only (replay or --ui-readonly)"
+                     : ": this client has no valid session token (view only); open the URL "
+                       "the session printed (…/?token=…)"));
+      return;
+    }
+    if (!bucket_.take(now)) {
+      const bool tell = now - last_rate_status_ns_ >= kRateStatusPeriodNs;
+      if (tell) last_rate_status_ns_ = now;
+      refuse(topic, payload, LiveRefusal::kRate, "above the command rate limit",
+             tell ? "refused " + topic + ": above " +
+                        std::to_string(static_cast<int>(server_.config.rate_limit.rate_hz)) +
+                        " commands/s for this client"
+                  : std::string());
       return;
     }
     server_.client_messages.fetch_add(1, std::memory_order_relaxed);
-    if (!server_.handler) return;
-    LiveClientMessage m;
-    m.client_id = id_;
-    m.topic = it->second.topic;
-    m.encoding = it->second.encoding;
-    m.schema_name = it->second.schema_name;
-    m.payload = bytes.subspan(5);
-    try {
-      server_.handler(m);
-    } catch (const std::exception& e) {
-      status(2, std::string("live server: client message handler failed: ") + e.what());
+    LiveVerdict verdict;
+    if (server_.handler) {
+      LiveClientMessage m;
+      m.client_id = id_;
+      m.topic = topic;
+      m.encoding = it->second.encoding;
+      m.schema_name = it->second.schema_name;
+      m.payload = payload;
+      try {
+        verdict = server_.handler(m);
+      } catch (const std::exception& e) {
+        verdict = {LiveRefusal::kValidation,
+                   std::string("live server: client message handler failed: ") + e.what()};
+      }
+    }
+    if (verdict.reason != LiveRefusal::kNone) {
+      refuse(topic, payload, verdict.reason, verdict.message, verdict.message);
+      return;
+    }
+    commands_.fetch_add(1, std::memory_order_relaxed);
+    server_.account(id_, remote_, "command", topic, payload, LiveRefusal::kNone, "");
+  }
+
+  // Publications per whole second of the steady clock; the highest count so far, per client and
+  // over the server (the measure the rate limit is set against).
+  void count_rate(int64_t now) {
+    const int64_t second = now / 1'000'000'000;
+    if (second != rate_second_) {
+      rate_second_ = second;
+      rate_count_ = 0;
+    }
+    ++rate_count_;
+    if (rate_count_ > server_.peak_rate.load(std::memory_order_relaxed)) {
+      server_.peak_rate.store(rate_count_, std::memory_order_relaxed);
+    }
+  }
+
+  // Counts and records a refused publication; tells the client (when `status_text` is set).
+  void refuse(std::string_view topic, std::span<const uint8_t> payload, LiveRefusal reason,
+              std::string_view detail, const std::string& status_text) {
+    commands_refused_.fetch_add(1, std::memory_order_relaxed);
+    server_.account(id_, remote_, "command", topic, payload, reason, detail);
+    // (Not when the client does not read: a flood of refusals must not grow its backlog.)
+    if (!status_text.empty() && queued_bytes_ < server_.config.client_queue_bytes) {
+      status(1, status_text);
     }
   }
 
@@ -337,7 +451,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   void do_write() {
     writing_ = true;
     ws_.text(queue_.front().text);
-    ws_.async_write(asio::buffer(*queue_.front().data), [self = shared_from_this()](
+    ws_.async_write(asio::buffer(*queue_.front().data), [self = this->shared_from_this()](
                                                             beast::error_code ec, std::size_t) {
       if (ec) {
         self->fail();
@@ -358,14 +472,19 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (closed_) return;
     close();
     queue_.clear();
-    server_.remove(shared_from_this());
+    server_.remove(this);
   }
 
-  websocket::stream<beast::tcp_stream> ws_;
+  websocket::stream<Stream> ws_;
   LiveServer::Impl& server_;
   uint32_t id_;
   std::string subprotocol_;
   std::string remote_;
+  bool may_command_;
+  LiveTokenBucket bucket_;
+  int64_t last_rate_status_ns_ = INT64_MIN / 2;
+  int64_t rate_second_ = -1;
+  uint32_t rate_count_ = 0;
   beast::flat_buffer rbuf_;
   std::deque<Out> queue_;
   std::size_t queued_bytes_ = 0;
@@ -374,30 +493,66 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   std::map<uint32_t, uint16_t> subscriptions_;  // subscription id → channel id
   std::map<uint32_t, ClientChannel> client_channels_;
   std::atomic<uint64_t> frames_sent_{0}, frames_dropped_{0}, queued_bytes_atomic_{0};
+  std::atomic<uint64_t> commands_{0}, commands_refused_{0};
   std::atomic<uint32_t> subscriptions_count_{0};
 };
 
-// One plain HTTP connection: serves files, or hands an upgrade over to a WsSession.
-class HttpSession : public std::enable_shared_from_this<HttpSession> {
+// One HTTP connection (plain or TLS): serves files, or hands an upgrade over to a WsSession,
+// after the Host and Origin gates.
+template <class Stream>
+class HttpSession : public std::enable_shared_from_this<HttpSession<Stream>> {
  public:
-  HttpSession(tcp::socket socket, LiveServer::Impl& server)
-      : stream_(std::move(socket)), server_(server) {}
+  HttpSession(Stream stream, LiveServer::Impl& server)
+      : stream_(std::move(stream)), server_(server) {}
 
   void run() { do_read(); }
 
  private:
   void do_read() {
     req_ = {};
-    stream_.expires_after(std::chrono::seconds(30));
+    beast::get_lowest_layer(stream_).expires_after(std::chrono::seconds(30));
     http::async_read(stream_, buf_, req_,
-                     [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                     [self = this->shared_from_this()](beast::error_code ec, std::size_t) {
                        if (ec) return;
                        self->on_request();
                      });
   }
 
+  std::string remote() {
+    beast::error_code ec;
+    const auto ep = beast::get_lowest_layer(stream_).socket().remote_endpoint(ec);
+    return ec ? "?" : ep.address().to_string() + ":" + std::to_string(ep.port());
+  }
+
   void on_request() {
-    if (websocket::is_upgrade(req_)) {
+    const bool upgrade = websocket::is_upgrade(req_);
+    const std::string_view event = upgrade ? "upgrade" : "http";
+    // Gate 1: Host (DNS rebinding), for the page's requests and the upgrade alike.
+    const auto host = req_[http::field::host];
+    if (!host_allowed(std::string_view(host.data(), host.size()), server_.policy)) {
+      server_.account(0, remote(), event, "", {}, LiveRefusal::kHost,
+                      "Host '" + clip(std::string_view(host.data(), host.size()), 80) + "'");
+      respond(http::status::forbidden,
+              "refused: the Host header does not name this server (its address, localhost, or "
+              "a name given with --ui-host)\n",
+              "text/plain", false);
+      return;
+    }
+    if (upgrade) {
+      // Gate 2: Origin (cross-site WebSocket hijacking). No Origin: a native client.
+      if (req_.find(http::field::origin) != req_.end()) {
+        const auto origin = req_[http::field::origin];
+        const std::string_view o(origin.data(), origin.size());
+        if (!origin_allowed(o, server_.policy)) {
+          server_.account(0, remote(), event, "", {}, LiveRefusal::kOrigin,
+                          "Origin '" + clip(o, 80) + "'");
+          respond(http::status::forbidden,
+                  "refused: a WebSocket from this Origin is not accepted (only the page's own "
+                  "origin and those given with --ui-origin)\n",
+                  "text/plain", false);
+          return;
+        }
+      }
       const auto offered = req_[http::field::sec_websocket_protocol];
       const std::string proto = pick_subprotocol(std::string_view(offered.data(), offered.size()));
       if (proto.empty()) {
@@ -406,13 +561,19 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
                 "text/plain", false);
         return;
       }
-      stream_.expires_never();
-      beast::error_code ec;
-      const auto ep = stream_.socket().remote_endpoint(ec);
-      const std::string remote =
-          ec ? "?" : ep.address().to_string() + ":" + std::to_string(ep.port());
+      // Gate 3: the token decides whether this client may command (it may view either way).
+      bool may_command = false;
+      if (server_.config.token && !server_.config.read_only) {
+        const auto given =
+            query_parameter(std::string_view(req_.target().data(), req_.target().size()), "token");
+        const auto parsed = given ? parse_token_hex(*given) : std::nullopt;
+        may_command = parsed && tokens_equal(*parsed, *server_.config.token);
+      }
+      beast::get_lowest_layer(stream_).expires_never();
       const uint32_t id = server_.next_client_id++;
-      std::make_shared<WsSession>(stream_.release_socket(), server_, id, proto, remote)
+      std::string peer = remote();
+      std::make_shared<WsSession<Stream>>(std::move(stream_), server_, id, proto, std::move(peer),
+                                          may_command)
           ->run(std::move(req_));
       return;
     }
@@ -465,6 +626,9 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     res->set(http::field::server, "openmaster");
     res->set(http::field::content_type, type);
     res->set(http::field::cache_control, "no-cache");
+    // The page's URL carries the session token: never hand it to anyone in a Referer.
+    res->set("Referrer-Policy", "no-referrer");
+    res->set("X-Content-Type-Options", "nosniff");
     res->keep_alive(keep_alive);
     const bool head = req_.method() == http::verb::head;
     res->body() = std::move(body);
@@ -472,18 +636,18 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     if (head) res->body().clear();
     http::async_write(
         stream_, *res,
-        [self = shared_from_this(), res, keep_alive](beast::error_code ec, std::size_t) {
+        [self = this->shared_from_this(), res, keep_alive](beast::error_code ec, std::size_t) {
           if (ec) return;
           if (keep_alive) {
             self->do_read();
           } else {
             beast::error_code e;
-            self->stream_.socket().shutdown(tcp::socket::shutdown_send, e);
+            beast::get_lowest_layer(self->stream_).socket().shutdown(tcp::socket::shutdown_send, e);
           }
         });
   }
 
-  beast::tcp_stream stream_;
+  Stream stream_;
   LiveServer::Impl& server_;
   beast::flat_buffer buf_;
   http::request<http::string_body> req_;
@@ -510,9 +674,42 @@ void LiveServer::Impl::broadcast_json(const std::string& text) {
   for (const auto& s : sessions) s->send_json(text);
 }
 
-void LiveServer::Impl::remove(const std::shared_ptr<WsSession>& s) {
+void LiveServer::Impl::remove(const WsClient* s) {
   std::lock_guard lock(mutex);
-  std::erase(sessions, s);
+  std::erase_if(sessions, [s](const std::shared_ptr<WsClient>& p) { return p.get() == s; });
+}
+
+void LiveServer::Impl::account(uint32_t client, const std::string& remote, std::string_view event,
+                               std::string_view topic, std::span<const uint8_t> payload,
+                               LiveRefusal reason, std::string_view detail) {
+  if (reason == LiveRefusal::kNone) {
+    accepted.fetch_add(1, std::memory_order_relaxed);
+  } else {
+    refused[static_cast<std::size_t>(reason)].fetch_add(1, std::memory_order_relaxed);
+  }
+  if (record_lane == nullptr) return;
+  json rec{{"client", client},
+           {"remote", remote},
+           {"event", event},
+           {"accepted", reason == LiveRefusal::kNone},
+           {"reason", live_refusal_name(reason)}};
+  if (!topic.empty()) rec["topic"] = clip(topic, 64);
+  // The command's name and side, as the client wrote them (whatever the verdict).
+  if (!payload.empty()) {
+    const json p = json::parse(payload.begin(), payload.end(), nullptr, false);
+    if (p.is_object()) {
+      for (const char* key : {"cmd", "side"}) {
+        if (p.contains(key) && p[key].is_string()) rec[key] = clip(p[key].get<std::string>(), 32);
+      }
+    }
+  }
+  if (!detail.empty()) rec["detail"] = clip(detail);
+  const std::string text = rec.dump(-1, ' ', false, json::error_handler_t::replace);
+  const int64_t t = last_log_ns.load(std::memory_order_relaxed);
+  if (!record_lane->push(record_channel, 0, t, t,
+                         std::span(reinterpret_cast<const uint8_t*>(text.data()), text.size()))) {
+    records_dropped.fetch_add(1, std::memory_order_relaxed);
+  }
 }
 
 void LiveServer::Impl::start() {
@@ -526,6 +723,39 @@ void LiveServer::Impl::start() {
                                 std::to_string(config.port) +
                                 ": not a loopback address (the live view and its controls "
                                 "reach the console); set allow_remote to serve other hosts");
+  }
+  const bool want_tls = !config.tls_cert_file.empty() || !config.tls_key_file.empty();
+  if (config.allow_remote && !want_tls) {
+    throw std::invalid_argument(
+        "live server: refusing to serve " + config.address + ":" + std::to_string(config.port) +
+        " to other hosts in clear text: the page's session token and every command (engage, "
+        "e-stop, scale) would cross the network readable and forgeable by anyone on it; give a "
+        "TLS certificate and key (--ui-cert, --ui-key, PEM) with --allow-remote");
+  }
+  if (want_tls) {
+    if (config.tls_cert_file.empty() || config.tls_key_file.empty()) {
+      throw std::invalid_argument(
+          "live server: TLS needs both a certificate and a key (--ui-cert and --ui-key)");
+    }
+    ssl::context ctx(ssl::context::tls_server);
+    ctx.set_options(ssl::context::default_workarounds | ssl::context::no_sslv2 |
+                    ssl::context::no_sslv3 | ssl::context::no_tlsv1 | ssl::context::no_tlsv1_1);
+    beast::error_code tec;
+    ctx.use_certificate_chain_file(config.tls_cert_file, tec);
+    if (tec) {
+      throw std::invalid_argument("live server: --ui-cert " + config.tls_cert_file +
+                                  ": not a readable PEM certificate (" + tec.message() + ")");
+    }
+    ctx.use_private_key_file(config.tls_key_file, ssl::context::pem, tec);
+    if (tec) {
+      throw std::invalid_argument("live server: --ui-key " + config.tls_key_file +
+                                  ": not a readable PEM private key (" + tec.message() + ")");
+    }
+    if (SSL_CTX_check_private_key(ctx.native_handle()) != 1) {
+      throw std::invalid_argument("live server: --ui-key " + config.tls_key_file +
+                                  " does not belong to the certificate " + config.tls_cert_file);
+    }
+    tls.emplace(std::move(ctx));
   }
   const std::string addr = config.address == "localhost" ? "127.0.0.1" : config.address;
   const tcp::endpoint ep(asio::ip::make_address(addr), config.port);
@@ -541,6 +771,11 @@ void LiveServer::Impl::start() {
   }
   bound_port.store(a.local_endpoint().port());
   acceptor.emplace(std::move(a));
+  policy.bound_address = config.address;
+  policy.port = bound_port.load();
+  policy.tls = tls.has_value();
+  policy.names = config.allowed_hosts;
+  policy.origins = config.allowed_origins;
   session_start_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
                          std::chrono::system_clock::now().time_since_epoch())
                          .count();
@@ -561,8 +796,15 @@ void LiveServer::Impl::accept() {
   acceptor->async_accept(asio::make_strand(io), [this](beast::error_code ec, tcp::socket s) {
     if (ec) {
       if (ec == asio::error::operation_aborted || !acceptor->is_open()) return;
+    } else if (!tls) {
+      std::make_shared<HttpSession<PlainStream>>(PlainStream(std::move(s)), *this)->run();
     } else {
-      std::make_shared<HttpSession>(std::move(s), *this)->run();
+      auto stream = std::make_shared<TlsStream>(std::move(s), *tls);
+      beast::get_lowest_layer(*stream).expires_after(std::chrono::seconds(10));
+      stream->async_handshake(ssl::stream_base::server, [this, stream](beast::error_code hec) {
+        if (hec) return;  // not TLS, or a failed handshake: nothing was exchanged
+        std::make_shared<HttpSession<TlsStream>>(std::move(*stream), *this)->run();
+      });
     }
     accept();
   });
@@ -585,6 +827,9 @@ void LiveServer::Impl::drain() {
       ++n;
       const std::span<const uint8_t> payload(slot.bytes.data(), slot.size);
       for (const auto& s : sessions) s->deliver(slot.channel_id, slot.log_time_ns, payload);
+      if (slot.log_time_ns > last_log_ns.load(std::memory_order_relaxed)) {
+        last_log_ns.store(slot.log_time_ns, std::memory_order_relaxed);
+      }
     }
   }
   drained.fetch_add(n, std::memory_order_relaxed);
@@ -600,7 +845,7 @@ void LiveServer::Impl::stop() {
     beast::error_code ec;
     acceptor->close(ec);
     timer.cancel();
-    std::vector<std::shared_ptr<WsSession>> all;
+    std::vector<std::shared_ptr<WsClient>> all;
     {
       std::lock_guard lock(mutex);
       all = sessions;
@@ -661,15 +906,31 @@ RecordLane& LiveServer::add_lane() {
   return *impl_->lanes.back();
 }
 
-void LiveServer::set_client_message_handler(ClientMessageHandler handler) {
+void LiveServer::set_command_handler(CommandHandler handler) {
   std::lock_guard lock(impl_->mutex);
   impl_->handler = std::move(handler);
 }
+
+void LiveServer::set_client_message_handler(ClientMessageHandler handler) {
+  set_command_handler([h = std::move(handler)](const LiveClientMessage& m) {
+    h(m);
+    return LiveVerdict{};
+  });
+}
+
+void LiveServer::set_record_sink(RecordLane& lane, uint16_t channel_id) {
+  std::lock_guard lock(impl_->mutex);
+  impl_->record_lane = &lane;
+  impl_->record_channel = channel_id;
+}
+
+std::string_view live_command_record_schema() { return kRecordSchema; }
 
 void LiveServer::start() { impl_->start(); }
 void LiveServer::stop() { impl_->stop(); }
 bool LiveServer::running() const noexcept { return impl_->running.load(); }
 uint16_t LiveServer::port() const noexcept { return impl_->bound_port.load(); }
+bool LiveServer::tls() const noexcept { return impl_->tls.has_value(); }
 const LiveServerConfig& LiveServer::config() const noexcept { return impl_->config; }
 
 LiveServerStats LiveServer::stats() const {
@@ -683,6 +944,11 @@ LiveServerStats LiveServer::stats() const {
   s.client_messages = impl_->client_messages.load();
   s.connections = impl_->connections.load();
   s.http_requests = impl_->http_requests.load();
+  s.access.accepted = impl_->accepted.load();
+  for (std::size_t i = 0; i < kLiveRefusalCount; ++i)
+    s.access.refused[i] = impl_->refused[i].load();
+  s.access.records_dropped = impl_->records_dropped.load();
+  s.access.peak_client_commands_per_s = impl_->peak_rate.load();
   for (const auto& c : impl_->sessions) s.clients.push_back(c->stats());
   return s;
 }

@@ -54,6 +54,12 @@ void SessionRecorder::attach_live(live::LiveServer& server) {
   }
   live_lanes_[0] = &server.add_lane();
   live_lanes_[1] = &server.add_lane();
+  // The live view's command records (accepted and refused, with the client's id), written by the
+  // server thread into a lane of its own; recording only (not streamed back to the view).
+  const uint16_t commands =
+      recorder_->add_channel(live::kLiveCommandsTopic, "json", live::kLiveCommandRecordSchema,
+                             "jsonschema", live::live_command_record_schema());
+  server.set_record_sink(recorder_->add_lane(), commands);
 }
 
 SessionRecorder::~SessionRecorder() {

@@ -42,7 +42,8 @@ class SessionRecorder {
   // channels there (same ids; throws std::logic_error if the server already has other channels)
   // and one live lane per recorder lane. Call before the producers start; the server must
   // outlive the producers. A full live lane drops the message (counted by the server); the
-  // recording is unaffected.
+  // recording is unaffected. Also adds the recording channel /openmaster/live/commands (JSON) and
+  // gives the server a lane of its own for its command records.
   void attach_live(live::LiveServer& server);
 
   template <typename Msg>

@@ -43,12 +43,13 @@ using nlohmann::json;
 
 using app_test::Proc;
 
-// "ws://127.0.0.1:PORT" out of a "live view on http://127.0.0.1:PORT/ ..." line.
+// "ws://127.0.0.1:PORT/?token=HEX" out of a "live view on http://127.0.0.1:PORT/?token=HEX ..."
+// line: the Foxglove client commands through the session token, as the page does.
 std::string ws_url(const std::string& line) {
   const auto a = line.find("http://");
   if (a == std::string::npos) return "";
-  const auto b = line.find('/', a + 7);
-  return "ws://" + line.substr(a + 7, b - a - 7);
+  const auto b = line.find_first_of(" \n", a);
+  return "ws://" + line.substr(a + 7, b == std::string::npos ? b : b - a - 7);
 }
 
 // Runs the npm Foxglove client; its JSON summary (discarded json on failure).
@@ -57,9 +58,10 @@ json foxglove_client(const std::string& url, const std::string& subprotocol, con
                      const std::string& until_true = "") {
   std::string req;
   for (const auto& t : required) req += (req.empty() ? "" : ",") + t;
-  const auto r = run_command(
-      "node '" + (live::live_test::kLiveJsDir / "foxglove_client.mjs").string() + "' " + url + " " +
-      subprotocol + " 20 30000 '" + commands.dump() + "' '" + req + "' '" + until_true + "'");
+  const auto r =
+      run_command("node '" + (live::live_test::kLiveJsDir / "foxglove_client.mjs").string() +
+                  "' '" + url + "' " + subprotocol + " 20 30000 '" + commands.dump() + "' '" + req +
+                  "' '" + until_true + "'");
   output = r.output;
   // The summary is the client's last output line (a line of its own: the serverInfo inside it
   // holds {"subprotocol": …} too).
@@ -118,6 +120,28 @@ TEST_F(SidesUi, NonLoopbackAddressIsRefusedWithoutAllowRemote) {
     EXPECT_NE(r.output.find("not a loopback address (add --allow-remote"), std::string::npos)
         << cmd << ": " << r.output;
   }
+}
+
+// Remote means TLS: --allow-remote without --ui-cert/--ui-key is refused on every side, saying
+// why, before any device or DDS participant opens; so is a token file that holds no token.
+TEST_F(SidesUi, PlainRemoteServingAndABadTokenFileAreRefused) {
+  for (const char* cmd :
+       {" console --devices sim --duration 1", " follower --duration 1", " sim --duration 1"}) {
+    const auto r =
+        run_command(std::string(OPENMASTER_EXE) + cmd + " --ui 0.0.0.0:0 --allow-remote --out '" +
+                    (dir_ / "x").string() + "'");
+    EXPECT_EQ(r.exit_code, 2) << cmd << ": " << r.output;
+    EXPECT_NE(r.output.find("needs TLS (--ui-cert"), std::string::npos) << cmd << ": " << r.output;
+    EXPECT_NE(r.output.find("clear text"), std::string::npos) << cmd << ": " << r.output;
+  }
+  std::ofstream(dir_ / "token") << "0123\n";
+  const auto r = run_command(std::string(OPENMASTER_EXE) +
+                             " follower --duration 1 --ui 127.0.0.1:0 --ui-token-file '" +
+                             (dir_ / "token").string() + "' --out '" + (dir_ / "y").string() + "'");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find((dir_ / "token").string() + ": expected 32 hex digits"),
+            std::string::npos)
+      << r.output;
 }
 
 TEST_F(SidesUi, ConsoleAndFollowerServeTheirChannelsAndApplyTheirPageCommands) {

@@ -6,7 +6,11 @@
 //    alignment;
 //  - a client that subscribes to everything and never reads costs the session no deadline
 //    (its frames are dropped, the recording loses nothing, and the paced loops' lateness is no
-//    worse than the machine's own, measured beside the session).
+//    worse than the machine's own, measured beside the session);
+//  - issue 18's attack: a page of another origin and a same-origin client without the session
+//    token publish e-stop and engage into a running session; neither takes effect, both are
+//    counted in summary.json and recorded on /openmaster/live/commands. The page above commands
+//    through the token in the URL the session printed.
 
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
@@ -31,6 +35,7 @@
 #include "analysis/session_reader.hpp"
 #include "app_test_support.hpp"
 #include "link/messages.hpp"
+#include "record/mcap_reader.hpp"
 
 namespace openmaster {
 namespace {
@@ -87,12 +92,13 @@ struct Child {
   }
 };
 
-// "http://127.0.0.1:PORT/" out of the session's "live view on ..." line.
+// "http://127.0.0.1:PORT/?token=HEX" (the page URL with the session token) out of the session's
+// "live view on ..." line.
 std::string url_of(const std::string& line) {
   const auto a = line.find("http://");
   if (a == std::string::npos) return "";
-  const auto b = line.find('/', a + 7);
-  return line.substr(a, b - a + 1);
+  const auto b = line.find_first_of(" \n", a);
+  return line.substr(a, b == std::string::npos ? b : b - a);
 }
 
 using app_test::load;
@@ -192,7 +198,7 @@ TEST(SimUi, PageEngagesAHandAndItsDragMovesTheFollowerByTheScaledAmount) {
   ASSERT_FALSE(url.empty()) << sim.text;
   const fs::path shot = fs::path(OPENMASTER_BINARY_DIR) / "sim_ui_test.png";
   const auto r = run_command("node '" + (live::live_test::kLiveJsDir / "sim_check.mjs").string() +
-                             "' " + url + " '" + shot.string() + "'");
+                             "' '" + url + "' '" + shot.string() + "'");
   ::kill(sim.pid, SIGINT);
   ASSERT_EQ(sim.wait(), 0) << sim.text;
 
@@ -231,6 +237,20 @@ TEST(SimUi, PageEngagesAHandAndItsDragMovesTheFollowerByTheScaledAmount) {
   EXPECT_EQ(s["live"]["commands"]["left"]["engage"].get<int>(), 0);
   EXPECT_EQ(s["live"]["page_refused"].get<int>(), 0);
   EXPECT_EQ(s["recording"]["read_back"], s["recording"]["messages"]);
+  // The page's own command rate against the per-client limit (live_access.hpp): it sends
+  // hands-on at most every 20 ms while the drag lasts, plus its button clicks.
+  const json& access = s["live"]["access"];
+  std::printf("page: peak %d commands/s from one client (limit %g/s, burst %g); %d accepted\n",
+              access["peak_client_commands_per_s"].get<int>(),
+              access["rate_limit_hz"].get<double>(), access["rate_limit_burst"].get<double>(),
+              access["accepted"].get<int>());
+  EXPECT_LE(access["peak_client_commands_per_s"].get<double>(),
+            access["rate_limit_hz"].get<double>() / 2);
+  for (const char* reason : {"origin", "host", "token", "rate", "validation"}) {
+    EXPECT_EQ(access["refused"][reason].get<int>(), 0) << reason;
+  }
+  EXPECT_EQ(s["live"]["url"].get<std::string>().find("token"), std::string::npos)
+      << "the session token is in summary.json";
 
   const analysis::SessionData d = analysis::read_session(out / "session.mcap");
   ASSERT_EQ(d.hands.size(), 2u);
@@ -399,6 +419,83 @@ TEST(SimUi, AClientThatNeverReadsCostsNoDeadlineAndNoRecordedMessage) {
         std::max(loop(base.summary, name, "max_late_ms"), run.machine_worst_ms) + 10.0;
     EXPECT_LE(loop(s, name, "max_late_ms"), bound) << name;
   }
+  fs::remove_all(out);
+}
+
+// Issue 18, as reported: a web page of another origin opens a WebSocket to a running
+// `sim --ui` and publishes {"cmd":"estop","side":"both"}; a same-origin client that does not
+// hold the session token publishes engage and estop. Neither changes the session.
+TEST(SimUi, ForeignOriginAndTokenlessClientsCannotCommandTheSession) {
+  OPENMASTER_REQUIRE_TOOL(live::live_test::prepare_live_js());
+  const fs::path out = fresh_dir("access");
+  Child sim(std::string(OPENMASTER_EXE) +
+            " sim --scenario bench --duration 10 --seed 3 --ui 127.0.0.1:0 --out '" + out.string() +
+            "'");
+  const std::string url = url_of(sim.read_until("live view on"));
+  ASSERT_NE(url.find("/?token="), std::string::npos) << sim.text;
+  const std::string hostport = url.substr(7, url.find('/', 7) - 7);
+  const std::string token_query = url.substr(url.find('?'));
+  auto client = [&](const std::string& ws, const json& commands, const std::string& env) {
+    return run_command(
+        env + " node '" + (live::live_test::kLiveJsDir / "foxglove_client.mjs").string() + "' '" +
+        ws + "' foxglove.sdk.v1 5 20000 '" + commands.dump() + "' /openmaster/right/master_state");
+  };
+  const json estop =
+      json::array({{{"topic", "/openmaster/control"}, {"cmd", "estop"}, {"side", "both"}}});
+  const json engage_estop =
+      json::array({{{"topic", "/openmaster/control"}, {"cmd", "engage"}, {"side", "right"}},
+                   {{"topic", "/openmaster/control"}, {"cmd", "estop"}, {"side", "both"}}});
+  // Cross-site: even with the token (it would not have it), refused at the upgrade.
+  const auto cross = client("ws://" + hostport + "/" + token_query, estop,
+                            "OM_ORIGIN=http://attacker.example OM_FORCE_PUBLISH=1");
+  EXPECT_NE(cross.exit_code, 0) << cross.output;
+  EXPECT_NE(cross.output.find("403"), std::string::npos) << cross.output;
+  // Same origin, no token: views, its commands refused.
+  const auto tokenless = client("ws://" + hostport + "/", engage_estop,
+                                "OM_ORIGIN=http://" + hostport + " OM_FORCE_PUBLISH=1");
+  EXPECT_EQ(tokenless.exit_code, 0) << tokenless.output;
+  EXPECT_NE(tokenless.output.find("no valid session token"), std::string::npos) << tokenless.output;
+  EXPECT_EQ(tokenless.output.find("clientPublish"), std::string::npos) << tokenless.output;
+  ASSERT_EQ(sim.wait(), 0) << sim.text;
+
+  const json s = load(out / "summary.json");
+  for (const char* side : {"right", "left"}) {
+    EXPECT_EQ(s["live"]["commands"][side]["estop"].get<int>(), 0) << side;
+    EXPECT_EQ(s["live"]["commands"][side]["engage"].get<int>(), 0) << side;
+  }
+  const json& access = s["live"]["access"];
+  EXPECT_EQ(access["accepted"].get<int>(), 0) << access.dump();
+  EXPECT_EQ(access["refused"]["origin"].get<int>(), 1) << access.dump();
+  EXPECT_EQ(access["refused"]["token"].get<int>(), 2) << access.dump();
+  EXPECT_EQ(s["live"]["page_refused"].get<int>(), 2);
+  EXPECT_EQ(s["recording"]["read_back"], s["recording"]["messages"]);
+  // The records, with the client's id, in the session recording; never the token.
+  record::McapReader reader;
+  ASSERT_TRUE(reader.open(out / "session.mcap").ok());
+  uint16_t channel = 0;
+  for (const auto& [id, c] : reader.channels()) {
+    if (c.topic == "/openmaster/live/commands") channel = id;
+  }
+  ASSERT_NE(channel, 0) << "no /openmaster/live/commands channel";
+  std::vector<json> recs;
+  std::string raw;
+  (void)reader.read_messages([&](const record::McapMessageView& m) {
+    if (m.channel_id != channel) return;
+    const std::string text(reinterpret_cast<const char*>(m.data.data()), m.data.size());
+    raw += text + "\n";
+    recs.push_back(json::parse(text, nullptr, false));
+  });
+  ASSERT_EQ(recs.size(), 3u) << raw;
+  EXPECT_EQ(recs[0]["reason"], "origin");
+  EXPECT_EQ(recs[0]["event"], "upgrade");
+  for (std::size_t i = 1; i < 3; ++i) {
+    EXPECT_EQ(recs[i]["reason"], "token") << raw;
+    EXPECT_EQ(recs[i]["accepted"], false) << raw;
+    EXPECT_GT(recs[i]["client"].get<int>(), 0) << raw;
+  }
+  EXPECT_EQ(recs[1]["cmd"], "engage");
+  EXPECT_EQ(recs[2]["cmd"], "estop");
+  EXPECT_EQ(raw.find(token_query.substr(7)), std::string::npos) << "the token was recorded";
   fs::remove_all(out);
 }
 

@@ -4,11 +4,14 @@
 // every channel, decodes the CDR messages with the advertised ros2msg schemas
 // (@foxglove/rosmsg + @foxglove/rosmsg2-serialization), and publishes one JSON control message
 // that must reach the server's client-message callback. The decoded values must be the ones the
-// test wrote.
+// test wrote. With the session token in its URL the client is offered clientPublish and its
+// command arrives; without it, it reads every channel just the same, is not offered clientPublish
+// and publishes nothing.
 
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -24,20 +27,22 @@ namespace {
 
 using nlohmann::json;
 
-class LiveFoxgloveClient : public ::testing::TestWithParam<std::string> {};
+class LiveFoxgloveClient : public ::testing::TestWithParam<std::tuple<std::string, bool>> {};
 
 TEST_P(LiveFoxgloveClient, SubscribesAndDecodesEveryChannelWithTheAdvertisedSchema) {
   OPENMASTER_REQUIRE_TOOL(live_test::prepare_live_js());  // node and the npm tools, or fail
-  const std::string proto = GetParam();
-  const auto file =
-      std::filesystem::temp_directory_path() / ("om_live_client_" + std::to_string(::getpid()) +
-                                                "_" + std::to_string(proto.size()) + ".mcap");
+  const std::string proto = std::get<0>(GetParam());
+  const bool with_token = std::get<1>(GetParam());
+  const auto file = std::filesystem::temp_directory_path() /
+                    ("om_live_client_" + std::to_string(::getpid()) + "_" +
+                     std::to_string(proto.size()) + (with_token ? "t" : "") + ".mcap");
   const int n_channels = live_test::write_session(file);
 
   McapReader reader;
   ASSERT_TRUE(reader.open(file).ok());
   LiveServerConfig cfg;
   cfg.port = 0;
+  cfg.token = make_live_token();
   LiveServer server(SchemaCatalogue::standard(), cfg);
   const auto map = advertise_recording(reader, server);
   ASSERT_EQ(static_cast<int>(map.size()), n_channels);
@@ -56,9 +61,11 @@ TEST_P(LiveFoxgloveClient, SubscribesAndDecodesEveryChannelWithTheAdvertisedSche
   opt.loop = true;
   std::thread replay([&] { (void)replay_recording(reader, server, map, opt, stop); });
 
-  const auto r = live_test::run_command(
-      "node '" + (live_test::kLiveJsDir / "foxglove_client.mjs").string() +
-      "' ws://127.0.0.1:" + std::to_string(server.port()) + " " + proto + " 100 15000");
+  const auto r =
+      live_test::run_command("node '" + (live_test::kLiveJsDir / "foxglove_client.mjs").string() +
+                             "' 'ws://127.0.0.1:" + std::to_string(server.port()) + "/" +
+                             (with_token ? "?token=" + token_hex(*cfg.token) : std::string()) +
+                             "' " + proto + " 100 15000");
   stop = true;
   replay.join();
   const LiveServerStats st = server.stats();
@@ -126,6 +133,16 @@ TEST_P(LiveFoxgloveClient, SubscribesAndDecodesEveryChannelWithTheAdvertisedSche
     }
   }
 
+  const auto& caps = out["serverInfo"]["capabilities"];
+  const bool offered = std::find(caps.begin(), caps.end(), "clientPublish") != caps.end();
+  EXPECT_EQ(offered, with_token) << out["serverInfo"].dump();
+  if (!with_token) {
+    std::lock_guard lock(m);
+    EXPECT_TRUE(received.empty());
+    EXPECT_EQ(st.client_messages, 0u);
+    EXPECT_EQ(st.dropped_producer, 0u);
+    return;
+  }
   // The client's JSON publish on its own advertised channel reached the callback.
   {
     std::lock_guard lock(m);
@@ -141,12 +158,15 @@ TEST_P(LiveFoxgloveClient, SubscribesAndDecodesEveryChannelWithTheAdvertisedSche
   EXPECT_EQ(st.dropped_producer, 0u);
 }
 
-INSTANTIATE_TEST_SUITE_P(BothSubprotocols, LiveFoxgloveClient,
-                         ::testing::Values("foxglove.sdk.v1", "foxglove.websocket.v1"),
+INSTANTIATE_TEST_SUITE_P(BothSubprotocolsWithAndWithoutToken, LiveFoxgloveClient,
+                         ::testing::Combine(::testing::Values("foxglove.sdk.v1",
+                                                              "foxglove.websocket.v1"),
+                                            ::testing::Bool()),
                          [](const auto& param_info) {
-                           return param_info.param == "foxglove.sdk.v1"
-                                      ? std::string("sdk_v1")
-                                      : std::string("websocket_v1");
+                           return std::string(std::get<0>(param_info.param) == "foxglove.sdk.v1"
+                                                  ? "sdk_v1"
+                                                  : "websocket_v1") +
+                                  (std::get<1>(param_info.param) ? "_token" : "_view");
                          });
 
 }  // namespace

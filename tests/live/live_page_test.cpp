@@ -49,6 +49,7 @@ TEST(LivePage, DrawsBothArmsFollowsTheStreamAndSendsControls) {
   cfg.port = 0;
   cfg.static_dir = page;
   cfg.models_dir = (fs::path(OPENMASTER_SOURCE_DIR) / "models").string();
+  cfg.token = make_live_token();
   LiveServer server(SchemaCatalogue::standard(), cfg);
   const auto map = advertise_recording(reader, server);
   std::mutex m;
@@ -66,9 +67,10 @@ TEST(LivePage, DrawsBothArmsFollowsTheStreamAndSendsControls) {
   std::thread replay([&] { (void)replay_recording(reader, server, map, opt, stop); });
 
   const fs::path shot = fs::path(OPENMASTER_BINARY_DIR) / "live_page_test.png";
-  const auto r = live_test::run_command(
-      "node '" + (live_test::kLiveJsDir / "page_check.mjs").string() +
-      "' http://127.0.0.1:" + std::to_string(server.port()) + "/ '" + shot.string() + "'");
+  const auto r =
+      live_test::run_command("node '" + (live_test::kLiveJsDir / "page_check.mjs").string() +
+                             "' 'http://127.0.0.1:" + std::to_string(server.port()) +
+                             "/?token=" + token_hex(*cfg.token) + "' '" + shot.string() + "'");
   stop = true;
   replay.join();
   server.stop();

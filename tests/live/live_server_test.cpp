@@ -20,9 +20,10 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <vector>
 
-#include "live_fixture_test.hpp"
 #include "live/live_server.hpp"
+#include "live_fixture_test.hpp"
 #include "support/alloc_guard.hpp"
 
 namespace openmaster::live {
@@ -108,12 +109,15 @@ class RawClient {
   int fd_ = -1;
 };
 
-std::string upgrade_request(std::string_view protocols) {
-  std::string r =
-      "GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
-      "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n";
+// A WebSocket upgrade to 127.0.0.1:port; `extra`: further header lines ("Origin: …\r\n").
+std::string upgrade_request(uint16_t port, std::string_view protocols, std::string_view extra = "",
+                            std::string_view host = "") {
+  std::string r = "GET / HTTP/1.1\r\nHost: " +
+                  (host.empty() ? "127.0.0.1:" + std::to_string(port) : std::string(host)) +
+                  "\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+                  "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n";
   if (!protocols.empty()) r += "Sec-WebSocket-Protocol: " + std::string(protocols) + "\r\n";
-  return r + "\r\n";
+  return r + std::string(extra) + "\r\n";
 }
 
 LiveServerConfig ephemeral() {
@@ -172,16 +176,21 @@ TEST(LiveServerBind, RefusesNonLoopbackWithoutFlag) {
   }
 }
 
-TEST(LiveServerBind, AllowRemoteBindsAnyAddress) {
+// allow_remote permits any address, but only over TLS (issue 18): plain remote serving is refused
+// before a socket opens, saying why. (The TLS session itself: test_live LiveUiRemote.*.)
+TEST(LiveServerBind, AllowRemoteBindsAnyAddressOnlyOverTls) {
   LiveServerConfig c = ephemeral();
   c.address = "0.0.0.0";
   c.allow_remote = true;
   LiveServer s(SchemaCatalogue::standard(), c);
-  ASSERT_NO_THROW(s.start());
-  EXPECT_TRUE(s.running());
-  EXPECT_NE(s.port(), 0);
-  s.stop();
+  try {
+    s.start();
+    ADD_FAILURE() << "served 0.0.0.0 in clear text";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("clear text"), std::string::npos) << e.what();
+  }
   EXPECT_FALSE(s.running());
+  EXPECT_EQ(s.port(), 0);
 }
 
 TEST(LiveServerBind, PortInUseIsAClearError) {
@@ -211,15 +220,29 @@ TEST(LiveServerHttp, ServesPageAndModelsAndRefusesEscapes) {
   c.models_dir = (dir / "models").string();
   LiveServer s(SchemaCatalogue::standard(), c);
   s.start();
-  auto get = [&](const std::string& path) {
+  const std::string port = std::to_string(s.port());
+  auto get = [&](const std::string& path, const std::string& host = "") {
     RawClient cl(s.port());
-    cl.send_all("GET " + path + " HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+    cl.send_all("GET " + path + " HTTP/1.1\r\nHost: " +
+                (host.empty() ? "127.0.0.1:" + port : host) + "\r\nConnection: close\r\n\r\n");
     return cl.read_until("\r\n\r\n<never>");
   };
   const std::string index = get("/");
   EXPECT_NE(index.find("200 OK"), std::string::npos) << index;
   EXPECT_NE(index.find("text/html"), std::string::npos) << index;
   EXPECT_NE(index.find("openmaster-page"), std::string::npos) << index;
+  // The page's URL carries the session token: no Referer may carry it on.
+  EXPECT_NE(index.find("Referrer-Policy: no-referrer"), std::string::npos) << index;
+  EXPECT_NE(get("/", "localhost:" + port).find("openmaster-page"), std::string::npos);
+  // DNS rebinding: the page under another name (or another port) is refused.
+  for (const std::string& host :
+       std::vector<std::string>{"rebind.attacker.example:" + port, "127.0.0.1", "x",
+                                "127.0.0.1:" + std::to_string(s.port() + 1)}) {
+    const std::string r = get("/", host);
+    EXPECT_NE(r.find("403"), std::string::npos) << host << ": " << r;
+    EXPECT_EQ(r.find("openmaster-page"), std::string::npos) << host;
+  }
+  EXPECT_EQ(s.stats().access.refused[static_cast<std::size_t>(LiveRefusal::kHost)], 4u);
   const std::string urdf = get("/models/arm.urdf");
   EXPECT_NE(urdf.find("200 OK"), std::string::npos) << urdf;
   EXPECT_NE(urdf.find("<robot name=\"arm\"/>"), std::string::npos) << urdf;
@@ -239,7 +262,7 @@ TEST(LiveServerHandshake, EchoesEitherSubprotocolAndRefusesOthers) {
   s.start();
   for (const std::string proto : {"foxglove.sdk.v1", "foxglove.websocket.v1"}) {
     RawClient cl(s.port());
-    cl.send_all(upgrade_request("x-other, " + proto));
+    cl.send_all(upgrade_request(s.port(), "x-other, " + proto));
     const std::string r = cl.read_until("\"advertise\"");
     EXPECT_NE(r.find("101 Switching Protocols"), std::string::npos) << r;
     EXPECT_NE(r.find("Sec-WebSocket-Protocol: " + proto), std::string::npos) << r;
@@ -249,15 +272,58 @@ TEST(LiveServerHandshake, EchoesEitherSubprotocolAndRefusesOthers) {
   }
   {
     RawClient cl(s.port());
-    cl.send_all(upgrade_request("x-other"));
+    cl.send_all(upgrade_request(s.port(), "x-other"));
     const std::string r = cl.read_until("\r\n\r\n");
     EXPECT_NE(r.find("400"), std::string::npos) << r;
   }
   {
     RawClient cl(s.port());
-    cl.send_all(upgrade_request(""));
+    cl.send_all(upgrade_request(s.port(), ""));
     EXPECT_NE(cl.read_until("\r\n\r\n").find("400"), std::string::npos);
   }
+}
+
+// Gates 1 and 2 at the upgrade: a browser page of another origin (cross-site WebSocket
+// hijacking) or under another Host name (DNS rebinding) gets 403 and no protocol message; the
+// page's own origin (any of the loopback names) and a native client without Origin connect.
+TEST(LiveServerHandshake, RefusesForeignOriginsAndHostsBeforeAnyProtocolMessage) {
+  LiveServerConfig c = ephemeral();
+  c.allowed_origins = {"https://app.foxglove.dev"};
+  LiveServer s(SchemaCatalogue::standard(), c);
+  s.add_ros2_channel("/openmaster/right/leader/measured_js", "sensor_msgs/msg/JointState");
+  s.start();
+  const std::string port = std::to_string(s.port());
+  auto handshake = [&](const std::string& extra, const std::string& host = "") {
+    RawClient cl(s.port());
+    cl.send_all(upgrade_request(s.port(), "foxglove.sdk.v1", extra, host));
+    return cl.read_until("\"advertise\"");
+  };
+  for (const std::string& origin : std::vector<std::string>{
+           "http://attacker.example", "http://127.0.0.1:" + std::to_string(s.port() + 1),
+           "https://127.0.0.1:" + port, "null", "http://127.0.0.1:" + port + ".attacker.example"}) {
+    const std::string r = handshake("Origin: " + origin + "\r\n");
+    EXPECT_NE(r.rfind("HTTP/1.1 403", 0), std::string::npos) << origin << ": " << r;
+    EXPECT_EQ(r.find("serverInfo"), std::string::npos) << origin;
+  }
+  for (const std::string& host :
+       std::vector<std::string>{"attacker.example:" + port, "127.0.0.1"}) {
+    const std::string r = handshake("Origin: http://" + host + "\r\n", host);
+    EXPECT_NE(r.rfind("HTTP/1.1 403", 0), std::string::npos) << host << ": " << r;
+    EXPECT_EQ(r.find("serverInfo"), std::string::npos) << host;
+  }
+  for (const std::string& extra : std::vector<std::string>{
+           "Origin: http://127.0.0.1:" + port + "\r\n", "Origin: http://localhost:" + port + "\r\n",
+           std::string("Origin: https://app.foxglove.dev\r\n"), std::string()}) {
+    const std::string r = handshake(extra);
+    EXPECT_NE(r.find("101 Switching Protocols"), std::string::npos) << extra << ": " << r;
+    EXPECT_NE(r.find("serverInfo"), std::string::npos) << extra;
+    // No token configured: nobody is offered clientPublish.
+    EXPECT_EQ(r.find("clientPublish"), std::string::npos) << r;
+  }
+  const LiveServerStats st = s.stats();
+  EXPECT_EQ(st.access.refused[static_cast<std::size_t>(LiveRefusal::kOrigin)], 5u);
+  EXPECT_EQ(st.access.refused[static_cast<std::size_t>(LiveRefusal::kHost)], 2u);
+  EXPECT_EQ(st.connections, 4u);
 }
 
 TEST(LiveServerBackpressure, StalledClientNeverBlocksA1kHzProducer) {
@@ -276,7 +342,7 @@ TEST(LiveServerBackpressure, StalledClientNeverBlocksA1kHzProducer) {
   // A client that completes the handshake, subscribes to everything with a tiny receive buffer,
   // then never reads again.
   RawClient stalled(s.port(), 4096);
-  stalled.send_all(upgrade_request("foxglove.sdk.v1"));
+  stalled.send_all(upgrade_request(s.port(), "foxglove.sdk.v1"));
   ASSERT_NE(stalled.read_until("\"advertise\"").find("101"), std::string::npos);
   std::string sub = R"({"op":"subscribe","subscriptions":[)";
   for (std::size_t i = 0; i < channels.size(); ++i) {

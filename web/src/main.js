@@ -153,8 +153,13 @@ const channels = new Map(); // id → {topic, reader}
 let ws = null;
 let clientChannels = { control: null, handsOn: null };
 
+// The session token the server printed with the page URL (…/?token=<hex>): sent as the query
+// parameter of the WebSocket URL; without it the server offers no clientPublish (view only).
+const sessionToken = new URLSearchParams(location.search).get("token");
+
 function connect() {
-  const url = `${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/`;
+  const query = sessionToken ? `?token=${encodeURIComponent(sessionToken)}` : "";
+  const url = `${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/${query}`;
   ws = new WebSocket(url, ["foxglove.sdk.v1", "foxglove.websocket.v1"]);
   ws.binaryType = "arraybuffer";
   ws.onopen = () => {
@@ -173,7 +178,15 @@ function connect() {
 
 function onJson(msg) {
   if (msg.op === "serverInfo") {
-    if (msg.capabilities?.includes("clientPublish")) {
+    const canCommand = !!msg.capabilities?.includes("clientPublish");
+    body.dataset.commands = canCommand ? "1" : "0";
+    for (const b of document.querySelectorAll("#controls button[data-cmd]")) b.disabled = !canCommand;
+    if (!canCommand) {
+      log(sessionToken
+        ? "view only: the server did not accept this page's token (view-only session, or not the URL it printed)"
+        : "view only: to command, open the URL with ?token=… that the session printed");
+    }
+    if (canCommand) {
       clientChannels = { control: 1, handsOn: 2 };
       ws.send(JSON.stringify({
         op: "advertise",

@@ -14,6 +14,11 @@
 //   has the boolean FIELD true (an effect of the published commands, however late it comes).
 // Per topic the summary has count, first, last, whether stamps were monotonic, decode errors and
 // everTrue: the top-level boolean fields that were true in at least one message.
+// The URL carries the session token when the client is to command (ws://…/?token=HEX); wss://
+// URLs are verified against the system CAs plus NODE_EXTRA_CA_CERTS (a test CA).
+// Environment: OM_ORIGIN=<origin> sends that Origin header (as a browser page of that origin
+// would); OM_HOST_HEADER=<host:port> sends that Host (a DNS-rebound name); OM_FORCE_PUBLISH=1
+// publishes the commands even when the server did not offer clientPublish (to see them refused).
 import wsProtocol from "@foxglove/ws-protocol";
 import { parse } from "@foxglove/rosmsg";
 import { MessageReader } from "@foxglove/rosmsg2-serialization";
@@ -38,7 +43,10 @@ const until =
 // The library checks the negotiated name against this constant; both names denote the same
 // protocol, so set it to the one this run offers.
 FoxgloveClient.SUPPORTED_SUBPROTOCOL = subprotocol;
-const ws = new WebSocket(url, [subprotocol]);
+const wsOptions = {};
+if (process.env.OM_ORIGIN) wsOptions.origin = process.env.OM_ORIGIN;
+if (process.env.OM_HOST_HEADER) wsOptions.headers = { Host: process.env.OM_HOST_HEADER };
+const ws = new WebSocket(url, [subprotocol], wsOptions);
 const client = new FoxgloveClient({ ws });
 
 const channels = new Map(); // channel id → {topic, schemaName, reader}
@@ -86,7 +94,7 @@ function done() {
 client.on("error", (e) => finish(1, `client error: ${e?.message ?? e}`));
 client.on("serverInfo", (info) => {
   serverInfo = info;
-  if (info.capabilities?.includes("clientPublish")) {
+  if (info.capabilities?.includes("clientPublish") || process.env.OM_FORCE_PUBLISH === "1") {
     const ids = new Map(); // topic → client channel id
     for (const { topic, ...msg } of commands) {
       if (!ids.has(topic)) ids.set(topic, client.advertise({ topic, encoding: "json", schemaName: "" }));
