@@ -16,9 +16,9 @@ add_subdirectory(${PROJECT_SOURCE_DIR}/fuzz ${PROJECT_BINARY_DIR}/fuzz)
 # page taken away in turn, the tests that need it fail naming it; the skip count `make test`
 # prints counts and names every test that did not run and fails CI on any.
 add_test(NAME harness.ctest_skips COMMAND ${PROJECT_SOURCE_DIR}/tests/harness/ctest_skips_test.sh)
-if(TARGET test_live AND TARGET test_apps)
+if(TARGET test_live AND TARGET test_apps AND TARGET test_record)
   add_test(NAME harness.missing_tools
            COMMAND ${PROJECT_SOURCE_DIR}/tests/harness/missing_tools.sh $<TARGET_FILE:test_live>
-                   $<TARGET_FILE:test_apps> ${PROJECT_SOURCE_DIR})
+                   $<TARGET_FILE:test_apps> $<TARGET_FILE:test_record> ${PROJECT_SOURCE_DIR})
   set_tests_properties(harness.missing_tools PROPERTIES TIMEOUT 300 RESOURCE_LOCK openmaster_sessions)
 endif()

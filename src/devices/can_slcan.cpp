@@ -15,6 +15,8 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "devices/serial_baud.hpp"
+
 namespace openmaster::devices {
 
 namespace {
@@ -44,39 +46,6 @@ bool parse_hex(std::string_view s, std::size_t at, std::size_t n, uint32_t& out)
   }
   out = v;
   return true;
-}
-
-speed_t baud_constant(uint32_t baud) {
-  switch (baud) {
-    case 9600:
-      return B9600;
-    case 19200:
-      return B19200;
-    case 38400:
-      return B38400;
-    case 57600:
-      return B57600;
-    case 115200:
-      return B115200;
-    case 230400:
-      return B230400;
-    case 460800:
-      return B460800;
-    case 500000:
-      return B500000;
-    case 921600:
-      return B921600;
-    case 1000000:
-      return B1000000;
-    case 2000000:
-      return B2000000;
-    case 3000000:
-      return B3000000;
-    case 4000000:
-      return B4000000;
-    default:
-      return B0;
-  }
 }
 
 }  // namespace
@@ -283,14 +252,14 @@ SlcanPort::SlcanPort(SlcanConfig config) : config_(std::move(config)) {
   tio.c_cflag |= CLOCAL | CREAD;
   tio.c_cflag &= ~static_cast<tcflag_t>(CRTSCTS | CSTOPB);
   if (config_.serial_baud != 0) {
-    const speed_t b = baud_constant(config_.serial_baud);
-    if (b == B0) {
+    const std::optional<speed_t> b = termios_baud(config_.serial_baud);
+    if (!b) {
       ::close(fd_);
       throw std::invalid_argument("SLCAN " + config_.path + ": unsupported serial baud " +
                                   std::to_string(config_.serial_baud));
     }
-    ::cfsetispeed(&tio, b);
-    ::cfsetospeed(&tio, b);
+    ::cfsetispeed(&tio, *b);
+    ::cfsetospeed(&tio, *b);
   }
   ::tcsetattr(fd_, TCSANOW, &tio);
   ::tcflush(fd_, TCIOFLUSH);

@@ -98,10 +98,32 @@ SlcanAdapterEmulatorStats SlcanAdapterEmulator::stats() const {
 }
 
 bool SlcanAdapterEmulator::write_all(const char* data, std::size_t n) noexcept {
-  // With write_mutex_ held. The pty takes a few kB; a full one drops the line whole.
+  // With write_mutex_ held. Like an adapter's own FIFO towards USB: what the pty cannot take now
+  // waits in order behind what came before (the command thread flushes it when the line is
+  // writable); only a full FIFO drops the line, whole.
   if (master_ < 0) return false;
-  const ssize_t w = ::write(master_, data, n);
-  return w == static_cast<ssize_t>(n);
+  flush_locked();
+  if (out_len_ + n > out_.size()) return false;
+  if (out_len_ == 0) {
+    const ssize_t w = ::write(master_, data, n);
+    if (w == static_cast<ssize_t>(n)) return true;
+    const std::size_t done = w > 0 ? static_cast<std::size_t>(w) : 0;
+    std::memcpy(out_.data(), data + done, n - done);
+    out_len_ = n - done;
+    return true;
+  }
+  std::memcpy(out_.data() + out_len_, data, n);
+  out_len_ += n;
+  return true;
+}
+
+void SlcanAdapterEmulator::flush_locked() noexcept {
+  if (out_len_ == 0 || master_ < 0) return;
+  const ssize_t w = ::write(master_, out_.data(), out_len_);
+  if (w <= 0) return;
+  const auto done = static_cast<std::size_t>(w);
+  std::memmove(out_.data(), out_.data() + done, out_len_ - done);
+  out_len_ -= done;
 }
 
 bool SlcanAdapterEmulator::write_raw(std::string_view bytes) {
@@ -202,8 +224,17 @@ void SlcanAdapterEmulator::run() {
   slcan::LineSplitter split;
   std::array<char, 512> buf{};
   while (!stop_.load() && !hung_up_.load()) {
-    pollfd p{master_, POLLIN, 0};
-    const int rc = ::poll(&p, 1, 20);
+    short events = POLLIN;
+    {
+      std::lock_guard lk(write_mutex_);
+      if (out_len_ > 0) events |= POLLOUT;
+    }
+    pollfd p{master_, events, 0};
+    const int rc = ::poll(&p, 1, out_len_pending() ? 1 : 20);
+    if ((p.revents & POLLOUT) != 0 || out_len_pending()) {
+      std::lock_guard lk(write_mutex_);
+      flush_locked();
+    }
     if (rc <= 0 || (p.revents & POLLIN) == 0) continue;
     const ssize_t n = ::read(master_, buf.data(), buf.size());
     if (n <= 0) continue;

@@ -14,7 +14,8 @@
 // channel is closed, an unknown command, a malformed frame), z/Z after each t/T it put on the
 // bus, Fhh for the status flags, Vhhhh for its version. Frames from the bus are written to the
 // host only while the channel is open. Fault injection: stop answering, set the status flags,
-// hang up (unplug: the host reads EIO).
+// hang up (unplug: the host reads EIO). Lines towards the host wait in a 64 KiB FIFO (as an
+// adapter's buffer towards USB) when the pty is full; a full FIFO drops whole lines.
 
 #include <atomic>
 #include <cstdint>
@@ -22,6 +23,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "devices/can_slcan.hpp"
 #include "devices/can_virtual.hpp"
@@ -70,7 +72,12 @@ class SlcanAdapterEmulator final : private CanListener {
   void command(std::string_view line);
   void reply(std::string_view text) noexcept;  // appends CR
   void bell() noexcept;
-  bool write_all(const char* data, std::size_t n) noexcept;
+  bool write_all(const char* data, std::size_t n) noexcept;  // write_mutex_ held
+  void flush_locked() noexcept;                              // write_mutex_ held
+  bool out_len_pending() {
+    std::lock_guard lk(write_mutex_);
+    return out_len_ > 0;
+  }
 
   SlcanAdapterEmulatorConfig config_;
   std::unique_ptr<VirtualCanEndpoint> endpoint_;
@@ -78,6 +85,9 @@ class SlcanAdapterEmulator final : private CanListener {
   int slave_keep_ = -1;  // the emulator holds the slave open: no EIO between host opens
   std::string slave_;
   std::mutex write_mutex_;  // the command thread and bus senders both write to the pty
+  // The adapter's FIFO towards the host: 64 KiB, about 2 900 frames (1.3 s of a PiPER's feedback).
+  std::vector<char> out_ = std::vector<char>(64 * 1024);
+  std::size_t out_len_ = 0;
   std::atomic<bool> open_{false}, unresponsive_{false}, stop_{false}, hung_up_{false};
   std::atomic<uint8_t> status_flags_{0};
   std::atomic<uint32_t> bitrate_code_{99};

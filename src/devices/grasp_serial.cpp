@@ -11,30 +11,12 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "devices/serial_baud.hpp"
+
 namespace openmaster::devices {
 
 namespace {
 constexpr int64_t kNsPerMs = 1'000'000;
-speed_t baud_constant(int baud) {
-  switch (baud) {
-    case 9600:
-      return B9600;
-    case 19200:
-      return B19200;
-    case 38400:
-      return B38400;
-    case 57600:
-      return B57600;
-    case 230400:
-      return B230400;
-    case 460800:
-      return B460800;
-    case 921600:
-      return B921600;
-    default:
-      return B115200;
-  }
-}
 }  // namespace
 
 GraspSerial::GraspSerial(GraspSerialConfig config, const core::Clock& clock)
@@ -51,8 +33,9 @@ int GraspSerial::open_port() const {
     tio.c_cflag |= CLOCAL | CREAD;
     tio.c_cc[VMIN] = 0;
     tio.c_cc[VTIME] = 0;
-    ::cfsetispeed(&tio, baud_constant(config_.baud));
-    ::cfsetospeed(&tio, baud_constant(config_.baud));
+    const speed_t b = termios_baud(config_.baud).value_or(B115200);
+    ::cfsetispeed(&tio, b);
+    ::cfsetospeed(&tio, b);
     ::tcsetattr(fd, TCSANOW, &tio);
     ::tcflush(fd, TCIFLUSH);
   }  // not a tty (FIFO, test file): read as is

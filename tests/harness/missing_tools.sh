@@ -11,12 +11,13 @@
 #   the page      OPENMASTER_TEST_PAGE_DIR=<an empty directory>
 # The checks come first in each test, so every run here takes a second or two.
 #
-#   missing_tools.sh TEST_LIVE TEST_APPS SOURCE_DIR
+#   missing_tools.sh TEST_LIVE TEST_APPS TEST_RECORD SOURCE_DIR
 set -uo pipefail
 
-test_live=${1:?usage: missing_tools.sh TEST_LIVE TEST_APPS SOURCE_DIR}
+test_live=${1:?usage: missing_tools.sh TEST_LIVE TEST_APPS TEST_RECORD SOURCE_DIR}
 test_apps=${2:?}
-src=${3:?}
+test_record=${3:?}
+src=${4:?}
 tmp=$(mktemp -d /tmp/openmaster_harness_XXXXXX)
 trap 'rm -rf "$tmp"' EXIT
 status=0
@@ -26,6 +27,7 @@ live_chromium='LivePage.*'
 apps_chromium='SimUi.PageEngages*:AnalyzeCommand.ReportRenders*'
 live_node='LivePage.*:*LiveFoxgloveClient.*:LiveReplayCli.*'
 apps_node='SimUi.PageEngages*:SidesUi.ConsoleAndFollower*:AnalyzeCommand.ReportRenders*'
+record_node='McapCoreReader.*'
 live_page='LivePage.*'
 apps_page='SimUi.PageEngages*'
 
@@ -71,18 +73,18 @@ if PATH="$tmp/bin" command -v node >/dev/null 2>&1; then
   echo "FAIL  could not build a PATH without node"
   status=1
 fi
-for pair in "$test_live|$live_node" "$test_apps|$apps_node"; do
+for pair in "$test_live|$live_node" "$test_apps|$apps_node" "$test_record|$record_node"; do
   expect node "missing test tool: node" "${pair%%|*}" "${pair#*|}" PATH="$tmp/bin"
 done
 
 # 3. The npm packages: the tools folders without node_modules, npm unable to fetch them.
-for dir in tests/live/live_js tests/analysis/js; do
+for dir in tests/live/live_js tests/analysis/js tests/record/js; do
   mkdir -p "$tmp/js/$dir"
   find "$src/$dir" -maxdepth 1 -type f \( -name '*.json' -o -name '*.mjs' \) \
     -exec cp {} "$tmp/js/$dir/" \;
 done
 mkdir -p "$tmp/npm-cache"
-for pair in "$test_live|$live_node" "$test_apps|$apps_node"; do
+for pair in "$test_live|$live_node" "$test_apps|$apps_node" "$test_record|$record_node"; do
   expect "npm packages" "missing test tool: the npm packages" "${pair%%|*}" "${pair#*|}" \
     OPENMASTER_TEST_JS_ROOT="$tmp/js" npm_config_cache="$tmp/npm-cache" npm_config_offline=true \
     npm_config_update_notifier=false

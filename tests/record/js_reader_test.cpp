@@ -21,12 +21,12 @@
 #include "record/crc32.hpp"
 #include "record/mcap_reader.hpp"
 #include "record/session_layout.hpp"
+#include "support/test_tools.hpp"
 
 namespace openmaster::record {
 namespace {
 
-const std::filesystem::path kJsDir =
-    std::filesystem::path(OPENMASTER_SOURCE_DIR) / "tests/record/js";
+const std::filesystem::path kJsDir = test_tools::js_dir("tests/record/js");
 
 std::string json_string(std::string_view s) {
   std::string out = "\"";
@@ -65,26 +65,11 @@ CommandResult run(const std::string& command) {
 }
 
 // Returns "" when node and @mcap/core are ready, else why not (skip reason starts with "skip:").
+// "" when node and the npm packages of tests/record/js are ready (installed on first use), else
+// the failure naming what is missing (support/test_tools.hpp): never a skip.
 std::string prepare_node() {
-  if (run("command -v node").exit_code != 0) {
-    return "skip: node is not installed (scripts/install-deps installs nodejs); the independent "
-           "@mcap/core check cannot run";
-  }
-  if (std::filesystem::exists(kJsDir / "node_modules/@mcap/core/package.json") &&
-      std::filesystem::exists(kJsDir / "node_modules/fzstd/package.json")) {
-    return "";
-  }
-  if (run("command -v npm").exit_code != 0)
-    return "npm is not installed: cannot install " + kJsDir.string();
-  const std::string cmd = "cd '" + kJsDir.string() +
-                          "' && flock /tmp/openmaster-record-npm.lock sh -c '[ -f "
-                          "node_modules/@mcap/core/package.json ] "
-                          "&& [ -f node_modules/fzstd/package.json ] || npm ci --offline "
-                          "--no-audit --no-fund || npm ci "
-                          "--no-audit --no-fund'";
-  const CommandResult r = run(cmd);
-  if (r.exit_code != 0) return "npm ci in " + kJsDir.string() + " failed:\n" + r.output;
-  return "";
+  if (std::string why = test_tools::need_node(); !why.empty()) return why;
+  return test_tools::need_npm_packages(kJsDir, {"@mcap/core", "fzstd"});
 }
 
 struct Expected {
@@ -149,11 +134,7 @@ Expected tally(const test::WrittenSession& s, Keep keep) {
 
 class McapCoreReader : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const std::string why = prepare_node();
-    if (why.starts_with("skip:")) GTEST_SKIP() << why;
-    ASSERT_EQ(why, "");
-  }
+  void SetUp() override { OPENMASTER_REQUIRE_TOOL(prepare_node()); }
   CommandResult node(const std::filesystem::path& mcap, const std::string& expected) {
     const auto exp_path = test::temp_path("expected").replace_extension(".json");
     std::ofstream(exp_path) << expected;
