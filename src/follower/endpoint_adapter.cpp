@@ -292,6 +292,17 @@ AdapterEvent EndpointAdapter::on_master_state(const link::MasterState& s, int64_
     return AdapterEvent::kFaulted;
   }
 
+  update_roll(R_m, wrist_ok);
+  update_jaw(s, dt_s);
+  target_.stamp_ns = now_ns;
+  target_.hold = false;
+  target_.tip_F_m = {p_s.x(), p_s.y(), p_s.z()};
+  target_.roll_rad = roll_0_ + cfg_.roll_sign * twist_acc_;
+  target_.jaw = jaw_;
+  return engaging ? AdapterEvent::kEngaged : AdapterEvent::kAccepted;
+}
+
+void EndpointAdapter::update_roll(const core::Quat& R_m, bool wrist_ok) {
   // Roll from the incremental twist about the tool axis only.
   if (wrist_ok) {
     if (!wrist_ok_last_) {
@@ -306,14 +317,6 @@ AdapterEvent EndpointAdapter::on_master_state(const link::MasterState& s, int64_
     twist_last_ = tw;
   }
   wrist_ok_last_ = wrist_ok;
-
-  update_jaw(s, dt_s);
-  target_.stamp_ns = now_ns;
-  target_.hold = false;
-  target_.tip_F_m = {p_s.x(), p_s.y(), p_s.z()};
-  target_.roll_rad = roll_0_ + cfg_.roll_sign * twist_acc_;
-  target_.jaw = jaw_;
-  return engaging ? AdapterEvent::kEngaged : AdapterEvent::kAccepted;
 }
 
 void EndpointAdapter::report(link::FollowerState& out) const {

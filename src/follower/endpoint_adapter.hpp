@@ -96,6 +96,9 @@ class EndpointAdapter {
   void hold_at_measured(int64_t now_ns);
   [[nodiscard]] link::HoldReason check_stream(const link::MasterState& s) const;
   void update_jaw(const link::MasterState& s, double dt_s);
+  // The roll target's twist accumulator from the master's orientation (frozen while the wrist
+  // is not ok, re-anchored when it returns).
+  void update_roll(const core::Quat& R_m, bool wrist_ok);
 
   link::Side side_;
   AdapterConfig cfg_;

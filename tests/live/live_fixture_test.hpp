@@ -28,21 +28,9 @@ inline SchemaCatalogue project_catalogue() {
   return c;
 }
 
-struct CommandResult {
-  int exit_code = -1;
-  std::string output;
-};
-
-inline CommandResult run_command(const std::string& command) {
-  CommandResult r;
-  FILE* p = ::popen((command + " 2>&1").c_str(), "r");
-  if (p == nullptr) return r;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), static_cast<int>(buf.size()), p) != nullptr) r.output += buf.data();
-  const int status = ::pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+// A shell command's exit code and output (support/test_tools.hpp).
+using CommandResult = test_tools::ShellResult;
+inline CommandResult run_command(const std::string& command) { return test_tools::shell(command); }
 
 // "" when node and the npm tools of tests/live/live_js are ready (installing them on first use),
 // else the failure message naming what is missing (support/test_tools.hpp).

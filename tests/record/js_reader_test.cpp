@@ -48,23 +48,10 @@ std::string json_string(std::string_view s) {
   return out + "\"";
 }
 
-struct CommandResult {
-  int exit_code = -1;
-  std::string output;
-};
+using CommandResult = test_tools::ShellResult;
 
-CommandResult run(const std::string& command) {
-  CommandResult r;
-  FILE* p = ::popen((command + " 2>&1").c_str(), "r");
-  if (p == nullptr) return r;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), static_cast<int>(buf.size()), p) != nullptr) r.output += buf.data();
-  const int status = ::pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+CommandResult run(const std::string& command) { return test_tools::shell(command); }
 
-// Returns "" when node and @mcap/core are ready, else why not (skip reason starts with "skip:").
 // "" when node and the npm packages of tests/record/js are ready (installed on first use), else
 // the failure naming what is missing (support/test_tools.hpp): never a skip.
 std::string prepare_node() {
