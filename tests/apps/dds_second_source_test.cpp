@@ -16,6 +16,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -148,22 +149,47 @@ TEST_F(DdsSecondSource, ASecondWriterWithHigherOrLowerSequenceNumbersNeverMovesT
   int sent = 0;
   for (const uint32_t first_seq : {2'000'000'000U, 0U}) {
     const std::size_t mark = follower.log().size();
+    // The machine's own stalls over the phase: bare 1 kHz loops one priority above the follower.
+    at::MachineStallWatch machine(21);
     const at::Result s = second_source("bare-peer", first_seq, 1.0, 2.0);
     ASSERT_EQ(s.exit_code, 0) << s.output;
     sent += 600;
     std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the last events printed
+    machine.stop();
+    double stall_ms = 0.0;
+    for (const auto& l : machine.late()) {
+      stall_ms = std::max(stall_ms, static_cast<double>(l.late_ns) * 1e-6);
+    }
     const std::vector<Ev> ev = events_of(follower.log(), mark);
     int holds = 0;
+    bool stale = false;
     for (const auto& e : ev) {
       if (e.hand == "left") {
         EXPECT_NE(e.reason, "second_source") << describe(ev);
         continue;
       }
-      // While the second writer published, the right hand's only transition is the hold.
       EXPECT_EQ(e.state, "fault") << "seq from " << first_seq << ":\n" << describe(ev);
-      EXPECT_EQ(e.reason, "second_source") << "seq from " << first_seq << ":\n" << describe(ev);
       EXPECT_EQ(e.source, bound_source) << "the binding did not change\n" << describe(ev);
+      // While the second writer published, the right hand's only transition is the hold — or,
+      // when the machine itself stalled for longer than the stale window allows (18 ms less a
+      // 5 ms sample period and 3 ms of slack: the reference loops, which only sleep to 1 ms
+      // deadlines above the follower's priority, were late by >= 10 ms), the bound console's
+      // stale hold and the re-engagement it then requires. Proven, not assumed (issue 19).
+      if (e.reason == "stale_stream" || (stale && e.reason == "re-engage_required")) {
+        stale = true;
+        EXPECT_GE(stall_ms, 10.0)
+            << "the bound console's stream went stale while the machine did not stall (worst "
+               "reference-loop lateness "
+            << stall_ms << " ms): the console or the follower did\n"
+            << describe(ev);
+        continue;
+      }
+      EXPECT_EQ(e.reason, "second_source") << "seq from " << first_seq << ":\n" << describe(ev);
       ++holds;
+    }
+    if (stale) {
+      std::printf("seq from %u: a machine stall of %.1f ms held the bound console's stream\n",
+                  first_seq, stall_ms);
     }
     EXPECT_GE(holds, 1) << "no second_source hold with seq from " << first_seq << "\n"
                         << describe(ev);
