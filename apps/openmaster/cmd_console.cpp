@@ -3,6 +3,9 @@
 //   openmaster console --devices sim        # simulated devices on the MuJoCo leader rig
 //   openmaster console --devices emulated   # the real drivers against the protocol emulators
 //                                           # (virtual CAN, pty, pipe) backed by the same rig
+//   openmaster console --devices hardware --config DEVICES.yaml [--right R.yaml --left L.yaml]
+//                                           # the real devices, a person at the handles
+//                                           # (console_hardware.hpp)
 // The hands are moved by the seeded operator timeline (--scenario procedure|bench|clutch, --seed:
 // the same segments and seeds as `openmaster sim`). --out DIR records the session through the
 // same channel mapping as `sim` (session/channels.hpp). With --transport dds each hand's
@@ -39,6 +42,7 @@
 #include "core/realtime.hpp"
 #include "core/units.hpp"
 #include "openmaster/command.hpp"
+#include "openmaster/console_hardware.hpp"
 #include "openmaster/dds_ends.hpp"
 #include "openmaster/live_ui.hpp"
 #include "session/console_session.hpp"
@@ -239,31 +243,110 @@ int run_console(const ConsoleRunOptions& o) {
   return ok ? 0 : 1;
 }
 
+struct Args {
+  std::string devices = "emulated";
+  std::string config;
+  double duration_s = 30.0;
+  std::string out;
+  bool realtime = false;
+  bool dump_config = false;
+  std::string scenario = "procedure";
+  uint64_t seed = 0;
+  std::string transport = "none";
+  double dds_wait_s = 0.0;
+  int domain = -2;
+  std::string ns;
+  int rt_priority = 0;
+  std::string console_id;
+  live::LiveUiOptions ui;
+  // --devices hardware
+  std::string right = std::string(OPENMASTER_SOURCE_DIR) + "/config/leader_right.yaml";
+  std::string left = std::string(OPENMASTER_SOURCE_DIR) + "/config/leader_left.yaml";
+  double ramp_s = 1.5;
+  std::string expect_firmware = "S-V1.8-8";
+  bool allow_firmware_mismatch = false;
+  std::string commands;
+};
+
+// --devices hardware: the device file, the calibrated leader configs, the start and stop
+// settings; every file is read and validated before any device opens.
+void run_hardware(const Args& a, bool duration_given) {
+  app::HardwareRunOptions o;
+  try {
+    o.config.devices = core::load_file<devices::DevicesConfig>(
+        a.config.empty() ? std::string(OPENMASTER_SOURCE_DIR) + "/config/devices_hardware.yaml"
+                         : a.config);
+    if (o.config.devices.backend != devices::DeviceBackend::kHardware) {
+      throw core::ConfigError("backend: the device file of --devices hardware must say hardware");
+    }
+    devices::validate_devices_config(o.config.devices);
+    core::apply_file(o.config.right, a.right);
+    core::apply_file(o.config.left, a.left);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "openmaster console: {}\n", e.what());
+    throw cli::ExitCode{2};
+  }
+  o.config.ramp_s = a.ramp_s;
+  o.config.preflight.expect_firmware = a.expect_firmware;
+  o.config.preflight.allow_firmware_mismatch = a.allow_firmware_mismatch;
+  o.duration_s = duration_given ? a.duration_s : 0.0;
+  o.out = a.out;
+  o.use_dds = a.transport == "dds";
+  o.dds_wait_s = a.dds_wait_s;
+  if (a.domain != -2) o.dds.domain_id = a.domain;
+  if (!a.ns.empty()) o.dds.topic_namespace = a.ns;
+  if (!a.console_id.empty()) o.dds.identity = a.console_id;
+  o.rt_priority = a.rt_priority;
+  if (o.rt_priority > 0) o.dds.realtime_priority = o.rt_priority;
+  o.ui = a.ui;
+  o.commands = a.commands;
+  if (o.ui.enabled && o.out.empty()) o.out = app::default_ui_out_dir("console").string();
+  if (a.dump_config) {
+    fmt::print("{}", core::to_yaml(o.config));
+    return;
+  }
+  if (o.duration_s < 0.0) {
+    fmt::print(stderr, "openmaster console: --duration must be >= 0 s, got {}\n", o.duration_s);
+    throw cli::ExitCode{2};
+  }
+  fmt::print("OpenMaster console: hardware devices from {}, {}\n",
+             a.config.empty() ? "config/devices_hardware.yaml" : a.config,
+             o.duration_s > 0 ? fmt::format("{:.1f} s", o.duration_s)
+                              : std::string("until SIGINT/SIGTERM"));
+  const int code = app::run_hardware_console(o);
+  if (code != 0) throw cli::ExitCode{code};
+}
+
 void setup(CLI::App& app) {
-  struct Args {
-    std::string devices = "emulated";
-    std::string config;
-    double duration_s = 30.0;
-    std::string out;
-    bool realtime = false;
-    bool dump_config = false;
-    std::string scenario = "procedure";
-    uint64_t seed = 0;
-    std::string transport = "none";
-    double dds_wait_s = 0.0;
-    int domain = -2;
-    std::string ns;
-    int rt_priority = 0;
-    std::string console_id;
-    live::LiveUiOptions ui;
-  };
   auto args = std::make_shared<Args>();
   app.add_option("--devices", args->devices,
-                 "sim: simulated devices; emulated: real drivers against the protocol emulators")
-      ->check(CLI::IsMember({"sim", "emulated"}))
+                 "sim: simulated devices; emulated: real drivers against the protocol emulators; "
+                 "hardware: the real devices of --config, a person at the handles")
+      ->check(CLI::IsMember({"sim", "emulated", "hardware"}))
       ->capture_default_str();
-  app.add_option("--config", args->config, "YAML overrides (see --dump-config)");
-  app.add_option("--duration", args->duration_s, "simulated seconds")->capture_default_str();
+  app.add_option("--config", args->config,
+                 "YAML overrides (see --dump-config); with --devices hardware: the console's "
+                 "device file (config/devices_hardware.yaml)");
+  CLI::Option* duration =
+      app.add_option("--duration", args->duration_s,
+                     "simulated seconds (hardware: wall seconds, default until SIGINT/SIGTERM)")
+          ->capture_default_str();
+  app.add_option("--right", args->right, "hardware: the right hand's leader config (calibrated)")
+      ->capture_default_str();
+  app.add_option("--left", args->left, "hardware: the left hand's leader config (calibrated)")
+      ->capture_default_str();
+  app.add_option("--ramp", args->ramp_s,
+                 "hardware: gravity compensation and wrist assistance ramp in over S s")
+      ->capture_default_str();
+  app.add_option("--expect-firmware", args->expect_firmware,
+                 "hardware: the PiPER firmware this console was set up for (its MIT band is "
+                 "checked; \"\" accepts any known band)")
+      ->capture_default_str();
+  app.add_flag("--allow-firmware-mismatch", args->allow_firmware_mismatch,
+               "hardware: start although a PiPER reports another MIT band or an unknown version");
+  app.add_option("--commands", args->commands,
+                 "hardware: page commands as JSON lines from FILE (engage, release, disable, "
+                 "estop)");
   app.add_option("--out", args->out, "record the session to DIR/session.mcap");
   app.add_flag("--realtime", args->realtime, "pace to wall clock (default: as fast as possible)");
   app.add_flag("--dump-config", args->dump_config, "print the effective configuration and exit");
@@ -289,8 +372,12 @@ void setup(CLI::App& app) {
                  "SCHED_FIFO priority of the 200 Hz cycle and CycloneDDS's threads (0: off)")
       ->check(CLI::Range(0, 99));
   CLI::Option* ui = app::add_live_ui_options(app, args->ui);
-  app.callback([args, ui] {
+  app.callback([args, ui, duration] {
     app::finish_live_ui_options(ui, args->ui);
+    if (args->devices == "hardware") {
+      run_hardware(*args, duration->count() > 0);
+      return;
+    }
     ConsoleRunOptions o;
     o.devices =
         args->devices == "sim" ? devices::DeviceBackend::kSim : devices::DeviceBackend::kEmulated;

@@ -6,6 +6,15 @@
 //   openmaster emulate --config config/devices_hardware.yaml --dir /tmp/om-devices &
 //   openmaster check --config /tmp/om-devices/devices.yaml
 // Runs until SIGINT/SIGTERM (or --duration); prints "emulate: ready …" once every device is up.
+//
+// --rig puts the MuJoCo leader rig of `console --devices emulated` behind the devices, moved by
+// its simulated operator (--scenario, --seed: the same script as that mode; it starts when the
+// console has switched both arms on), and writes DIR/leader_right.yaml and DIR/leader_left.yaml —
+// the rig's own parameters, as a calibration of this unit would find them — for the console's
+// --right/--left. --truth FILE logs every physics step's true tool points on the wall clock.
+//   openmaster emulate --rig --scenario bench --seed 5 --dir /tmp/om --truth /tmp/om/truth.csv &
+//   openmaster console --devices hardware --config /tmp/om/devices.yaml
+//       --right /tmp/om/leader_right.yaml --left /tmp/om/leader_left.yaml --duration 60
 
 #include <fmt/core.h>
 #include <signal.h>
@@ -14,12 +23,15 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <string>
 
 #include "core/config.hpp"
+#include "core/realtime.hpp"
 #include "devices/devices_config.hpp"
 #include "devices/emulator_console.hpp"
 #include "openmaster/command.hpp"
+#include "session/rig_emulator.hpp"
 
 // In a namespace of its own: the commands are compiled several to a unit (apps/CMakeLists.txt).
 namespace openmaster::cmd_emulate {
@@ -31,7 +43,45 @@ struct Options {
   std::string write_config;  // "" = <dir>/devices.yaml
   std::string firmware = "S-V1.8-8";
   double duration_s = 0.0;  // 0: until SIGINT/SIGTERM
+  bool rig = false;
+  std::string scenario = "procedure";
+  uint64_t seed = 0;
+  std::string truth;
+  int rt_priority = 0;  // SCHED_FIFO of every emulator thread (0: off)
 };
+
+void write_file(const std::string& path, const std::string& what, const std::string& text) {
+  std::ofstream f(path);
+  f << "# Written by `openmaster emulate`: " << what << "\n" << text;
+  if (!f) throw std::runtime_error("emulate: cannot write " + path);
+}
+
+// Waits for SIGINT/SIGTERM or the duration; returns the signal (0: the duration elapsed).
+int wait_for_stop(const sigset_t& stop_signals, double duration_s) {
+  int sig = 0;
+  if (duration_s > 0) {
+    timespec ts{};
+    ts.tv_sec = static_cast<time_t>(duration_s);
+    ts.tv_nsec = static_cast<long>((duration_s - static_cast<double>(ts.tv_sec)) * 1e9);
+    sig = sigtimedwait(&stop_signals, nullptr, &ts);
+  } else {
+    while (sigwait(&stop_signals, &sig) != 0) {
+    }
+  }
+  return sig > 0 ? sig : 0;
+}
+
+void print_bus_stats(devices::ConsoleEmulator& emu) {
+  for (std::size_t h = 0; h < emu.hands(); ++h) {
+    const auto a = emu.arm_adapter(h).stats();
+    const auto w = emu.wrist_adapter(h).stats();
+    fmt::print(
+        "emulate: hand {}: arm bus {} frames from the host, {} to it ({} PiPER feedback frames "
+        "sent); wrist bus {} / {}\n",
+        h, a.host_frames, a.bus_frames, emu.piper(h).counters().feedback_frames, w.host_frames,
+        w.bus_frames);
+  }
+}
 
 void run(const Options& o) {
   devices::DevicesConfig config = core::load_file<devices::DevicesConfig>(o.config);
@@ -44,41 +94,64 @@ void run(const Options& o) {
   sigaddset(&stop_signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
 
-  devices::ConsoleEmulatorOptions eo;
-  eo.dir = o.dir;
-  eo.piper.firmware = o.firmware;
-  devices::ConsoleEmulator emu(config, eo);
-  const std::string out = o.write_config.empty() ? o.dir + "/devices.yaml" : o.write_config;
-  {
-    std::ofstream f(out);
-    f << "# Written by `openmaster emulate --config " << o.config
-      << "`: the console's devices, emulated.\n"
-      << core::to_yaml(emu.console_config());
-    if (!f) throw std::runtime_error("emulate: cannot write " + out);
+  // Hardware does not stall when the host is busy: with --rt-priority every emulator thread
+  // (they inherit this thread's policy) runs at SCHED_FIFO.
+  if (o.rt_priority > 0) core::set_realtime_priority("openmaster emulate", o.rt_priority);
+  std::unique_ptr<devices::ConsoleEmulator> plain;
+  std::unique_ptr<session::RigEmulator> rig;
+  devices::ConsoleEmulator* emu = nullptr;
+  if (o.rig) {
+    session::ConsoleSessionConfig sc;
+    sc.devices = config;
+    sc.piper_firmware = o.firmware;
+    if (o.seed != 0) sc.console.world.truth.seed = o.seed;  // as `console --seed`
+    session::RigEmulatorOptions ro;
+    ro.dir = o.dir;
+    if (!session::parse_scenario(o.scenario, ro.scenario)) {
+      throw std::invalid_argument("emulate: unknown --scenario " + o.scenario);
+    }
+    ro.seed = o.seed;
+    ro.duration_s = o.duration_s > 0 ? o.duration_s : 600.0;
+    ro.truth_path = o.truth;
+    rig = std::make_unique<session::RigEmulator>(sc, ro, OPENMASTER_SOURCE_DIR);
+    emu = &rig->devices();
+    for (std::size_t a = 0; a < 2; ++a) {
+      const char* side = a == 0 ? "right" : "left";
+      write_file(o.dir + "/leader_" + side + ".yaml",
+                 std::string("the ") + side + " hand's leader config of the emulated rig",
+                 core::to_yaml(rig->leader_configs()[a]));
+    }
+  } else {
+    devices::ConsoleEmulatorOptions eo;
+    eo.dir = o.dir;
+    eo.piper.firmware = o.firmware;
+    plain = std::make_unique<devices::ConsoleEmulator>(config, eo);
+    emu = plain.get();
   }
-  emu.start();
-  fmt::print("emulate: {} hand(s) from {}\n", emu.hands(), o.config);
-  for (const std::string& line : emu.device_lines()) fmt::print("  {}\n", line);
+  const std::string out = o.write_config.empty() ? o.dir + "/devices.yaml" : o.write_config;
+  write_file(out, "the console's devices, emulated (from " + o.config + ")",
+             core::to_yaml(emu->console_config()));
+  if (rig) {
+    rig->start();
+  } else {
+    emu->start();
+  }
+  fmt::print("emulate: {} hand(s) from {}{}\n", emu->hands(), o.config,
+             o.rig ? fmt::format(", on the MuJoCo rig moved by the {} operator (seed {})",
+                                 o.scenario, o.seed)
+                   : "");
+  for (const std::string& line : emu->device_lines()) fmt::print("  {}\n", line);
   fmt::print("emulate: ready (console config {})\n", out);
   std::fflush(stdout);
 
-  int sig = 0;
-  if (o.duration_s > 0) {
-    timespec ts{};
-    ts.tv_sec = static_cast<time_t>(o.duration_s);
-    ts.tv_nsec = static_cast<long>((o.duration_s - static_cast<double>(ts.tv_sec)) * 1e9);
-    sig = sigtimedwait(&stop_signals, nullptr, &ts);
+  const int sig = wait_for_stop(stop_signals, o.duration_s);
+  if (rig) {
+    rig->stop();
   } else {
-    while (sigwait(&stop_signals, &sig) != 0) {
-    }
+    emu->stop();
   }
-  emu.stop();
-  for (std::size_t h = 0; h < emu.hands(); ++h) {
-    const auto a = emu.arm_adapter(h).stats();
-    const auto w = emu.wrist_adapter(h).stats();
-    fmt::print("emulate: hand {}: arm bus {} frames from the host, {} to it; wrist bus {} / {}\n",
-               h, a.host_frames, a.bus_frames, w.host_frames, w.bus_frames);
-  }
+  print_bus_stats(*emu);
+  if (rig) fmt::print("emulate: rig {} physics steps\n", rig->steps());
   fmt::print("emulate: stopped ({})\n", sig > 0 ? strsignal(sig) : "duration elapsed");
 }
 
@@ -90,6 +163,16 @@ void setup(CLI::App& app) {
                  "where to write the console's device file (default DIR/devices.yaml)");
   app.add_option("--firmware", o->firmware, "firmware the emulated PiPERs report (S-V1.x-y)");
   app.add_option("--duration", o->duration_s, "seconds to run (0: until SIGINT/SIGTERM)");
+  app.add_flag("--rig", o->rig,
+               "the MuJoCo leader rig and its simulated operator behind the devices");
+  app.add_option("--scenario", o->scenario, "with --rig: the operator's script")
+      ->check(CLI::IsMember({"procedure", "bench", "clutch", "hands-on"}))
+      ->capture_default_str();
+  app.add_option("--seed", o->seed, "with --rig: seed of the rig and the operator (as console)");
+  app.add_option("--truth", o->truth, "with --rig: log the true tool points to this CSV file");
+  app.add_option("--rt-priority", o->rt_priority,
+                 "SCHED_FIFO priority of every emulator thread (0: off)")
+      ->check(CLI::Range(0, 99));
   app.callback([o] { run(*o); });
 }
 

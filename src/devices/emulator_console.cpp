@@ -49,6 +49,7 @@ ConsoleEmulator::ConsoleEmulator(const DevicesConfig& config, ConsoleEmulatorOpt
   }
   runner_ = std::make_unique<EmulatorRunner>(
       [this](int64_t now) {
+        if (options_.on_tick) options_.on_tick(now);
         for (Hand& h : hands_) {
           h.piper->step(now);
           for (auto& w : h.wrist) w->step(now);
@@ -61,6 +62,14 @@ ConsoleEmulator::~ConsoleEmulator() { stop(); }
 
 std::string ConsoleEmulator::link(const std::string& device, const std::string& side) const {
   return (std::filesystem::path(options_.dir) / (device + "-" + side)).string();
+}
+
+void ConsoleEmulator::set_plants(std::size_t hand, PiperPlant* arm, Mf4005Plant* wrist_q7,
+                                 Mf4005Plant* wrist_q8) {
+  Hand& h = hands_.at(hand);
+  h.piper->set_plant(arm);
+  h.wrist[0]->set_plant(wrist_q7);
+  h.wrist[1]->set_plant(wrist_q8);
 }
 
 void ConsoleEmulator::start() {

@@ -14,6 +14,7 @@
 // Links in dir: arm-<side> and wrist-<side> (SLCAN ptys), grasp-<side> (pty), pedal-<side> (FIFO).
 
 #include <array>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -36,6 +37,9 @@ struct ConsoleEmulatorOptions {
                                    // plant, start posture)
   double grasp_rate_hz = 167.0;    // the XIAO's stream rate
   double grasp_angle_deg = 120.0;  // the grasp's angle at start (open), deg
+  // Called on the 1 kHz emulator thread before the CAN emulators step (a plant behind them, e.g.
+  // the MuJoCo rig of `openmaster emulate --rig`). Empty: the emulators' own plants.
+  std::function<void(int64_t now_ns)> on_tick;
 };
 
 class ConsoleEmulator {
@@ -47,6 +51,10 @@ class ConsoleEmulator {
   ~ConsoleEmulator();
   ConsoleEmulator(const ConsoleEmulator&) = delete;
   ConsoleEmulator& operator=(const ConsoleEmulator&) = delete;
+
+  // Setup, before start(): the plants behind a hand's PiPER and MF4005 emulators (they must be
+  // safe to call from the SLCAN adapters' threads and the emulator thread; see PiperPlant).
+  void set_plants(std::size_t hand, PiperPlant* arm, Mf4005Plant* wrist_q7, Mf4005Plant* wrist_q8);
 
   void start();
   void stop();

@@ -1,5 +1,8 @@
 #include "leader/console_hand.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include <stdexcept>
 
 namespace openmaster::leader {
@@ -54,8 +57,9 @@ void ConsoleHand::deactivate() noexcept {
   for (devices::Device* d : all) d->deactivate();
 }
 
-void ConsoleHand::set_output_gain(double gain) noexcept {
+void ConsoleHand::set_output_gain(double gain, double sag_speed_rad_s) noexcept {
   gain_ = gain < 0.0 ? 0.0 : (gain > 1.0 ? 1.0 : gain);
+  sag_speed_rad_s_ = sag_speed_rad_s > 0.0 ? sag_speed_rad_s : 0.0;
 }
 
 void ConsoleHand::damped_hold_cycle(int64_t /*now_ns*/) noexcept {
@@ -91,7 +95,24 @@ const MasterSample& ConsoleHand::cycle(int64_t now_ns) noexcept {
   // 2. Controllers, 3. commands.
   const ArmStatus& arm_status = arm_.update(arm_fb_, q_w_, now_ns, arm_cmd_);
   if (gain_ < 1.0) {
-    for (double& t : arm_cmd_.tau_ff_nm) t *= gain_;
+    // The start ramp: from the damped hold to the controllers — the feed-forward scaled in, the
+    // hold's damping faded out, and at least the damping that keeps the still uncompensated
+    // gravity, (1 − gain)·g(q), from moving a joint faster than the sag speed: the arm sinks
+    // slowly into the operator's hand while its compensation comes in.
+    // The drive's damping term kd·(v_des − q̇) carries both: the controller's, scaled by the
+    // gain, about its v_des, and the ramp's about zero speed, in one kd and one v_des.
+    for (std::size_t j = 0; j < arm_cmd_.kd.size(); ++j) {
+      arm_cmd_.tau_ff_nm[j] *= gain_;
+      double extra = (1.0 - gain_) * config_.arm.hold_kd_nm_s_per_rad[j];
+      if (sag_speed_rad_s_ > 0.0) {
+        extra =
+            std::max(extra, (1.0 - gain_) * std::abs(arm_status.gravity_nm[j]) / sag_speed_rad_s_);
+      }
+      const double own = gain_ * arm_cmd_.kd[j];
+      arm_cmd_.kd[j] = own + extra;
+      arm_cmd_.v_des_rad_s[j] =
+          own + extra > 0.0 ? own * arm_cmd_.v_des_rad_s[j] / (own + extra) : 0.0;
+    }
   }
   (void)devices_.arm->write(arm_cmd_);
   for (std::size_t i = 0; i < 2; ++i) {

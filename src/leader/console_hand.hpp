@@ -61,9 +61,12 @@ class ConsoleHand {
   void set_wrist_mode(WristMode mode);
 
   // Scales what cycle() sends — the arm's feed-forward torque (gravity compensation and bias)
-  // and the wrist currents — by `gain`, clamped to [0, 1]: the safe start ramps it 0 → 1. The
-  // controllers themselves run unscaled (their state and the master state are the same).
-  void set_output_gain(double gain) noexcept;
+  // and the wrist currents — by `gain`, clamped to [0, 1], and blends the arm's damping from the
+  // damped hold's (hold_kd_nm_s_per_rad, at 0) to the controller's (at 1): the safe start ramps it
+  // 0 → 1. With sag_speed_rad_s > 0 the damping is at least (1 − gain)·|g_j(q)| / sag_speed, so
+  // the gravity not yet compensated moves no joint faster than that. The controllers themselves
+  // run unscaled (their state and the master state are the same).
+  void set_output_gain(double gain, double sag_speed_rad_s = 0.0) noexcept;
   [[nodiscard]] double output_gain() const noexcept { return gain_; }
   // One cycle of damped hold instead of the controllers (safe stop, a runaway at start): reads
   // the devices, sends the arm a pure damping command (kp 0, kd = the arm config's
@@ -89,6 +92,7 @@ class ConsoleHand {
   int64_t pedal_alive_ns_ = -1;
   int pedal_edges_ = 0;
   double gain_ = 1.0;
+  double sag_speed_rad_s_ = 0.0;  // the start ramp's sag limit (0: none), rad/s
 };
 
 }  // namespace openmaster::leader

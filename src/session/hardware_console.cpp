@@ -30,18 +30,22 @@ const char* stop_cause_name(StopCause cause) {
 
 namespace {
 
-std::array<leader::ConsoleHandDevices, 2> hand_devices(devices::HardwareDevices& hw) {
+std::array<leader::ConsoleHandDevices, 2> hand_devices(
+    devices::HardwareDevices& hw, const std::array<std::unique_ptr<PagePedal>, 2>& page) {
   std::array<leader::ConsoleHandDevices, 2> out;
   for (std::size_t h = 0; h < 2; ++h) {
     devices::HandHardware& d = hw.hand(h);
-    out[h] = {d.arm.get(), {d.wrist[0].get(), d.wrist[1].get()}, d.grasp.get(), d.pedal.get()};
+    devices::ClutchPedal* pedal = d.pedal.get();
+    if (page[h]) pedal = page[h].get();
+    out[h] = {d.arm.get(), {d.wrist[0].get(), d.wrist[1].get()}, d.grasp.get(), pedal};
   }
   return out;
 }
 
 }  // namespace
 
-HardwareConsole::HardwareConsole(const HardwareConsoleConfig& config, const std::string& source_dir)
+HardwareConsole::HardwareConsole(const HardwareConsoleConfig& config, const std::string& source_dir,
+                                 bool page_pedals)
     : config_(config) {
   if (config_.devices.backend != devices::DeviceBackend::kHardware) {
     throw std::invalid_argument("hardware console: the device file's backend is not hardware");
@@ -51,13 +55,20 @@ HardwareConsole::HardwareConsole(const HardwareConsoleConfig& config, const std:
     throw std::invalid_argument(
         "hardware console: the device file must list the right hand, then the left");
   }
-  if (!(config_.ramp_s >= 0.0) || !(config_.runaway_rad_s > 0.0) || !(config_.stop_hold_s >= 0.0)) {
-    throw std::invalid_argument("hardware console: ramp_s, stop_hold_s ≥ 0 and runaway_rad_s > 0");
+  if (!(config_.ramp_s >= 0.0) || !(config_.runaway_rad_s > 0.0) || !(config_.stop_hold_s >= 0.0) ||
+      !(config_.sag_rad_s > 0.0 && config_.sag_rad_s < config_.runaway_rad_s)) {
+    throw std::invalid_argument(
+        "hardware console: ramp_s, stop_hold_s ≥ 0, runaway_rad_s > 0 and 0 < sag_rad_s < "
+        "runaway_rad_s");
   }
   hw_ = std::make_unique<devices::HardwareDevices>(config_.devices, clock_);
+  for (std::size_t h = 0; h < 2 && page_pedals; ++h) {
+    page_pedal_[h] = std::make_unique<PagePedal>(*hw_->hand(h).pedal);
+    page_[h].emplace(*page_pedal_[h]);
+  }
   side_ = std::make_unique<ConsoleSide>(
       std::array<leader::LeaderConfig, 2>{config_.right, config_.left}, source_dir,
-      hand_devices(*hw_));
+      hand_devices(*hw_, page_pedal_));
 }
 
 HardwareConsole::~HardwareConsole() {
@@ -87,7 +98,7 @@ StopCause HardwareConsole::run(const std::atomic<bool>& stop_flag, double durati
       const double t = static_cast<double>(now - t0) * 1e-9;
       // The ramp: outputs 0 → 1, the joint speeds watched until it is done.
       const double gain = config_.ramp_s > 0.0 ? std::min(1.0, t / config_.ramp_s) : 1.0;
-      for (int h = 0; h < 2; ++h) side_->hand(h).set_output_gain(gain);
+      for (int h = 0; h < 2; ++h) side_->hand(h).set_output_gain(gain, config_.sag_rad_s);
       if (gain >= 1.0 && stats_.ramp_done_s < 0.0) stats_.ramp_done_s = t;
       side_->cycle(now);
       ++stats_.cycles;
@@ -147,7 +158,8 @@ void HardwareConsole::stop(StopCause cause, bool immediate) noexcept {
     core::RateLoop loop(clock_, kConsolePeriodNs);
     loop.start();
     const int64_t end = clock_.now_ns() + static_cast<int64_t>(config_.stop_hold_s * 1e9);
-    while (clock_.now_ns() < end) {
+    while (clock_.now_ns() < end &&
+           (immediate_ == nullptr || !immediate_->load(std::memory_order_relaxed))) {
       (void)loop.wait_next();
       for (int h = 0; h < 2; ++h) side_->hand(h).damped_hold_cycle(clock_.now_ns());
     }

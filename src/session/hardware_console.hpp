@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "core/clock.hpp"
@@ -26,6 +27,7 @@
 #include "devices/hardware_devices.hpp"
 #include "leader/config.hpp"
 #include "session/console_side.hpp"
+#include "session/page_control.hpp"
 
 namespace openmaster::session {
 
@@ -36,6 +38,8 @@ struct HardwareConsoleConfig {
   devices::PreflightOptions preflight;
   double ramp_s = 1.5;         // outputs 0 → 1 after activation, s
   double runaway_rad_s = 1.5;  // a joint faster than this during the ramp aborts, rad/s
+  double sag_rad_s = 0.5;      // during the ramp the damping keeps the uncompensated gravity
+                               // from moving a joint faster than this, rad/s (< runaway_rad_s)
   double stop_hold_s = 0.3;    // damped hold before the devices are deactivated, s
   template <class V>
   void visit(V& v) {
@@ -45,6 +49,7 @@ struct HardwareConsoleConfig {
     v("preflight", preflight);
     v("ramp_s", ramp_s);
     v("runaway_rad_s", runaway_rad_s);
+    v("sag_rad_s", sag_rad_s);
     v("stop_hold_s", stop_hold_s);
   }
 };
@@ -65,7 +70,10 @@ class HardwareConsole {
  public:
   // Opens every bus and builds the drivers and the controllers (setup: throws naming the key or
   // the device). Nothing is sent that moves anything.
-  HardwareConsole(const HardwareConsoleConfig& config, const std::string& source_dir);
+  // page_pedals: each hand's pedal behind a PagePedal, driven by page() (the live page's or a
+  // command file's engage / release / disable / estop).
+  HardwareConsole(const HardwareConsoleConfig& config, const std::string& source_dir,
+                  bool page_pedals = false);
   ~HardwareConsole();  // stop(kException) if still running: damped hold, then deactivate
   HardwareConsole(const HardwareConsole&) = delete;
   HardwareConsole& operator=(const HardwareConsole&) = delete;
@@ -87,6 +95,14 @@ class HardwareConsole {
   // The PiPERs' e-stop frame and the wrist motors off, then stop(kEStop, immediate).
   void estop() noexcept;
 
+  // A flag that cuts the damped hold of stop() short (a second Ctrl-C); nullptr: none.
+  void set_immediate_stop(const std::atomic<bool>* flag) noexcept { immediate_ = flag; }
+  // The page's control of hand h (page_pedals), else nullptr.
+  [[nodiscard]] PageClutch* page(int h) noexcept {
+    auto& p = page_[static_cast<std::size_t>(h)];
+    return p ? &*p : nullptr;
+  }
+
   [[nodiscard]] ConsoleSide& side() noexcept { return *side_; }
   [[nodiscard]] devices::HardwareDevices& hardware() noexcept { return *hw_; }
   [[nodiscard]] StopCause cause() const noexcept { return cause_; }
@@ -98,7 +114,10 @@ class HardwareConsole {
   HardwareConsoleConfig config_;
   core::SteadyClock clock_;
   std::unique_ptr<devices::HardwareDevices> hw_;
+  std::array<std::unique_ptr<PagePedal>, 2> page_pedal_;
+  std::array<std::optional<PageClutch>, 2> page_;
   std::unique_ptr<ConsoleSide> side_;
+  const std::atomic<bool>* immediate_ = nullptr;
   bool started_ = false, stopped_ = false;
   StopCause cause_ = StopCause::kNone;
   std::string detail_;

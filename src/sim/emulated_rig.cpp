@@ -24,35 +24,13 @@ class ArmPlant final : public devices::PiperPlant {
   ArmPlant(LeaderWorld& world, int arm) : world_(world), arm_(arm) {}
   void apply(const std::array<devices::piper::MitJointCommand, devices::kArmJoints>& command,
              const std::array<bool, devices::kArmJoints>& enabled, bool estop) noexcept override {
-    devices::MitCommand c;
     bool any = false;
-    for (std::size_t j = 0; j < devices::kArmJoints; ++j) {
-      if (estop) {
-        c.kd[j] = 2.0;  // brake: τ = −2·q̇
-        any = true;
-        continue;
-      }
-      if (!enabled[j]) continue;
-      any = true;
-      c.p_des_rad[j] = command[j].p_des_rad;
-      c.v_des_rad_s[j] = command[j].v_des_rad_s;
-      c.kp[j] = command[j].kp;
-      c.kd[j] = command[j].kd;
-      c.tau_ff_nm[j] = command[j].tau_ff_nm;
-    }
-    world_.set_mit_command(arm_, c);
+    world_.set_mit_command(arm_, rig_mit_command(command, enabled, estop, any));
     world_.set_drives_enabled(arm_, any);
   }
   void state(devices::ArmVector& q, devices::ArmVector& qd,
              devices::ArmVector& tau) const noexcept override {
-    const RigVector rq = world_.q(arm_);
-    const RigVector rqd = world_.qd(arm_);
-    const DriveOutput& d = world_.drive_output(arm_);
-    for (std::size_t j = 0; j < devices::kArmJoints; ++j) {
-      q[j] = rq[j];
-      qd[j] = rqd[j];
-      tau[j] = d.tau_cmd_nm[j];
-    }
+    rig_arm_state(world_, arm_, q, qd, tau);
   }
 
  private:
@@ -69,16 +47,7 @@ class WristPlant final : public devices::Mf4005Plant {
     world_.wrist_motor(arm_, axis_).command(sign_ * iq_a);
   }
   [[nodiscard]] devices::Mf4005PlantState state() const noexcept override {
-    const WristMotorModel& m = world_.wrist_motor(arm_, axis_);
-    const double s =
-        sign_ * world_.config().truth.wrist_motor_sign[static_cast<std::size_t>(axis_)];
-    const auto j = static_cast<std::size_t>(6 + axis_);
-    devices::Mf4005PlantState out;
-    out.angle_rad = s * world_.q(arm_)[j];
-    out.speed_rad_s = s * world_.qd(arm_)[j];
-    out.current_a = sign_ * m.delivered_a();
-    out.temperature_c = m.temperature_c();
-    return out;
+    return rig_wrist_state(world_, arm_, axis_, sign_);
   }
 
  private:
@@ -101,6 +70,53 @@ bool wait_for(const std::function<bool()>& done, int timeout_ms) {
 }
 
 }  // namespace
+
+devices::MitCommand rig_mit_command(
+    const std::array<devices::piper::MitJointCommand, devices::kArmJoints>& command,
+    const std::array<bool, devices::kArmJoints>& enabled, bool estop, bool& any) noexcept {
+  devices::MitCommand c;
+  any = false;
+  for (std::size_t j = 0; j < devices::kArmJoints; ++j) {
+    if (estop) {
+      c.kd[j] = 2.0;  // brake: τ = −2·q̇
+      any = true;
+      continue;
+    }
+    if (!enabled[j]) continue;
+    any = true;
+    c.p_des_rad[j] = command[j].p_des_rad;
+    c.v_des_rad_s[j] = command[j].v_des_rad_s;
+    c.kp[j] = command[j].kp;
+    c.kd[j] = command[j].kd;
+    c.tau_ff_nm[j] = command[j].tau_ff_nm;
+  }
+  return c;
+}
+
+void rig_arm_state(const LeaderWorld& world, int arm, devices::ArmVector& q, devices::ArmVector& qd,
+                   devices::ArmVector& tau) noexcept {
+  const RigVector rq = world.q(arm);
+  const RigVector rqd = world.qd(arm);
+  const DriveOutput& d = world.drive_output(arm);
+  for (std::size_t j = 0; j < devices::kArmJoints; ++j) {
+    q[j] = rq[j];
+    qd[j] = rqd[j];
+    tau[j] = d.tau_cmd_nm[j];
+  }
+}
+
+devices::Mf4005PlantState rig_wrist_state(const LeaderWorld& world, int arm, int axis,
+                                          double sign) noexcept {
+  const WristMotorModel& m = world.wrist_motor(arm, axis);
+  const double s = sign * world.config().truth.wrist_motor_sign[static_cast<std::size_t>(axis)];
+  const auto j = static_cast<std::size_t>(6 + axis);
+  devices::Mf4005PlantState out;
+  out.angle_rad = s * world.q(arm)[j];
+  out.speed_rad_s = s * world.qd(arm)[j];
+  out.current_a = sign * m.delivered_a();
+  out.temperature_c = m.temperature_c();
+  return out;
+}
 
 // Members in construction order; destroyed in reverse (drivers first, plants last).
 struct EmulatedConsole::Hand {
@@ -264,13 +280,9 @@ void EmulatedConsole::grasp_tick(int64_t now_ns) noexcept {
       }
     }
     // The AS5600 reading of the lever (as SimGraspSensor::sample).
-    const double shaft = g.zero_deg[idx(a)] + g.sign * g.gear_ratio * world_->grasp_lever_deg(a);
-    const double lsb = 360.0 / g.counts_per_rev;
-    double counts = std::floor(std::fmod(shaft, 360.0) / lsb);
-    if (counts < 0) counts += g.counts_per_rev;
-    if (counts >= g.counts_per_rev) counts -= g.counts_per_rev;
+    const double reading = as5600_reading_deg(g, a, world_->grasp_lever_deg(a));
     const uint64_t before = h.grasp->stats().parser.samples;
-    if (!h.grasp_emu->write_sample(counts * lsb, (now_ns - grasp_t0_ns_) / 1'000'000)) {
+    if (!h.grasp_emu->write_sample(reading, (now_ns - grasp_t0_ns_) / 1'000'000)) {
       ++stats_.grasp_timeouts;
       continue;
     }

@@ -90,6 +90,19 @@ struct EmulatedLinkStats {
   }
 };
 
+// The plant mappings of the emulated PiPER and MF4005 onto the rig (documented above), shared
+// with the rig behind `openmaster emulate` (session::RigEmulator).
+// The world's MIT command for a PiPER's decoded drive state; `any` = some drive is enabled.
+devices::MitCommand rig_mit_command(
+    const std::array<devices::piper::MitJointCommand, devices::kArmJoints>& command,
+    const std::array<bool, devices::kArmJoints>& enabled, bool estop, bool& any) noexcept;
+// A PiPER's feedback from the world: joints 1–6 and the drive's torque estimate.
+void rig_arm_state(const LeaderWorld& world, int arm, devices::ArmVector& q_rad,
+                   devices::ArmVector& qd_rad_s, devices::ArmVector& tau_nm) noexcept;
+// An MF4005's reply state from the world (`sign`: the driver's direction on the rig's motor).
+devices::Mf4005PlantState rig_wrist_state(const LeaderWorld& world, int arm, int axis,
+                                          double sign) noexcept;
+
 class EmulatedConsole {
  public:
   // Builds the world, the emulators (pty links in a fresh /tmp directory) and the drivers.

@@ -112,16 +112,20 @@ void SimGraspSensor::activate() {
   latest_ = devices::GraspSample{};
 }
 
+double as5600_reading_deg(const SimGraspConfig& g, int arm, double lever_deg) noexcept {
+  const double shaft =
+      g.zero_deg[static_cast<std::size_t>(arm)] + g.sign * g.gear_ratio * lever_deg;
+  const double lsb = 360.0 / g.counts_per_rev;
+  double counts = std::floor(std::fmod(shaft, 360.0) / lsb);
+  if (counts < 0) counts += g.counts_per_rev;
+  if (counts >= g.counts_per_rev) counts -= g.counts_per_rev;
+  return counts * lsb;
+}
+
 void SimGraspSensor::sample(int64_t now_ns) noexcept {
   if (!life_.active()) return;
-  const double shaft = config_.zero_deg[static_cast<std::size_t>(arm_)] +
-                       config_.sign * config_.gear_ratio * world_.grasp_lever_deg(arm_);
-  const double lsb = 360.0 / config_.counts_per_rev;
-  double counts = std::floor(std::fmod(shaft, 360.0) / lsb);
-  if (counts < 0) counts += config_.counts_per_rev;
-  if (counts >= config_.counts_per_rev) counts -= config_.counts_per_rev;
   latest_.stamp_ns = now_ns;
-  latest_.angle_deg = counts * lsb;
+  latest_.angle_deg = as5600_reading_deg(config_, arm_, world_.grasp_lever_deg(arm_));
   ++latest_.count;
 }
 

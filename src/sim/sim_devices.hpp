@@ -109,6 +109,10 @@ struct SimGraspConfig {
   }
 };
 
+// What the AS5600 on `arm`'s grasp shaft reads for a lever angle: the shaft angle (zero, sign,
+// gear) quantised to the sensor's counts and wrapped to [0, 360), deg.
+double as5600_reading_deg(const SimGraspConfig& grasp, int arm, double lever_deg) noexcept;
+
 class SimGraspSensor final : public devices::GraspSensor {
  public:
   SimGraspSensor(LeaderWorld& world, int arm, const SimGraspConfig& config, std::string name);

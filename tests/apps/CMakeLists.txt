@@ -1,6 +1,7 @@
 # End-to-end tests of the `openmaster` commands: they run the built executable.
 add_executable(test_apps sim_command_test.cpp sim_inject_test.cpp sim_ui_test.cpp dds_session_test.cpp
-                         sides_ui_test.cpp sides_test.cpp dds_second_source_test.cpp emulate_test.cpp)
+                         sides_ui_test.cpp sides_test.cpp dds_second_source_test.cpp emulate_test.cpp
+                         console_hardware_test.cpp)
 target_link_libraries(test_apps PRIVATE openmaster_test_support openmaster_analysis GTest::gtest
                       nlohmann_json::nlohmann_json)
 target_compile_definitions(test_apps PRIVATE
@@ -8,8 +9,10 @@ target_compile_definitions(test_apps PRIVATE
   OPENMASTER_BINARY_DIR="${CMAKE_BINARY_DIR}"
   OPENMASTER_EXE="$<TARGET_FILE:openmaster>"
   # The IDL-only second master-state writer (tests/link/second_source).
-  OPENMASTER_SECOND_SOURCE="$<TARGET_FILE:second_master_source>")
-add_dependencies(test_apps openmaster second_master_source)
+  OPENMASTER_SECOND_SOURCE="$<TARGET_FILE:second_master_source>"
+  # The IDL-only subscriber (tests/interop).
+  OPENMASTER_IDL_SUBSCRIBER="$<TARGET_FILE:interop_idl_subscriber>")
+add_dependencies(test_apps openmaster second_master_source interop_idl_subscriber)
 openmaster_target_defaults(test_apps)
 # One at a time (RESOURCE_LOCK): these tests run whole sessions, several of them paced to the wall
 # clock with two real-time processes over DDS, and compare figures that depend on the processes

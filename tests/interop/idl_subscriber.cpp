@@ -9,8 +9,8 @@
 //   orientation = (0, 0, sin(0.005k), cos(0.005k)), wrist = (0.01k, −0.02k) rad,
 //   grasp = k / (count − 1); PoseStamped: same position and orientation, frame_id
 //   "console_world", stamp within 60 s of this machine's wall clock.
-// Usage: interop_idl_subscriber <namespace> <count> <timeout_s> [console]. Domain: ROS_DOMAIN_ID
-// (0 if unset). Confined to loopback by its own CycloneDDS configuration.
+// Usage: interop_idl_subscriber <namespace> <count> <timeout_s> [console|console-wallclock].
+// Domain: ROS_DOMAIN_ID (0 if unset). Confined to loopback by its own CycloneDDS configuration.
 //
 // With `console` the publisher is `openmaster console --transport dds` (simulated devices and
 // operator), whose values are not known in advance; every field is then checked against what
@@ -20,6 +20,9 @@
 // grasp in [0, 1] — and the left PoseStamped k carries exactly the position and orientation of
 // left MasterState k, frame_id "console_world", stamp within 60 s of the wall clock when the
 // sample is valid and 0 when it is not (CRTK: invalid data).
+// With `console-wallclock` (a console on its devices, `--devices hardware`: its cycles on the wall
+// clock) the same, except that stamp_ns only has to increase, and the mean period over the
+// samples is printed ("mean period … ms").
 
 #include <dds/dds.h>
 
@@ -94,6 +97,8 @@ void check_pose(const geometry_msgs_msg_dds__PoseStamped_& p, int k) {
 }
 
 // Console mode: one hand's MasterState k given the previous one.
+bool g_wallclock = false;  // console-wallclock: the stamps are the cycles' wall-clock times
+
 void check_console_master(const openmaster_msgs_msg_dds__MasterState_& m,
                           const openmaster_msgs_msg_dds__MasterState_* prev, int side, int k) {
   check(m.side == side, "side", k);
@@ -102,7 +107,11 @@ void check_console_master(const openmaster_msgs_msg_dds__MasterState_& m,
   check(m.clutch == 0 || m.clutch == 1, "clutch", k);
   if (prev != nullptr) {
     check(m.seq == prev->seq + 1, "seq (+1)", k);
-    check(m.stamp_ns - prev->stamp_ns == 5000000, "stamp_ns (+5 ms)", k);
+    if (g_wallclock) {
+      check(m.stamp_ns > prev->stamp_ns, "stamp_ns (increasing)", k);
+    } else {
+      check(m.stamp_ns - prev->stamp_ns == 5000000, "stamp_ns (+5 ms)", k);
+    }
   }
   double n2 = 0.0;
   for (int i = 0; i < 3; ++i) {
@@ -137,11 +146,14 @@ void check_console_pose(const geometry_msgs_msg_dds__PoseStamped_& p,
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 4 && !(argc == 5 && std::strcmp(argv[4], "console") == 0)) {
-    std::fprintf(stderr, "usage: %s <namespace> <count> <timeout_s> [console]\n", argv[0]);
+  if (argc != 4 && !(argc == 5 && (std::strcmp(argv[4], "console") == 0 ||
+                                   std::strcmp(argv[4], "console-wallclock") == 0))) {
+    std::fprintf(stderr, "usage: %s <namespace> <count> <timeout_s> [console|console-wallclock]\n",
+                 argv[0]);
     return 2;
   }
   const bool console = argc == 5;
+  g_wallclock = console && std::strcmp(argv[4], "console-wallclock") == 0;
   const std::string ns = argv[1];
   const int count = std::atoi(argv[2]);
   const int timeout_s = std::atoi(argv[3]);
@@ -279,6 +291,11 @@ int main(int argc, char** argv) {
     std::printf("console: left seq %u..%u, %d engaged; right %d samples\n",
                 left.empty() ? 0U : left.front().seq, left.empty() ? 0U : left.back().seq, engaged,
                 got_right);
+    if (left.size() > 1) {
+      std::printf("console: left mean period %.4f ms\n",
+                  static_cast<double>(left.back().stamp_ns - left.front().stamp_ns) * 1e-6 /
+                      static_cast<double>(left.size() - 1));
+    }
   }
   dds_delete(dom);
   std::printf("IDL-only subscriber: MasterState %d/%d, PoseStamped %d/%d, field failures %d\n",

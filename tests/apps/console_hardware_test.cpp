@@ -1,0 +1,205 @@
+// `openmaster console --devices hardware` end to end (issue 20): `openmaster emulate --rig` runs
+// the console's devices as a process of its own — PiPERs and MF4005 axes behind emulated SLCAN
+// adapters on ptys, the grasp sensors' CSV on ptys, the pedals' input events on FIFOs — with the
+// MuJoCo leader rig and the simulated operator behind them (bench script, seed 5); the console
+// runs unchanged on it as on the hardware, on the wall clock, publishing over DDS to the bare
+// IDL-only subscriber (tests/interop). Measured: 60 s at 200 Hz, no missed slot, no lost or
+// malformed frame, every sample with fresh arm, wrist and grasp data after the start, and the
+// console's tool point against the rig's true one (the emulator's truth file, interpolated at
+// each master state's stamp) within 0.1 mm RMS of the same figure in `--devices emulated` mode.
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "analysis/session_reader.hpp"
+#include "app_test_support.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace at = openmaster::app_test;
+
+constexpr int kEmulateRt = 30;  // the devices: above the console, as hardware is not preempted
+constexpr int kConsoleRt = 20;
+
+struct TruthSample {
+  int64_t t_ns;
+  std::array<Eigen::Vector3d, 2> p;
+};
+
+std::vector<TruthSample> read_truth(const fs::path& path) {
+  std::vector<TruthSample> out;
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::replace(line.begin(), line.end(), ',', ' ');
+    std::istringstream ls(line);
+    TruthSample s{};
+    long long t = 0;
+    ls >> t >> s.p[0].x() >> s.p[0].y() >> s.p[0].z() >> s.p[1].x() >> s.p[1].y() >> s.p[1].z();
+    if (!ls) continue;
+    s.t_ns = t;
+    out.push_back(s);
+  }
+  return out;
+}
+
+// RMS of |p_W − truth(t)| over one hand's master states inside the truth's time span, m.
+double tracking_rms(const openmaster::analysis::MasterSeries& m, const std::vector<TruthSample>& tr,
+                    std::size_t hand, int& n) {
+  double sum = 0.0;
+  n = 0;
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < m.size(); ++i) {
+    const int64_t t = m.t_ns[i];
+    while (k + 1 < tr.size() && tr[k + 1].t_ns <= t) ++k;
+    if (k + 1 >= tr.size() || tr[k].t_ns > t) continue;
+    const double a = static_cast<double>(t - tr[k].t_ns) /
+                     static_cast<double>(std::max<int64_t>(1, tr[k + 1].t_ns - tr[k].t_ns));
+    const Eigen::Vector3d truth = (1.0 - a) * tr[k].p[hand] + a * tr[k + 1].p[hand];
+    sum += (m.p_W_m[i] - truth).squaredNorm();
+    ++n;
+  }
+  return n > 0 ? std::sqrt(sum / n) : -1.0;
+}
+
+// "est RMS mm" of each hand from `console`'s figures table.
+std::array<double, 2> printed_est_rms_mm(const std::string& log) {
+  std::array<double, 2> out{-1.0, -1.0};
+  std::istringstream in(log);
+  std::string line;
+  while (std::getline(in, line)) {
+    for (std::size_t h = 0; h < 2; ++h) {
+      const std::string side = h == 0 ? "right " : "left  ";
+      if (line.rfind(side, 0) != 0 || line.find('%') == std::string::npos) continue;
+      std::istringstream ls(line);
+      std::vector<std::string> tok;
+      std::string t;
+      while (ls >> t) tok.push_back(t);
+      if (tok.size() >= 11) out[h] = std::atof(tok[9].c_str());
+    }
+  }
+  return out;
+}
+
+class ConsoleHardware : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    dir_ = fs::temp_directory_path() / ("openmaster_hw_" + name + "_" + std::to_string(getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    domain_ = std::to_string(100 + (getpid() + 31 + static_cast<int>(name.size())) % 120);
+    ns_ = "hwtest_" + std::to_string(getpid());
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+  std::string domain_, ns_;
+};
+
+TEST_F(ConsoleHardware, SixtySecondsOnTheEmulatedRigTrackLikeTheEmulatedMode) {
+  const std::string seed = "5";
+  const fs::path dev = dir_ / "devices";
+  at::Proc emu(
+      {"emulate", "--rig", "--scenario", "bench", "--seed", seed, "--dir", dev.string(), "--truth",
+       (dir_ / "truth.csv").string(), "--rt-priority", std::to_string(kEmulateRt)},
+      dir_ / "emulate.log");
+  ASSERT_FALSE(emu.wait_line("emulate: ready", 60.0).empty()) << emu.log();
+
+  // The bare subscriber: both hands' MasterState and the left PoseStamped, every field checked.
+  at::Result sub;
+  std::thread subscriber([&] {
+    sub = at::run("ROS_DOMAIN_ID=" + domain_ + " " + OPENMASTER_IDL_SUBSCRIBER + " " + ns_ +
+                  " 11000 150 console-wallclock");
+  });
+  at::MachineStallWatch machine(kConsoleRt + 1);
+  at::Proc console({"console",
+                    "--devices",
+                    "hardware",
+                    "--config",
+                    (dev / "devices.yaml").string(),
+                    "--right",
+                    (dev / "leader_right.yaml").string(),
+                    "--left",
+                    (dev / "leader_left.yaml").string(),
+                    "--duration",
+                    "60",
+                    "--out",
+                    (dir_ / "hw").string(),
+                    "--transport",
+                    "dds",
+                    "--dds-wait",
+                    "60",
+                    "--domain",
+                    domain_,
+                    "--namespace",
+                    ns_,
+                    "--rt-priority",
+                    std::to_string(kConsoleRt)},
+                   dir_ / "console.log");
+  const int code = console.wait_exit(150.0);
+  machine.stop();
+  subscriber.join();
+  emu.signal(SIGTERM);
+  EXPECT_EQ(emu.wait_exit(20.0), 0) << emu.log();
+  const std::string clog = console.log();
+  std::printf("%s\n", clog.substr(clog.find("console: stopped")).c_str());
+  ASSERT_EQ(code, 0) << clog;
+  EXPECT_NE(clog.find("console: stopped: end"), std::string::npos) << clog;
+  // 200 Hz on the wall clock: no missed slot, unless the machine itself stalled beside it.
+  double stall_ms = 0.0;
+  for (const auto& l : machine.late()) stall_ms = std::max(stall_ms, l.late_ns * 1e-6);
+  if (clog.find(" 0 missed slots") == std::string::npos) {
+    EXPECT_GE(stall_ms, 5.0) << "missed slots while the reference loops were on time\n" << clog;
+  }
+  EXPECT_NE(clog.find("(0 malformed)"), std::string::npos) << clog;
+  EXPECT_NE(clog.find("dds    write failures 0"), std::string::npos) << clog;
+  EXPECT_NE(clog.find("0 dropped"), std::string::npos) << clog;
+  EXPECT_EQ(sub.exit_code, 0) << sub.output;
+  std::printf("%s", sub.output.c_str());
+
+  // The same motion with `--devices emulated` (lockstep on the same rig, seed and script).
+  const at::Result ref =
+      at::run(std::string(OPENMASTER_EXE) + " console --devices emulated --scenario bench " +
+              "--duration 60 --seed " + seed + " --out '" + (dir_ / "emu").string() + "'");
+  ASSERT_EQ(ref.exit_code, 0) << ref.output;
+  const std::array<double, 2> ref_mm = printed_est_rms_mm(ref.output);
+
+  const std::vector<TruthSample> truth = read_truth(dir_ / "truth.csv");
+  ASSERT_GT(truth.size(), 50'000u);
+  const openmaster::analysis::SessionData d =
+      openmaster::analysis::read_session(dir_ / "hw" / "session.mcap");
+  ASSERT_EQ(d.hands.size(), 2u);
+  for (std::size_t h = 0; h < 2; ++h) {
+    const auto& m = d.hands[h].master;
+    ASSERT_GT(m.size(), 11'500u) << d.hands[h].side;
+    // Every sample after the first second carries fresh arm, wrist and grasp data (a lost or
+    // late frame clears its flag).
+    int bad = 0;
+    for (std::size_t i = 200; i < m.size(); ++i) bad += (m.flags[i] & 0x0F) != 0x0F;
+    EXPECT_EQ(bad, 0) << d.hands[h].side;
+    int n = 0;
+    const double rms_mm = tracking_rms(m, truth, h, n) * 1e3;
+    std::printf(
+        "%s: tool point vs the rig's truth over %d samples: %.4f mm RMS (hardware, wall clock); "
+        "%.4f mm RMS with --devices emulated\n",
+        d.hands[h].side.c_str(), n, rms_mm, ref_mm[h]);
+    EXPECT_GT(n, 11'000);
+    ASSERT_GE(ref_mm[h], 0.0) << ref.output;
+    EXPECT_LE(rms_mm, ref_mm[h] + 0.1) << d.hands[h].side;
+  }
+}
+
+}  // namespace
