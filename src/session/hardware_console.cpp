@@ -61,6 +61,9 @@ HardwareConsole::HardwareConsole(const HardwareConsoleConfig& config, const std:
         "hardware console: ramp_s, stop_hold_s ≥ 0, runaway_rad_s > 0 and 0 < sag_rad_s < "
         "runaway_rad_s");
   }
+  // The safe stop ends with the arms disabled (0x471), whatever the device file says for other
+  // users of the driver: a stray frame after the stop can then move nothing.
+  for (devices::HandDevicesConfig& h : config_.devices.hands) h.arm.disable_on_deactivate = true;
   hw_ = std::make_unique<devices::HardwareDevices>(config_.devices, clock_);
   for (std::size_t h = 0; h < 2 && page_pedals; ++h) {
     page_pedal_[h] = std::make_unique<PagePedal>(*hw_->hand(h).pedal);

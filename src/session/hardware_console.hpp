@@ -9,7 +9,8 @@
 //   console.run(stop, sink);   // cycles; the outputs ramp 0 → 1 over ramp_s while the joint
 //                              // speeds are watched (a runaway aborts to damped hold)
 //   // every exit — end, signal, exception, a fault — stops exactly once: damped hold for
-//   // stop_hold_s, then every device deactivated (the destructor does it if nothing else did)
+//   // stop_hold_s, then every device deactivated and the arms disabled (the destructor does it
+//   // if nothing else did)
 //
 // estop() (page or keyboard): the PiPERs' e-stop frame, the wrist motors off, then the stop.
 

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -199,6 +200,54 @@ TEST_F(ConsoleHardware, SixtySecondsOnTheEmulatedRigTrackLikeTheEmulatedMode) {
     EXPECT_GT(n, 11'000);
     ASSERT_GE(ref_mm[h], 0.0) << ref.output;
     EXPECT_LE(rms_mm, ref_mm[h] + 0.1) << d.hands[h].side;
+  }
+}
+
+// The stops through the emulate process: SIGTERM, and an e-stop from the command file (as the
+// page sends it). Each is named on exit and leaves both emulated arms disabled; the e-stop's
+// frame reaches the emulated PiPERs and the wrist motors get their motor-off command.
+TEST_F(ConsoleHardware, ASignalAndAnEStopEachLeaveTheEmulatedArmsDisabledAndSayWhy) {
+  for (const std::string how : {"signal", "e-stop"}) {
+    const fs::path dev = dir_ / ("devices-" + how);
+    at::Proc emu({"emulate", "--rig", "--scenario", "bench", "--seed", "5", "--dir", dev.string(),
+                  "--rt-priority", std::to_string(kEmulateRt)},
+                 dir_ / ("emulate-" + how + ".log"));
+    ASSERT_FALSE(emu.wait_line("emulate: ready", 60.0).empty()) << emu.log();
+    const fs::path commands = dir_ / ("commands-" + how);
+    std::ofstream(commands).flush();
+    at::Proc console(
+        {"console", "--devices", "hardware", "--config", (dev / "devices.yaml").string(), "--right",
+         (dev / "leader_right.yaml").string(), "--left", (dev / "leader_left.yaml").string(),
+         "--commands", commands.string(), "--rt-priority", std::to_string(kConsoleRt)},
+        dir_ / ("console-" + how + ".log"));
+    ASSERT_FALSE(console.wait_line("status t_s=", 60.0).empty()) << console.log();
+    std::this_thread::sleep_for(std::chrono::seconds(3));  // past the 1.5 s ramp
+    if (how == "signal") {
+      console.signal(SIGTERM);
+    } else {
+      std::ofstream(commands, std::ios::app) << R"({"cmd":"estop","side":"both"})"
+                                             << "\n";
+    }
+    ASSERT_EQ(console.wait_exit(30.0), 0) << console.log();
+    const std::string clog = console.log();
+    EXPECT_NE(clog.find("console: stopped: " + how), std::string::npos) << clog;
+    emu.signal(SIGTERM);
+    ASSERT_EQ(emu.wait_exit(20.0), 0) << emu.log();
+    const std::string elog = emu.log();
+    for (const char* hand : {"0", "1"}) {
+      const std::string at_end = std::string("emulate: hand ") + hand + " at the end: ";
+      const std::size_t p = elog.find(at_end);
+      ASSERT_NE(p, std::string::npos) << elog;
+      const std::string line = elog.substr(p, elog.find('\n', p) - p);
+      std::printf("%s: %s\n", how.c_str(), line.c_str());
+      EXPECT_NE(line.find("drives enabled 0/6"), std::string::npos) << line;
+      if (how == "e-stop") {
+        EXPECT_NE(line.find("e-stop engaged"), std::string::npos) << line;
+        EXPECT_NE(line.find("motor-off commands 1 / 1"), std::string::npos) << line;
+      } else {
+        EXPECT_NE(line.find("e-stop released"), std::string::npos) << line;
+      }
+    }
   }
 }
 
