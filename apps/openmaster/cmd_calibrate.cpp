@@ -26,6 +26,7 @@
 #include "devices/devices_config.hpp"
 #include "leader/config.hpp"
 #include "openmaster/command.hpp"
+#include "openmaster/envelope_check.hpp"
 #include "sim/calibration_rig.hpp"
 
 // In a namespace of its own: the commands are compiled several to a unit (apps/CMakeLists.txt).
@@ -157,7 +158,9 @@ std::string run_step(calibration::Session& s, const Options& o, leader::LeaderCo
 }
 
 void run(const Options& o) {
-  leader::LeaderConfig cfg = leader::load_leader_config(o.config);
+  std::vector<std::string> named_overrides;  // the file's `unsafe_overrides:`
+  leader::LeaderConfig cfg = leader::load_leader_config(o.config, &named_overrides);
+  (void)app::enforce_envelope_or_exit(cfg, named_overrides, o.config, "calibrate");
   if (!o.side.empty() && o.side != leader::side_name(cfg.side)) {
     fmt::print(stderr, "calibrate: --side {} but {} is the {} hand's config\n", o.side, o.config,
                leader::side_name(cfg.side));
@@ -171,7 +174,7 @@ void run(const Options& o) {
     throw cli::ExitCode{2};
   }
   sim::SimConsoleConfig sc;
-  if (!o.sim_config.empty()) core::apply_file(sc, o.sim_config);
+  if (!o.sim_config.empty()) core::apply_file(sc, o.sim_config);  // the simulated plant: no bounds
   const int arm = cfg.side == leader::Side::kRight ? sim::kArmRight : sim::kArmLeft;
   std::unique_ptr<sim::CalibrationRig> rig;
   std::string backend;
@@ -181,7 +184,9 @@ void run(const Options& o) {
     const std::string dc = o.devices_config.empty() ? std::string(OPENMASTER_SOURCE_DIR) +
                                                           "/config/devices_emulated.yaml"
                                                     : o.devices_config;
-    core::apply_file(ec.devices, dc);
+    std::vector<std::string> named_devices;
+    core::apply_file(ec.devices, dc, &named_devices);
+    (void)app::enforce_envelope_or_exit(ec.devices, named_devices, dc, "calibrate");
     rig = std::make_unique<sim::CalibrationRig>(ec, arm, std::string(OPENMASTER_SOURCE_DIR));
     backend = "real drivers against the protocol emulators (" + dc + ")";
   } else {
@@ -216,7 +221,10 @@ void run(const Options& o) {
     throw cli::ExitCode{1};
   }
   const std::string out = o.out.empty() ? o.config : o.out;
-  if (o.step != "pedal") calibration::write_leader_config(out, out_cfg);
+  // The overrides stay with the file (it loads again as it was given).
+  if (o.step != "pedal") {
+    calibration::write_leader_config(out, out_cfg, session::overrides_yaml(named_overrides));
+  }
   if (o.json) {
     fmt::print("{}\n", json);
   } else {

@@ -13,6 +13,7 @@
 #include "core/config.hpp"
 #include "devices/device_check.hpp"
 #include "openmaster/command.hpp"
+#include "openmaster/envelope_check.hpp"
 
 // In a namespace of its own: the commands are compiled several to a unit (apps/CMakeLists.txt).
 namespace openmaster::cmd_check {
@@ -35,8 +36,9 @@ void setup(CLI::App& app) {
     using namespace openmaster;
     devices::DevicesConfig config;
     std::string source = "built-in defaults";
+    std::vector<std::string> named_overrides;  // the file's `unsafe_overrides:`
     if (!opt->config.empty()) {
-      core::apply_file(config, opt->config);
+      core::apply_file(config, opt->config, &named_overrides);
       source = opt->config;
     } else if (opt->devices == "emulated") {
       core::apply_file(config,
@@ -45,6 +47,8 @@ void setup(CLI::App& app) {
     }
     if (opt->devices == "emulated") config.backend = devices::DeviceBackend::kEmulated;
     if (opt->devices == "hardware") config.backend = devices::DeviceBackend::kHardware;
+    // The limits the drivers are configured with (current clamps, watchdogs) before any opens.
+    (void)app::enforce_envelope_or_exit(config, named_overrides, source, "openmaster check");
     devices::CheckOptions options;
     options.measure_s = opt->measure_s;
     options.stop = opt->stop;

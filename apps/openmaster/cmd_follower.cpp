@@ -63,6 +63,7 @@
 #include "live/live_commands.hpp"
 #include "openmaster/command.hpp"
 #include "openmaster/dds_ends.hpp"
+#include "openmaster/envelope_check.hpp"
 #include "openmaster/live_ui.hpp"
 #include "session/follower_side.hpp"
 #include "session/session_recorder.hpp"
@@ -107,6 +108,7 @@ struct Options {
   live::LiveUiOptions ui;  // --ui
   std::string commands;    // --commands FILE
   FollowerRunConfig config;
+  std::vector<core::UnsafeOverride> unsafe_overrides;  // let through by the file's list
 };
 
 // --commands FILE: page commands as JSON lines, read on a thread of its own as the file grows
@@ -238,8 +240,10 @@ nlohmann::json source_figures(const session::FollowerSide& side, const app::Foll
   return j;
 }
 
-// DIR/summary.json gains "dds" (kept beside whatever else the file already holds).
-void write_summary(const fs::path& dir, const nlohmann::json& dds) {
+// DIR/summary.json gains "dds" and "unsafe_overrides" (kept beside whatever else the file already
+// holds).
+void write_summary(const fs::path& dir, const nlohmann::json& dds,
+                   const std::vector<core::UnsafeOverride>& unsafe_overrides) {
   const fs::path p = dir / "summary.json";
   nlohmann::json doc = nlohmann::json::object();
   if (fs::exists(p)) {
@@ -249,6 +253,7 @@ void write_summary(const fs::path& dir, const nlohmann::json& dds) {
   }
   doc["command"] = "follower";
   doc["dds"] = dds;
+  doc["unsafe_overrides"] = session::overrides_json(unsafe_overrides);
   std::ofstream(p) << doc.dump(2) << "\n";
 }
 
@@ -281,7 +286,8 @@ int run_follower(const Options& o) {
                           {"devices", "sim"},
                           {"follower_tau_s", fmt::format("{}", rcm.effective_tau_s())},
                           {"follower_dead_time_s", fmt::format("{}", rcm.effective_dead_time_s())},
-                          {"follower_lag_s", fmt::format("{}", side.lag_s())}},
+                          {"follower_lag_s", fmt::format("{}", side.lag_s())},
+                          {"unsafe_overrides", session::overrides_metadata(o.unsafe_overrides)}},
         /*lossless=*/false);
     side.record_to(&*rec, 0, /*record_master=*/true);
   }
@@ -342,7 +348,7 @@ int run_follower(const Options& o) {
     fmt::print("record {} messages written, {} dropped: {}\n", st.written, st.dropped(),
                rec->path().string());
   }
-  if (!o.out.empty()) write_summary(o.out, sources);
+  if (!o.out.empty()) write_summary(o.out, sources, o.unsafe_overrides);
   if (live) live->stop();
   return side.robot_failures() == 0 && dds.publish_failures() == 0 ? 0 : 1;
 }
@@ -394,14 +400,17 @@ void setup(CLI::App& app) {
     o.follower_tau_s = args->follower_tau_s;
     o.ui = args->ui;
     if (o.ui.enabled && o.out.empty()) o.out = app::default_ui_out_dir("follower").string();
-    if (!args->config.empty()) core::apply_file(o.config, args->config);
+    std::vector<std::string> named_overrides;  // the file's `unsafe_overrides:`
+    if (!args->config.empty()) core::apply_file(o.config, args->config, &named_overrides);
     if (args->domain != -2) o.config.dds.domain_id = args->domain;
     if (!args->ns.empty()) o.config.dds.topic_namespace = args->ns;
     if (o.rt_priority > 0) o.config.dds.realtime_priority = o.rt_priority;
     if (!args->follower_id.empty()) o.config.dds.identity = args->follower_id;
     for (const auto& name : args->allow_console) o.config.allow_consoles.push_back(name);
+    o.unsafe_overrides = app::enforce_envelope_or_exit(o.config, named_overrides, args->config,
+                                                       "openmaster follower");
     if (args->dump_config) {
-      fmt::print("{}", core::to_yaml(o.config));
+      fmt::print("{}{}", core::to_yaml(o.config), session::overrides_yaml(named_overrides));
       return;
     }
     if (o.duration_s < 0.0) {

@@ -17,6 +17,7 @@
 #include "core/realtime.hpp"
 #include "link/fault_stage.hpp"
 #include "openmaster/command.hpp"
+#include "openmaster/envelope_check.hpp"
 #include "openmaster/live_ui.hpp"
 #include "session/sim_session.hpp"
 
@@ -95,6 +96,7 @@ nlohmann::json summary_json(const SimArgs& args, const session::SimSessionOption
                           {"restarts", lf.restarts},
                           {"clock_steps", lf.clock_steps}};
   doc["follower_lag_ms"] = r.follower_lag_s * 1e3;
+  doc["unsafe_overrides"] = session::overrides_json(o.unsafe_overrides);
   for (std::size_t a = 0; a < 2; ++a) {
     doc["adapter"][a == 0 ? "right" : "left"] = {{"alignment_F_W", r.alignment_F_W[a]},
                                                  {"scale", r.scale[a]}};
@@ -148,7 +150,8 @@ int run(const SimArgs& args) {
   o.realtime = args.realtime;
   o.follower_tau_s = args.follower_tau_s;
   o.source_dir = OPENMASTER_SOURCE_DIR;
-  if (!args.config.empty()) core::apply_file(o.config, args.config);
+  std::vector<std::string> named_overrides;  // the file's `unsafe_overrides:`
+  if (!args.config.empty()) core::apply_file(o.config, args.config, &named_overrides);
   if (!args.inject.empty()) {
     try {
       o.config.link_fault = link::parse_fault_spec(args.inject);
@@ -157,8 +160,10 @@ int run(const SimArgs& args) {
       return 2;
     }
   }
+  o.unsafe_overrides =
+      app::enforce_envelope_or_exit(o.config, named_overrides, args.config, "openmaster sim");
   if (args.dump_config) {
-    fmt::print("{}", core::to_yaml(o.config));
+    fmt::print("{}{}", core::to_yaml(o.config), session::overrides_yaml(named_overrides));
     return 0;
   }
   o.out_dir = args.out.empty() ? fs::path("runs") / timestamp_dir() : fs::path(args.out);

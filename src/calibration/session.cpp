@@ -288,10 +288,11 @@ void write_file_atomic(const std::string& path, const std::string& text) {
   }
 }
 
-void write_leader_config(const std::string& path, const leader::LeaderConfig& config) {
+void write_leader_config(const std::string& path, const leader::LeaderConfig& config,
+                         const std::string& trailer) {
   leader::validate(config, path);
-  write_file_atomic(
-      path, "# Written by `openmaster calibrate` (docs/calibration.md).\n" + core::to_yaml(config));
+  write_file_atomic(path, "# Written by `openmaster calibrate` (docs/calibration.md).\n" +
+                              core::to_yaml(config) + trailer);
 }
 
 namespace {

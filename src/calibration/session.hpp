@@ -175,7 +175,9 @@ class Session {
 // write leaves the previous file untouched. Throws with the path on failure.
 void write_file_atomic(const std::string& path, const std::string& text);
 // to_yaml(config) + write_file_atomic, after validate() (throws with context on a bad result).
-void write_leader_config(const std::string& path, const leader::LeaderConfig& config);
+// `trailer` is appended as it is (the input's `unsafe_overrides:` line, if it had one).
+void write_leader_config(const std::string& path, const leader::LeaderConfig& config,
+                         const std::string& trailer = "");
 
 // Process-wide interrupt flag set by the SIGINT handler install_sigint_handler() installs.
 const std::atomic<bool>& interrupt_flag();

@@ -53,6 +53,27 @@ void ConfigReader::check_unknown_keys() const {
   }
 }
 
+void take_unsafe_overrides(YAML::Node& root, const std::string& source,
+                           std::vector<std::string>& out) {
+  const YAML::Node list = root["unsafe_overrides"];
+  if (!list.IsDefined()) return;
+  const auto mark = list.Mark();
+  const std::string where =
+      source + ":" + std::to_string(mark.line + 1) + ":" + std::to_string(mark.column + 1);
+  if (!list.IsSequence() && !list.IsNull()) {
+    throw ConfigError(where + ": key 'unsafe_overrides': expected a sequence of key paths, got " +
+                      config_detail::describe(list));
+  }
+  for (std::size_t i = 0; list.IsSequence() && i < list.size(); ++i) {
+    if (!list[i].IsScalar() || list[i].Scalar().empty()) {
+      throw ConfigError(where + ": key 'unsafe_overrides[" + std::to_string(i) +
+                        "]': expected a key path, got " + config_detail::describe(list[i]));
+    }
+    out.push_back(list[i].Scalar());
+  }
+  root.remove("unsafe_overrides");
+}
+
 std::string read_config_file(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw ConfigError(path + ": cannot open config file");

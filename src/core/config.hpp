@@ -235,9 +235,17 @@ class ConfigWriter {
   YAML::Emitter& out_;
 };
 
-// Applies the YAML text in `yaml` (named `source` in errors) onto `config`.
+// Takes the top-level `unsafe_overrides:` list (a sequence of key paths, core/envelope.hpp) out
+// of `root` into `out`; ConfigError if it is not a sequence of strings.
+void take_unsafe_overrides(YAML::Node& root, const std::string& source,
+                           std::vector<std::string>& out);
+
+// Applies the YAML text in `yaml` (named `source` in errors) onto `config`. With
+// `unsafe_overrides`, a top-level `unsafe_overrides:` list is accepted and its keys appended
+// there (without, it is an unknown key like any other).
 template <Visitable T>
-void apply_yaml(T& config, const std::string& yaml, const std::string& source) {
+void apply_yaml(T& config, const std::string& yaml, const std::string& source,
+                std::vector<std::string>* unsafe_overrides = nullptr) {
   YAML::Node root;
   try {
     root = YAML::Load(yaml);
@@ -250,6 +258,7 @@ void apply_yaml(T& config, const std::string& yaml, const std::string& source) {
     throw ConfigError(source + ": expected a map at the top level, got " +
                       config_detail::describe(root));
   }
+  if (unsafe_overrides != nullptr) take_unsafe_overrides(root, source, *unsafe_overrides);
   ConfigReader reader(root, source, "");
   config.visit(reader);
   reader.check_unknown_keys();
@@ -260,8 +269,9 @@ std::string read_config_file(const std::string& path);
 
 // Applies a YAML file onto `config` (defaults stay for keys the file does not set).
 template <Visitable T>
-void apply_file(T& config, const std::string& path) {
-  apply_yaml(config, read_config_file(path), path);
+void apply_file(T& config, const std::string& path,
+                std::vector<std::string>* unsafe_overrides = nullptr) {
+  apply_yaml(config, read_config_file(path), path, unsafe_overrides);
 }
 
 // Loads a config: defaults, then the file.

@@ -165,7 +165,8 @@ void validate(const LeaderConfig& c, const std::string& src) {
   positive(src, "model.mass_scale", c.model.mass_scale);
 }
 
-LeaderConfig load_leader_config(const std::string& path) {
+LeaderConfig load_leader_config(const std::string& path,
+                                std::vector<std::string>* unsafe_overrides) {
   const std::string text = core::read_config_file(path);
   // Peek at `side` to pick that hand's defaults; the strict pass below re-reads it.
   Side side = Side::kRight;
@@ -178,7 +179,7 @@ LeaderConfig load_leader_config(const std::string& path) {
     // apply_yaml reports the syntax error with its position.
   }
   LeaderConfig config = default_leader_config(side);
-  core::apply_yaml(config, text, path);
+  core::apply_yaml(config, text, path, unsafe_overrides);
   validate(config, path);
   return config;
 }

@@ -244,7 +244,10 @@ struct LeaderConfig {
 LeaderConfig default_leader_config(Side side);
 // Reads `side` from the file, starts from that side's defaults and applies the file strictly;
 // then validates (throws core::ConfigError naming the file and key).
-LeaderConfig load_leader_config(const std::string& path);
+// With `unsafe_overrides`, the file may carry a top-level `unsafe_overrides:` list (its keys are
+// appended there; core/envelope.hpp).
+LeaderConfig load_leader_config(const std::string& path,
+                                std::vector<std::string>* unsafe_overrides = nullptr);
 // Range checks shared by the loader and the constructors (throws core::ConfigError).
 void validate(const LeaderConfig& config, const std::string& source);
 

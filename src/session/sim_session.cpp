@@ -14,6 +14,7 @@
 #include "link/inproc.hpp"
 #include "session/channels.hpp"
 #include "session/follower_side.hpp"
+#include "session/safety_envelope.hpp"
 #include "session/session_recorder.hpp"
 #include "session/slot_monitor.hpp"
 #include "sim/scheduler.hpp"
@@ -105,7 +106,8 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
                        {"link_latency_s", fmt::format("{}", cfg.link_latency_s)},
                        {"devices", "sim"},
                        {"transport", "inproc"},
-                       {"link_fault", link::to_fault_spec(cfg.link_fault)}},
+                       {"link_fault", link::to_fault_spec(cfg.link_fault)},
+                       {"unsafe_overrides", overrides_metadata(o.unsafe_overrides)}},
                       /*lossless=*/!realtime);
   follower_side.record_to(&rec, 1, /*record_master=*/false);
   if (o.live != nullptr) {

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "core/envelope.hpp"
 #include "follower/follower_config.hpp"
 #include "leader/config.hpp"
 #include "link/fault_stage.hpp"
@@ -85,6 +86,9 @@ struct SimSessionOptions {
   // simulated operator) and is paced to the wall clock. Not owned; started by the session.
   live::LiveUi* live = nullptr;
   const std::atomic<bool>* stop = nullptr;  // set to end the session early (e.g. SIGINT)
+  // Safety-envelope overrides the config file asked for (session/safety_envelope.hpp); recorded
+  // in the MCAP metadata ("unsafe_overrides").
+  std::vector<core::UnsafeOverride> unsafe_overrides;
 };
 
 // What the page did to one hand (counts), reported in the summary.
