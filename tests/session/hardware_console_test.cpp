@@ -11,6 +11,8 @@
 //     with the PiPER's e-stop frame seen by the emulated arm and the wrist motors off.
 
 #include <gtest/gtest.h>
+#include <pthread.h>
+#include <sched.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -32,9 +34,31 @@ devices::DevicesConfig shipped_hardware() {
                                                  "/config/devices_hardware.yaml");
 }
 
+// The test thread at SCHED_FIFO while a rig lives: the emulators' threads, started from it,
+// inherit the policy, and the console's loop runs on it — as the devices and `console
+// --rt-priority` do outside a test. Time-shared on a loaded 2-core machine, the emulators' 1 kHz
+// thread was preempted past the PiPER's 25 ms feedback watchdog (the arm faulted, not the code).
+struct RealtimeScope {
+  explicit RealtimeScope(int priority) {
+    (void)pthread_getschedparam(pthread_self(), &policy, &saved);
+    sched_param p{};
+    p.sched_priority = priority;
+    ok = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) == 0;
+  }
+  ~RealtimeScope() {
+    if (ok) (void)pthread_setschedparam(pthread_self(), policy, &saved);
+  }
+  RealtimeScope(const RealtimeScope&) = delete;
+  RealtimeScope& operator=(const RealtimeScope&) = delete;
+  int policy = SCHED_OTHER;
+  sched_param saved{};
+  bool ok = false;
+};
+
 struct Rig {
   explicit Rig(const std::string& name, devices::ConsoleEmulatorOptions o = {})
-      : dir(fs::temp_directory_path() /
+      : rt(20),
+        dir(fs::temp_directory_path() /
             ("openmaster_hwconsole_" + std::to_string(::getpid()) + "_" + name)),
         emu(shipped_hardware(), with_dir(o, dir)) {
     emu.start();
@@ -61,6 +85,7 @@ struct Rig {
     emu.stop();
     fs::remove_all(dir);
   }
+  RealtimeScope rt;
   fs::path dir;
   devices::ConsoleEmulator emu;
   HardwareConsoleConfig config;
