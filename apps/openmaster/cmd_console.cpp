@@ -44,6 +44,7 @@
 #include "openmaster/command.hpp"
 #include "openmaster/console_hardware.hpp"
 #include "openmaster/dds_ends.hpp"
+#include "openmaster/envelope_check.hpp"
 #include "openmaster/live_ui.hpp"
 #include "session/console_session.hpp"
 
@@ -79,6 +80,7 @@ struct ConsoleRunOptions {
   int rt_priority = 0;      // SCHED_FIFO priority of the cycle and the DDS threads (0: off)
   live::LiveUiOptions ui;   // --ui
   ConsoleRunConfig config;
+  std::vector<core::UnsafeOverride> unsafe_overrides;  // let through by the file's list
 };
 
 // Reports the safe stop on stderr when it leaves scope (after the side has stopped).
@@ -194,12 +196,14 @@ int run_console(const ConsoleRunOptions& o) {
   std::optional<session::SessionRecorder> rec;
   if (!o.out.empty()) {
     fs::create_directories(o.out);
-    rec.emplace(fs::path(o.out) / "session.mcap", source_dir,
-                record::StringMap{{"devices", devices::device_backend_name(o.devices)},
-                                  {"command", "console"},
-                                  {"scenario", session::scenario_name(o.scenario)},
-                                  {"seed", std::to_string(o.seed)}},
-                /*lossless=*/!o.realtime);
+    rec.emplace(
+        fs::path(o.out) / "session.mcap", source_dir,
+        record::StringMap{{"devices", devices::device_backend_name(o.devices)},
+                          {"command", "console"},
+                          {"scenario", session::scenario_name(o.scenario)},
+                          {"seed", std::to_string(o.seed)},
+                          {"unsafe_overrides", session::overrides_metadata(o.unsafe_overrides)}},
+        /*lossless=*/!o.realtime);
     session.record_to(&*rec);
   }
   if (live) {
@@ -272,16 +276,19 @@ struct Args {
 // settings; every file is read and validated before any device opens.
 void run_hardware(const Args& a, bool duration_given) {
   app::HardwareRunOptions o;
+  const std::string devices_path =
+      a.config.empty() ? std::string(OPENMASTER_SOURCE_DIR) + "/config/devices_hardware.yaml"
+                       : a.config;
+  std::vector<std::string> named_devices, named_right, named_left;  // each file's overrides
   try {
-    o.config.devices = core::load_file<devices::DevicesConfig>(
-        a.config.empty() ? std::string(OPENMASTER_SOURCE_DIR) + "/config/devices_hardware.yaml"
-                         : a.config);
+    core::apply_file(o.config.devices, devices_path, &named_devices);
     if (o.config.devices.backend != devices::DeviceBackend::kHardware) {
-      throw core::ConfigError("backend: the device file of --devices hardware must say hardware");
+      throw core::ConfigError(devices_path +
+                              ": backend: the device file of --devices hardware must say hardware");
     }
     devices::validate_devices_config(o.config.devices);
-    core::apply_file(o.config.right, a.right);
-    core::apply_file(o.config.left, a.left);
+    core::apply_file(o.config.right, a.right, &named_right);
+    core::apply_file(o.config.left, a.left, &named_left);
   } catch (const std::exception& e) {
     fmt::print(stderr, "openmaster console: {}\n", e.what());
     throw cli::ExitCode{2};
@@ -289,6 +296,11 @@ void run_hardware(const Args& a, bool duration_given) {
   o.config.ramp_s = a.ramp_s;
   o.config.preflight.expect_firmware = a.expect_firmware;
   o.config.preflight.allow_firmware_mismatch = a.allow_firmware_mismatch;
+  o.unsafe_overrides = app::enforce_envelope_or_exit(
+      o.config,
+      app::prefixed_overrides(
+          {{"devices", named_devices}, {"right", named_right}, {"left", named_left}}),
+      devices_path + ", " + a.right + ", " + a.left, "openmaster console");
   o.duration_s = duration_given ? a.duration_s : 0.0;
   o.out = a.out;
   o.use_dds = a.transport == "dds";
@@ -386,7 +398,8 @@ void setup(CLI::App& app) {
     o.realtime = args->realtime;
     core::apply_file(o.config.devices,
                      std::string(OPENMASTER_SOURCE_DIR) + "/config/devices_emulated.yaml");
-    if (!args->config.empty()) core::apply_file(o.config, args->config);
+    std::vector<std::string> named_overrides;  // the file's `unsafe_overrides:`
+    if (!args->config.empty()) core::apply_file(o.config, args->config, &named_overrides);
     (void)session::parse_scenario(args->scenario, o.scenario);  // checked by IsMember
     o.seed = args->seed;
     if (o.seed != 0) o.config.console.world.truth.seed = o.seed;
@@ -404,8 +417,10 @@ void setup(CLI::App& app) {
       o.realtime = true;  // a person watches: paced to the wall clock
       if (o.out.empty()) o.out = app::default_ui_out_dir("console").string();
     }
+    o.unsafe_overrides = app::enforce_envelope_or_exit(o.config, named_overrides, args->config,
+                                                       "openmaster console");
     if (args->dump_config) {
-      fmt::print("{}", core::to_yaml(o.config));
+      fmt::print("{}{}", core::to_yaml(o.config), session::overrides_yaml(named_overrides));
       return;
     }
     if (!(o.duration_s > 0.0)) {

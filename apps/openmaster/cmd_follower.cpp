@@ -62,6 +62,7 @@
 #include "core/units.hpp"
 #include "live/live_commands.hpp"
 #include "openmaster/command.hpp"
+#include "openmaster/command_file.hpp"
 #include "openmaster/dds_ends.hpp"
 #include "openmaster/envelope_check.hpp"
 #include "openmaster/live_ui.hpp"
@@ -109,63 +110,6 @@ struct Options {
   std::string commands;    // --commands FILE
   FollowerRunConfig config;
   std::vector<core::UnsafeOverride> unsafe_overrides;  // let through by the file's list
-};
-
-// --commands FILE: page commands as JSON lines, read on a thread of its own as the file grows
-// (a regular file or a FIFO), parsed with the page's parser and queued for the 1 kHz loop.
-class CommandFile {
- public:
-  explicit CommandFile(const std::string& path) : path_(path) {
-    fd_ = open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-    if (fd_ < 0) {
-      throw std::runtime_error("--commands " + path + ": " + std::strerror(errno));
-    }
-    thread_ = std::thread([this] { read_loop(); });
-  }
-  ~CommandFile() {
-    stop_.store(true);
-    if (thread_.joinable()) thread_.join();
-    close(fd_);
-  }
-  CommandFile(const CommandFile&) = delete;
-  CommandFile& operator=(const CommandFile&) = delete;
-  bool poll(live::LiveCommand& cmd) noexcept { return ring_.try_pop(cmd); }
-
- private:
-  void read_loop() {
-    std::string pending;
-    std::array<char, 512> buf{};
-    while (!stop_.load()) {
-      const ssize_t n = read(fd_, buf.data(), buf.size());
-      if (n <= 0) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
-        continue;
-      }
-      pending.append(buf.data(), static_cast<std::size_t>(n));
-      std::size_t nl = 0;
-      while ((nl = pending.find('\n')) != std::string::npos) {
-        const std::string line = pending.substr(0, nl);
-        pending.erase(0, nl + 1);
-        if (line.empty()) continue;
-        const auto bytes =
-            std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(line.data()), line.size());
-        const live::LiveCommandResult r = live::parse_live_command(live::kLiveControlTopic, bytes);
-        if (!r.ok) {
-          fmt::print(stderr, "follower: command '{}' refused: {}\n", line, r.error);
-        } else if (!ring_.try_push(r.command)) {
-          fmt::print(stderr, "follower: command '{}' dropped (queue full)\n", line);
-        } else {
-          fmt::print("follower: command '{}' queued\n", line);
-        }
-        std::fflush(stdout);
-      }
-    }
-  }
-  std::string path_;
-  int fd_ = -1;
-  std::atomic<bool> stop_{false};
-  core::SpscRing<live::LiveCommand, 64> ring_;
-  std::thread thread_;
 };
 
 std::atomic<bool> g_stop{false};
@@ -273,8 +217,8 @@ int run_follower(const Options& o) {
       {.record_rate_hz = cfg.record_rate_hz, .state_rate_hz = cfg.state_rate_hz, .events = true});
   side.set_source_gate({.presence_window_ns = core::s_to_ns(cfg.second_source_window_s),
                         .rebind_silence_ns = core::s_to_ns(cfg.rebind_silence_s)});
-  std::unique_ptr<CommandFile> commands;
-  if (!o.commands.empty()) commands = std::make_unique<CommandFile>(o.commands);
+  std::unique_ptr<app::CommandFile> commands;
+  if (!o.commands.empty()) commands = std::make_unique<app::CommandFile>(o.commands, "follower");
   const follower::RcmConfig& rcm = side.config().rcm;
   std::optional<session::SessionRecorder> rec;
   if (!o.out.empty()) {

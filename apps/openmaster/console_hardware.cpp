@@ -20,6 +20,7 @@
 #include "openmaster/dds_ends.hpp"
 #include "openmaster/live_ui.hpp"
 #include "session/channels.hpp"
+#include "session/safety_envelope.hpp"
 #include "session/session_recorder.hpp"
 
 namespace openmaster::app {
@@ -257,9 +258,12 @@ int run_hardware_console(const HardwareRunOptions& o) {
   std::optional<session::SessionRecorder> rec;
   if (!o.out.empty()) {
     fs::create_directories(o.out);
-    rec.emplace(fs::path(o.out) / "session.mcap", source_dir,
-                record::StringMap{{"devices", "hardware"}, {"command", "console"}},
-                /*lossless=*/false);
+    rec.emplace(
+        fs::path(o.out) / "session.mcap", source_dir,
+        record::StringMap{{"devices", "hardware"},
+                          {"command", "console"},
+                          {"unsafe_overrides", session::overrides_metadata(o.unsafe_overrides)}},
+        /*lossless=*/false);
   }
   if (live) {
     live->accept_only({live::LiveCommandKind::kEngage, live::LiveCommandKind::kRelease,

@@ -15,7 +15,9 @@
 // configuration; 3 refused to start (preflight) or no follower matched.
 
 #include <string>
+#include <vector>
 
+#include "core/envelope.hpp"
 #include "link/dds_transport.hpp"
 #include "live/live_ui.hpp"
 #include "session/hardware_console.hpp"
@@ -32,6 +34,7 @@ struct HardwareRunOptions {
   int rt_priority = 0;      // SCHED_FIFO of the cycle and the DDS threads (0: off)
   live::LiveUiOptions ui;   // --ui
   std::string commands;     // --commands FILE
+  std::vector<core::UnsafeOverride> unsafe_overrides;  // let through by the files' lists
 };
 
 int run_hardware_console(const HardwareRunOptions& options);

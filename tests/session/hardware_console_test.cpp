@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstdio>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -236,6 +237,67 @@ TEST(HardwareConsole, AnExceptionAfterActivationAndAnEStopEachStopTheArms) {
       EXPECT_FALSE(rig.emu.wrist(h, 1).motor_on()) << h;
     }
   }
+}
+
+// One pedal per hand, each on its own input-event node: pressing one engages only its hand, and a
+// pedal unplugged mid-session (its node closes: EOF at the reader) releases its hand at once —
+// the driver faults the device as lost and reads it as released; at the latest the clutch's stale
+// window would — while the other hand stays engaged on its own pedal.
+TEST(HardwareConsole, TwoPedalsDriveTheirHandsAndAnUnpluggedOneReleasesItsHand) {
+  Rig rig("pedals");
+  HardwareConsole console(rig.config, OPENMASTER_SOURCE_DIR);
+  (void)console.start();
+  std::atomic<bool> stop{false};
+  struct Seen {
+    bool right = false, left = false;
+  };
+  Seen after_right, after_both, end;  // clutch states at 0.85 s, 1.15 s and 2.3 s
+  bool left_released_by_unplug = false;
+  leader::ClutchFault left_fault = leader::ClutchFault::kNone;
+  double left_released_at_s = -1.0;
+  int step = 0;
+  const auto engaged = [&](int h) { return console.side().hand(h).clutch_status().engaged; };
+  const StopCause cause = console.run(stop, 0.0, [&](int64_t now) {
+    const double t = static_cast<double>(now - console.stats().run_start_ns) * 1e-9;
+    if (step == 0 && t >= 0.6) {
+      rig.emu.pedal(0).press();  // right only
+      ++step;
+    } else if (step == 1 && t >= 0.85) {
+      after_right = {engaged(0), engaged(1)};
+      rig.emu.pedal(1).press();
+      ++step;
+    } else if (step == 2 && t >= 1.15) {
+      after_both = {engaged(0), engaged(1)};
+      rig.emu.pedal(1).unplug();  // the left pedal's cable, while pressed
+      ++step;
+    } else if (step == 3 && !engaged(1)) {
+      left_released_by_unplug = true;
+      left_released_at_s = t - 1.15;
+      left_fault = console.side().hand(1).clutch_status().fault;
+      ++step;
+    } else if (t >= 2.3) {
+      end = {engaged(0), engaged(1)};
+      stop.store(true);
+    }
+  });
+  EXPECT_EQ(cause, StopCause::kSignal);
+  EXPECT_TRUE(after_right.right);
+  EXPECT_FALSE(after_right.left) << "the right pedal engaged the left hand";
+  EXPECT_TRUE(after_both.right);
+  EXPECT_TRUE(after_both.left);
+  ASSERT_TRUE(left_released_by_unplug) << "the unplugged pedal's hand stayed engaged";
+  std::printf("left pedal unplugged: its hand released after %.3f s (%s), pedal %s: %s\n",
+              left_released_at_s, leader::clutch_fault_name(left_fault),
+              devices::device_state_name(console.hardware().hand(1).pedal->state()),
+              console.hardware().hand(1).pedal->fault().what);
+  // The reason: the pedal device itself is faulted as lost (EOF on its node), not merely quiet.
+  const devices::EvdevPedal& pedal = *console.hardware().hand(1).pedal;
+  EXPECT_EQ(pedal.state(), devices::DeviceState::kFault);
+  EXPECT_NE(std::string(pedal.fault().what).find("lost"), std::string::npos) << pedal.fault().what;
+  // Within the clutch's stale window (0.5 s) and a cycle or two.
+  EXPECT_LE(left_released_at_s, console.side().hand(1).config().clutch.stale_after_s + 0.05);
+  EXPECT_TRUE(end.right) << "the right hand lost its engagement with the left pedal";
+  EXPECT_FALSE(end.left);
 }
 
 }  // namespace
