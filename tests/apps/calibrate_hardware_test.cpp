@@ -180,10 +180,6 @@ class CalibrateHardware : public ::testing::Test {
     if (emu_) {
       emu_->signal(SIGTERM);
       (void)emu_->wait_exit(20.0);
-      const std::string elog = emu_->log();
-      const std::size_t g = elog.find("emulate: rig ");
-      if (g != std::string::npos)
-        std::printf("%s\n", elog.substr(g, elog.find('\n', g) - g).c_str());
     }
     fs::remove_all(dir_);
   }
