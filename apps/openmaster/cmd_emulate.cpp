@@ -170,10 +170,7 @@ void run(const Options& o) {
     emu->stop();
   }
   print_bus_stats(*emu);
-  if (rig) {
-    fmt::print("emulate: rig {} physics steps, longest gap between emulator cycles {:.2f} ms\n",
-               rig->steps(), 1e-6 * static_cast<double>(rig->worst_cycle_gap_ns()));
-  }
+  if (rig) fmt::print("emulate: rig {} physics steps\n", rig->steps());
   fmt::print("emulate: stopped ({})\n", sig > 0 ? strsignal(sig) : "duration elapsed");
 }
 

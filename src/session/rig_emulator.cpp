@@ -4,7 +4,6 @@
 #include <fmt/core.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -349,11 +348,6 @@ int64_t RigEmulator::steps() const {
   return steps_;
 }
 
-int64_t RigEmulator::worst_cycle_gap_ns() const {
-  const std::lock_guard lock(mutex_);
-  return worst_gap_ns_;
-}
-
 bool RigEmulator::moving() const {
   const std::lock_guard lock(mutex_);
   return moving_;
@@ -364,8 +358,6 @@ void RigEmulator::tick(int64_t wall_ns) noexcept {
   const std::lock_guard lock(mutex_);
   Plants& p = *plants_;
   if (wall_ns >= 0) {
-    if (last_wall_ns_ >= 0) worst_gap_ns_ = std::max(worst_gap_ns_, wall_ns - last_wall_ns_);
-    last_wall_ns_ = wall_ns;
     for (std::size_t a = 0; a < kHands; ++a) {
       const int arm = static_cast<int>(a);
       if (commands_fd_ >= 0 && !p.arm[a].enabled) {

@@ -85,9 +85,6 @@ class RigEmulator {
   // Physics steps so far, and whether the operator has started (both arms enabled).
   [[nodiscard]] int64_t steps() const;
   [[nodiscard]] bool moving() const;
-  // The longest wall-clock gap between two emulator cycles so far (1 ms when on time), ns: a
-  // device that went silent for longer than a driver's watchdog shows here.
-  [[nodiscard]] int64_t worst_cycle_gap_ns() const;
   // The rig's true wrist parameters per side, as YAML (what the wrist calibration steps should
   // recover): drive-reported/commanded ratio, K_t, stiction and its friction current, and the
   // Eq. 2 gravity current (commanded A, motor sign) on a 0.1 rad grid of wrist postures with the
@@ -134,7 +131,6 @@ class RigEmulator {
   std::string commands_carry_;
   int64_t commands_polls_ = 0;
   int64_t commands_line_ = 0;
-  int64_t last_wall_ns_ = -1, worst_gap_ns_ = 0;
 };
 
 }  // namespace openmaster::session

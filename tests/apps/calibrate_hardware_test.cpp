@@ -266,8 +266,6 @@ class CalibrateHardware : public ::testing::Test {
     EXPECT_EQ(emu_->wait_exit(20.0), 0) << emu_->log();
     const std::string elog = emu_->log();
     emu_.reset();
-    const std::size_t g = elog.find("emulate: rig ");
-    if (g != std::string::npos) std::printf("%s\n", elog.substr(g, elog.find('\n', g) - g).c_str());
     const std::size_t p = elog.find("emulate: hand 0 at the end: ");
     return p == std::string::npos ? elog : elog.substr(p, elog.find('\n', p) - p);
   }
