@@ -332,22 +332,10 @@ void run_hardware(const Options& o, const leader::LeaderConfig& cfg,
   }
   if (o.step == "grasp") r.grasp = h.grasp.get();
   if (o.step == "pedal") r.pedal = h.pedal.get();
-  // The loop's timing, printed on every exit (a drive watchdog trips after 20–25 ms without a
-  // cycle: the worst lateness tells a stalled host from a silent device).
-  struct Timing {
-    int64_t ticks = 0, worst_late_ns = 0;
-    ~Timing() {
-      fmt::print(stderr,
-                 "calibrate: {} cycles at 200 Hz on the wall clock, worst lateness {:.2f} ms\n",
-                 ticks, 1e-6 * static_cast<double>(worst_late_ns));
-    }
-  } timing;
   int64_t next_ns = clock.now_ns();
   r.tick = [&] {
     next_ns += static_cast<int64_t>(std::llround(r.period_s * 1e9));
     const int64_t now = clock.now_ns();
-    ++timing.ticks;
-    timing.worst_late_ns = std::max(timing.worst_late_ns, now - next_ns);
     if (now - next_ns > 50'000'000) next_ns = now;  // a stall: no burst of late ticks after it
     clock.sleep_until_ns(next_ns);
   };

@@ -132,12 +132,6 @@ RigEmulator::RigEmulator(const ConsoleSessionConfig& config, RigEmulatorOptions 
     for (std::size_t a = 0; a < kHands; ++a) {
       world_->set_grasp_lever_deg(static_cast<int>(a), 0.0);
       world_->set_pedal(static_cast<int>(a), false);
-      const auto q = world_->q(static_cast<int>(a));
-      for (std::size_t j = 0; j < 6; ++j) {
-        rest_[a].p_des_rad[j] = q[j];
-        rest_[a].kp[j] = 60.0;
-        rest_[a].kd[j] = 2.0;
-      }
     }
   }
 }
@@ -360,14 +354,8 @@ void RigEmulator::tick(int64_t wall_ns) noexcept {
   if (wall_ns >= 0) {
     for (std::size_t a = 0; a < kHands; ++a) {
       const int arm = static_cast<int>(a);
-      if (commands_fd_ >= 0 && !p.arm[a].enabled) {
-        // The arm not switched on lies on its rest (a calibration drives the other one).
-        world_->set_mit_command(arm, rest_[a]);
-        world_->set_drives_enabled(arm, true);
-      } else {
-        world_->set_mit_command(arm, p.arm[a].command);
-        world_->set_drives_enabled(arm, p.arm[a].enabled);
-      }
+      world_->set_mit_command(arm, p.arm[a].command);
+      world_->set_drives_enabled(arm, p.arm[a].enabled);
       for (std::size_t k = 0; k < 2; ++k) {
         world_->wrist_motor(arm, static_cast<int>(k))
             .command(p.wrist[a][k].sign * p.wrist[a][k].iq_a);

@@ -52,8 +52,7 @@ struct RigEmulatorOptions {
   //   {"op":"pedal","side":"right","pressed":true}  press (false: release) the hand's pedal
   // ("side":"both" acts on both hands). When set, the scripted operator is off: the person
   // starts hands off, levers open, pedals up, and the rig steps as soon as either arm is
-  // enabled (a calibration drives one hand; an arm not switched on lies on its rest, held at its
-  // start posture). Each applied line prints "emulate: operator: …".
+  // enabled (a calibration drives one hand). Each applied line prints "emulate: operator: …".
   std::string operator_commands;
 };
 
@@ -124,9 +123,7 @@ class RigEmulator {
   bool moving_ = false;
   std::array<bool, 2> pedal_{};
   std::array<Person, 2> person_{};
-  std::unique_ptr<sim::OperatorModel> grip_;
-  std::array<devices::MitCommand, 2> rest_{};  // an arm not switched on rests here (operator mode)
-                                               // // the gripping hands' impedance (operator mode)
+  std::unique_ptr<sim::OperatorModel> grip_;  // the gripping hands' impedance (operator mode)
   int commands_fd_ = -1;
   std::string commands_carry_;
   int64_t commands_polls_ = 0;
