@@ -134,9 +134,6 @@ void run(const Options& o) {
     }
     write_file(o.dir + "/wrist_truth.yaml", "the emulated rig's true wrist parameters",
                rig->wrist_truth_yaml());
-    write_file(o.dir + "/arm_truth.yaml",
-               "the Eq. 1 S_g, tau_b over the postures of `calibrate arm-gravity` (8 postures)",
-               rig->arm_truth_yaml(8));
   } else {
     if (!o.operator_commands.empty()) {
       throw std::invalid_argument("emulate: --operator-commands needs --rig");

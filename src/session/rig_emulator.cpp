@@ -11,7 +11,6 @@
 #include <stdexcept>
 #include <vector>
 
-#include "calibration/arm_gravity.hpp"
 #include "core/config.hpp"
 #include "leader/config.hpp"
 #include "model/chain.hpp"
@@ -178,53 +177,6 @@ std::string RigEmulator::wrist_truth_yaml() const {
                            t.wrist_motor_sign[1] * g[7] / nm_per_commanded_a);
       }
     }
-  }
-  return out;
-}
-
-std::string RigEmulator::arm_truth_yaml(int postures) const {
-  const std::lock_guard lock(mutex_);
-  calibration::ArmGravityOptions o;
-  o.postures = postures;
-  std::string out;
-  for (int a = 0; a < static_cast<int>(kHands); ++a) {
-    const model::Chain& nominal = world_->nominal_chain();
-    const model::Chain& truth = world_->true_chain(a);
-    model::Workspace ws_n(nominal), ws_t(truth);
-    model::VectorX q(sim::kRigArmDof), g_n(sim::kRigArmDof), g_t(sim::kRigArmDof);
-    const auto q0 = world_->q(a);
-    for (int i = 0; i < sim::kRigArmDof; ++i) q[i] = q0[static_cast<std::size_t>(i)];
-    devices::ArmVector centre{};
-    for (std::size_t j = 0; j < 6; ++j) centre[j] = q0[j];
-    std::array<double, 6> sxx{}, sx{}, sxy{}, sy{};
-    int n = 0;
-    for (const devices::ArmVector& p : calibration::arm_gravity_postures(centre, o)) {
-      for (int k = -4; k <= 4; ++k) {  // through each posture's sweep
-        for (int j = 0; j < 6; ++j) q[j] = p[static_cast<std::size_t>(j)] + o.sweep_rad * k / 4.0;
-        model::gravity(nominal, ws_n, q, g_n);
-        model::gravity(truth, ws_t, q, g_t);
-        ++n;
-        for (std::size_t j = 0; j < 6; ++j) {
-          const double x = g_n[static_cast<int>(j)];
-          const double y = g_t[static_cast<int>(j)] / world_->drive_scale(a)[j];
-          sxx[j] += x * x;
-          sx[j] += x;
-          sxy[j] += x * y;
-          sy[j] += y;
-        }
-      }
-    }
-    std::array<double, 6> S{}, b{};
-    for (std::size_t j = 0; j < 6; ++j) {
-      const double det = n * sxx[j] - sx[j] * sx[j];
-      S[j] = std::abs(det) < 1e-9 * n * n ? 1.0 : (n * sxy[j] - sx[j] * sy[j]) / det;
-      b[j] = (sy[j] - S[j] * sx[j]) / n;
-    }
-    out += fmt::format(
-        "{}:\n  postures: {}\n  gravity_scale: [{:.6g}, {:.6g}, {:.6g}, {:.6g}, {:.6g}, {:.6g}]\n"
-        "  bias_torque_nm: [{:.6g}, {:.6g}, {:.6g}, {:.6g}, {:.6g}, {:.6g}]\n",
-        a == 0 ? "right" : "left", postures, S[0], S[1], S[2], S[3], S[4], S[5], b[0], b[1], b[2],
-        b[3], b[4], b[5]);
   }
   return out;
 }

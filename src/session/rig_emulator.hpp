@@ -89,10 +89,6 @@ class RigEmulator {
   // Eq. 2 gravity current (commanded A, motor sign) on a 0.1 rad grid of wrist postures with the
   // arm at its start posture.
   [[nodiscard]] std::string wrist_truth_yaml() const;
-  // The Eq. 1 parameters `calibrate arm-gravity` should recover on this rig per side, as YAML:
-  // least squares of true gravity / drive scale on the model gravity over the postures (and
-  // sweeps) the step visits from the arm's start posture with `postures` postures.
-  [[nodiscard]] std::string arm_truth_yaml(int postures) const;
 
  private:
   struct Plants;

@@ -18,8 +18,6 @@
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -357,43 +355,6 @@ TEST_F(CalibrateHardware, WristBreakawayRecoversGravityAndFrictionPerPosture) {
           << "row " << i << " q" << k + 7;
     }
   }
-  EXPECT_NE(arm_at_end().find("drives enabled 0/6"), std::string::npos);
-}
-
-// Commanded postures: the console's PD drives the arm through them (MIT frames) while the person
-// keeps clear. Starts from the shipped S_g = 1, tau_b = 0; compared with the rig's oracle over the
-// postures the step visits (DIR/arm_truth.yaml: least squares of true gravity / drive scale on
-// the model gravity), as tests/calibration does.
-TEST_F(CalibrateHardware, ArmGravityRecoversScaleAndBiasOnCommandedPostures) {
-  const fs::path start = start_config([](YAML::Node& n) {
-    n["arm"]["gravity_scale"] = std::vector<double>(6, 1.0);
-    n["arm"]["bias_torque_nm"] = std::vector<double>(6, 0.0);
-  });
-  const fs::path out = dir_ / "out.yaml";
-  const StepRun r = run_step("arm-gravity", start, out, {"--postures", "8"});
-  ASSERT_EQ(r.exit_code, 0) << r.out;
-  ASSERT_EQ(r.prompts.size(), 1u) << r.out;
-  const std::size_t j0 = r.out.find("{\"step\":\"arm-gravity\"");
-  ASSERT_NE(j0, std::string::npos) << r.out;
-  const nlohmann::json res = nlohmann::json::parse(r.out.substr(j0, r.out.find('\n', j0) - j0));
-  const auto S = written(out)["arm"]["gravity_scale"].as<std::vector<double>>();
-  const auto b = written(out)["arm"]["bias_torque_nm"].as<std::vector<double>>();
-  const YAML::Node arm_truth = YAML::LoadFile((dev_ / "arm_truth.yaml").string())["right"];
-  ASSERT_EQ(arm_truth["postures"].as<int>(), 8);
-  const auto S_t = arm_truth["gravity_scale"].as<std::vector<double>>();
-  const auto b_t = arm_truth["bias_torque_nm"].as<std::vector<double>>();
-  int identified = 0;
-  for (std::size_t j = 0; j < 6; ++j) {
-    const bool with_scale = res["S_g_sigma"][j].get<double>() > 0.0;
-    identified += with_scale ? 1 : 0;
-    std::printf("  J%zu: S_g %.3f (truth %.3f)%s  tau_b %+.4f (truth %+.4f) N·m\n", j + 1, S[j],
-                S_t[j], with_scale ? "" : " kept", b[j], b_t[j]);
-    if (with_scale) {
-      EXPECT_NEAR(S[j], S_t[j], 0.05 * std::abs(S_t[j])) << "J" << j + 1;
-    }
-    EXPECT_NEAR(b[j], b_t[j], 0.03) << "J" << j + 1;
-  }
-  EXPECT_GE(identified, 2);  // J2 and J3 carry the arm's weight
   EXPECT_NE(arm_at_end().find("drives enabled 0/6"), std::string::npos);
 }
 
