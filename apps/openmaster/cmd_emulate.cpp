@@ -47,7 +47,6 @@ struct Options {
   std::string scenario = "procedure";
   uint64_t seed = 0;
   std::string truth;
-  std::string operator_commands;
   int rt_priority = 0;  // SCHED_FIFO of every emulator thread (0: off)
 };
 
@@ -85,8 +84,7 @@ void print_bus_stats(devices::ConsoleEmulator& emu) {
     int enabled = 0;
     for (int j = 0; j < 6; ++j) enabled += p.enabled(j) ? 1 : 0;
     fmt::print(
-        "emulate: hand {} at the end: PiPER drives enabled {}/6, MIT {}, e-stop {}; wrist "
-        "motor-off "
+        "emulate: hand {} at the end: PiPER drives enabled {}/6, MIT {}, e-stop {}; wrist motor-off "
         "commands {} / {}\n",
         h, enabled, p.mit_active() ? "active" : "inactive", p.estopped() ? "engaged" : "released",
         emu.wrist(h, 0).counters().motor_off, emu.wrist(h, 1).counters().motor_off);
@@ -123,7 +121,6 @@ void run(const Options& o) {
     ro.seed = o.seed;
     ro.duration_s = o.duration_s > 0 ? o.duration_s : 600.0;
     ro.truth_path = o.truth;
-    ro.operator_commands = o.operator_commands;
     rig = std::make_unique<session::RigEmulator>(sc, ro, OPENMASTER_SOURCE_DIR);
     emu = &rig->devices();
     for (std::size_t a = 0; a < 2; ++a) {
@@ -132,12 +129,7 @@ void run(const Options& o) {
                  std::string("the ") + side + " hand's leader config of the emulated rig",
                  core::to_yaml(rig->leader_configs()[a]));
     }
-    write_file(o.dir + "/wrist_truth.yaml", "the emulated rig's true wrist parameters",
-               rig->wrist_truth_yaml());
   } else {
-    if (!o.operator_commands.empty()) {
-      throw std::invalid_argument("emulate: --operator-commands needs --rig");
-    }
     devices::ConsoleEmulatorOptions eo;
     eo.dir = o.dir;
     eo.piper.firmware = o.firmware;
@@ -186,9 +178,6 @@ void setup(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--seed", o->seed, "with --rig: seed of the rig and the operator (as console)");
   app.add_option("--truth", o->truth, "with --rig: log the true tool points to this CSV file");
-  app.add_option("--operator-commands", o->operator_commands,
-                 "with --rig: the person acts on the JSON lines appended to this file (hold, "
-                 "release, load, unload, grasp, pedal; docs/hardware.md) instead of a script");
   app.add_option("--rt-priority", o->rt_priority,
                  "SCHED_FIFO priority of every emulator thread (0: off)")
       ->check(CLI::Range(0, 99));

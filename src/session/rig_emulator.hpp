@@ -32,7 +32,6 @@
 #include "session/console_session.hpp"
 #include "session/operator_timeline.hpp"
 #include "sim/leader_world.hpp"
-#include "sim/operator_model.hpp"
 
 namespace openmaster::session {
 
@@ -42,18 +41,6 @@ struct RigEmulatorOptions {
   uint64_t seed = 0;         // 0: the config's seeds as they are
   double duration_s = 30.0;  // the operator plan's length, s
   std::string truth_path;    // "" = no truth file
-  // The person on request (calibration on hardware, docs/hardware.md): a file of JSON lines,
-  // read as they are appended, each one action of the simulated person at one hand —
-  //   {"op":"hold","side":"right"}        grip the handle still (firm grip; pedal, lever kept)
-  //   {"op":"release","side":"right"}     hands off the handle (any load taken off too)
-  //   {"op":"load","side":"right","axis":8,"load_g":4,"lever_mm":50}   hang a known load
-  //   {"op":"unload","side":"right"}      take it off
-  //   {"op":"grasp","side":"right","closed":true}   levers fully closed (false: open)
-  //   {"op":"pedal","side":"right","pressed":true}  press (false: release) the hand's pedal
-  // ("side":"both" acts on both hands). When set, the scripted operator is off: the person
-  // starts hands off, levers open, pedals up, and the rig steps as soon as either arm is
-  // enabled (a calibration drives one hand). Each applied line prints "emulate: operator: …".
-  std::string operator_commands;
 };
 
 // The truth file's header line.
@@ -84,26 +71,10 @@ class RigEmulator {
   // Physics steps so far, and whether the operator has started (both arms enabled).
   [[nodiscard]] int64_t steps() const;
   [[nodiscard]] bool moving() const;
-  // The rig's true wrist parameters per side, as YAML (what the wrist calibration steps should
-  // recover): drive-reported/commanded ratio, K_t, stiction and its friction current, and the
-  // Eq. 2 gravity current (commanded A, motor sign) on a 0.1 rad grid of wrist postures with the
-  // arm at its start posture.
-  [[nodiscard]] std::string wrist_truth_yaml() const;
 
  private:
   struct Plants;
-  // What the simulated person does at one hand when operator_commands is set.
-  struct Person {
-    bool grip = false;
-    int load_axis = 1;  // 0 = q7, 1 = q8
-    double load_nm = 0.0;
-    double lever_deg = 0.0;
-    bool pedal = false;
-  };
   void tick(int64_t wall_ns) noexcept;
-  void poll_operator_commands() noexcept;
-  void apply_operator_command(const std::string& line);
-  void act_person(int64_t sim_ns) noexcept;
 
   ConsoleSessionConfig config_;
   RigEmulatorOptions options_;
@@ -118,12 +89,6 @@ class RigEmulator {
   int64_t period_ns_ = 1'000'000;
   bool moving_ = false;
   std::array<bool, 2> pedal_{};
-  std::array<Person, 2> person_{};
-  std::unique_ptr<sim::OperatorModel> grip_;  // the gripping hands' impedance (operator mode)
-  int commands_fd_ = -1;
-  std::string commands_carry_;
-  int64_t commands_polls_ = 0;
-  int64_t commands_line_ = 0;
 };
 
 }  // namespace openmaster::session
