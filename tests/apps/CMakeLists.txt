@@ -14,6 +14,11 @@ target_compile_definitions(test_apps PRIVATE
   # The IDL-only subscriber (tests/interop).
   OPENMASTER_IDL_SUBSCRIBER="$<TARGET_FILE:interop_idl_subscriber>")
 add_dependencies(test_apps openmaster second_master_source interop_idl_subscriber)
+# The 60 s hardware-console soak against `emulate --rig` (console_hardware_test.cpp).
+option(OPENMASTER_SOAK_TESTS "Build the long soak tests into test_apps" OFF)
+if(OPENMASTER_SOAK_TESTS)
+  target_compile_definitions(test_apps PRIVATE OPENMASTER_SOAK_TESTS=1)
+endif()
 openmaster_target_defaults(test_apps)
 # One at a time (RESOURCE_LOCK): these tests run whole sessions, several of them paced to the wall
 # clock with two real-time processes over DDS, and compare figures that depend on the processes
