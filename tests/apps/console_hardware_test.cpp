@@ -264,47 +264,77 @@ TEST_F(ConsoleHardware, SixtySecondsOnTheEmulatedRigTrackLikeTheEmulatedMode) {
 // The stops through the emulate process: SIGTERM, and an e-stop from the command file (as the
 // page sends it). Each is named on exit and leaves both emulated arms disabled; the e-stop's
 // frame reaches the emulated PiPERs and the wrist motors get their motor-off command.
+// One stop case against its own emulate process: 0 when the stop was `how`, 1 when a machine
+// stall beside it (>= 15 ms, seen by the bare reference loops) tripped a drive's watchdog first
+// (the console then stopped on the fault — the arms are checked disabled all the same), and a
+// test failure otherwise.
+int stop_case(const fs::path& dir, const std::string& how, int attempt) {
+  const std::string tag = how + "-" + std::to_string(attempt);
+  const fs::path dev = dir / ("devices-" + tag);
+  at::Proc emu({"emulate", "--rig", "--scenario", "bench", "--seed", "5", "--dir", dev.string(),
+                "--rt-priority", std::to_string(kEmulateRt)},
+               dir / ("emulate-" + tag + ".log"));
+  EXPECT_FALSE(emu.wait_line("emulate: ready", 60.0).empty()) << emu.log();
+  const fs::path commands = dir / ("commands-" + tag);
+  std::ofstream(commands).flush();
+  at::MachineStallWatch machine(kEmulateRt + 1);
+  at::Proc console(
+      {"console", "--devices", "hardware", "--config", (dev / "devices.yaml").string(), "--right",
+       (dev / "leader_right.yaml").string(), "--left", (dev / "leader_left.yaml").string(),
+       "--commands", commands.string(), "--rt-priority", std::to_string(kConsoleRt)},
+      dir / ("console-" + tag + ".log"));
+  EXPECT_FALSE(console.wait_line("status t_s=", 60.0).empty()) << console.log();
+  std::this_thread::sleep_for(std::chrono::seconds(3));  // past the 1.5 s ramp
+  if (how == "signal") {
+    console.signal(SIGTERM);
+  } else {
+    std::ofstream(commands, std::ios::app) << R"({"cmd":"estop","side":"both"})"
+                                           << "\n";
+  }
+  const int code = console.wait_exit(30.0);
+  machine.stop();
+  double stall_ms = 0.0;
+  for (const auto& l : machine.late()) stall_ms = std::max(stall_ms, l.late_ns * 1e-6);
+  const std::string clog = console.log();
+  const bool stalled_fault = code != 0 &&
+                             clog.find("console: stopped: fault") != std::string::npos &&
+                             clog.find("watchdog") != std::string::npos && stall_ms >= 15.0;
+  if (!stalled_fault) {
+    EXPECT_EQ(code, 0) << clog;
+    EXPECT_NE(clog.find("console: stopped: " + how), std::string::npos) << clog;
+  } else {
+    std::printf("%s: a %.1f ms machine stall tripped a drive watchdog first\n", tag.c_str(),
+                stall_ms);
+  }
+  emu.signal(SIGTERM);
+  EXPECT_EQ(emu.wait_exit(20.0), 0) << emu.log();
+  const std::string elog = emu.log();
+  for (const char* hand : {"0", "1"}) {
+    const std::string at_end = std::string("emulate: hand ") + hand + " at the end: ";
+    const std::size_t p = elog.find(at_end);
+    if (p == std::string::npos) {
+      ADD_FAILURE() << elog;
+      continue;
+    }
+    const std::string line = elog.substr(p, elog.find('\n', p) - p);
+    std::printf("%s: %s\n", tag.c_str(), line.c_str());
+    EXPECT_NE(line.find("drives enabled 0/6"), std::string::npos) << line;
+    if (stalled_fault) continue;
+    if (how == "e-stop") {
+      EXPECT_NE(line.find("e-stop engaged"), std::string::npos) << line;
+      EXPECT_NE(line.find("motor-off commands 1 / 1"), std::string::npos) << line;
+    } else {
+      EXPECT_NE(line.find("e-stop released"), std::string::npos) << line;
+    }
+  }
+  return stalled_fault ? 1 : 0;
+}
+
 TEST_F(ConsoleHardware, ASignalAndAnEStopEachLeaveTheEmulatedArmsDisabledAndSayWhy) {
   for (const std::string how : {"signal", "e-stop"}) {
-    const fs::path dev = dir_ / ("devices-" + how);
-    at::Proc emu({"emulate", "--rig", "--scenario", "bench", "--seed", "5", "--dir", dev.string(),
-                  "--rt-priority", std::to_string(kEmulateRt)},
-                 dir_ / ("emulate-" + how + ".log"));
-    ASSERT_FALSE(emu.wait_line("emulate: ready", 60.0).empty()) << emu.log();
-    const fs::path commands = dir_ / ("commands-" + how);
-    std::ofstream(commands).flush();
-    at::Proc console(
-        {"console", "--devices", "hardware", "--config", (dev / "devices.yaml").string(), "--right",
-         (dev / "leader_right.yaml").string(), "--left", (dev / "leader_left.yaml").string(),
-         "--commands", commands.string(), "--rt-priority", std::to_string(kConsoleRt)},
-        dir_ / ("console-" + how + ".log"));
-    ASSERT_FALSE(console.wait_line("status t_s=", 60.0).empty()) << console.log();
-    std::this_thread::sleep_for(std::chrono::seconds(3));  // past the 1.5 s ramp
-    if (how == "signal") {
-      console.signal(SIGTERM);
-    } else {
-      std::ofstream(commands, std::ios::app) << R"({"cmd":"estop","side":"both"})"
-                                             << "\n";
-    }
-    ASSERT_EQ(console.wait_exit(30.0), 0) << console.log();
-    const std::string clog = console.log();
-    EXPECT_NE(clog.find("console: stopped: " + how), std::string::npos) << clog;
-    emu.signal(SIGTERM);
-    ASSERT_EQ(emu.wait_exit(20.0), 0) << emu.log();
-    const std::string elog = emu.log();
-    for (const char* hand : {"0", "1"}) {
-      const std::string at_end = std::string("emulate: hand ") + hand + " at the end: ";
-      const std::size_t p = elog.find(at_end);
-      ASSERT_NE(p, std::string::npos) << elog;
-      const std::string line = elog.substr(p, elog.find('\n', p) - p);
-      std::printf("%s: %s\n", how.c_str(), line.c_str());
-      EXPECT_NE(line.find("drives enabled 0/6"), std::string::npos) << line;
-      if (how == "e-stop") {
-        EXPECT_NE(line.find("e-stop engaged"), std::string::npos) << line;
-        EXPECT_NE(line.find("motor-off commands 1 / 1"), std::string::npos) << line;
-      } else {
-        EXPECT_NE(line.find("e-stop released"), std::string::npos) << line;
-      }
+    // A case a machine stall cut short runs once more, and that run must be the stop asked for.
+    if (stop_case(dir_, how, 1) == 1) {
+      EXPECT_EQ(stop_case(dir_, how, 2), 0) << how;
     }
   }
 }
