@@ -84,7 +84,8 @@ void print_bus_stats(devices::ConsoleEmulator& emu) {
     int enabled = 0;
     for (int j = 0; j < 6; ++j) enabled += p.enabled(j) ? 1 : 0;
     fmt::print(
-        "emulate: hand {} at the end: PiPER drives enabled {}/6, MIT {}, e-stop {}; wrist motor-off "
+        "emulate: hand {} at the end: PiPER drives enabled {}/6, MIT {}, e-stop {}; wrist "
+        "motor-off "
         "commands {} / {}\n",
         h, enabled, p.mit_active() ? "active" : "inactive", p.estopped() ? "engaged" : "released",
         emu.wrist(h, 0).counters().motor_off, emu.wrist(h, 1).counters().motor_off);
