@@ -40,10 +40,13 @@ function(openmaster_add_part part)
   openmaster_target_defaults(openmaster_${part})
 endfunction()
 
-# openmaster_add_tests(<part> [DEPS <targets>...])
-# Builds tests/<part>/*.cpp into test_<part>, registered with CTest per test case.
+# openmaster_add_tests(<part> [DEPS <targets>...] [GROUPED <gtest patterns>...])
+# Builds tests/<part>/*.cpp into test_<part>, registered with CTest per test case. Each GROUPED
+# pattern (a --gtest_filter pattern such as "EveryBoundedKey/*", for parameterised suites with
+# hundreds of cheap cases) runs as one CTest entry named after it instead: one sanitized process
+# rather than one per case; gtest still reports every case, and any failing case fails the entry.
 function(openmaster_add_tests part)
-  cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "DEPS;GROUPED" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
   if(NOT sources OR NOT TARGET openmaster_${part})
     return()
@@ -55,6 +58,19 @@ function(openmaster_add_tests part)
     OPENMASTER_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     OPENMASTER_BINARY_DIR="${PROJECT_BINARY_DIR}")
   openmaster_target_defaults(test_${part})
-  gtest_discover_tests(test_${part} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+  set(filter "")
+  if(ARG_GROUPED)
+    list(JOIN ARG_GROUPED ":" grouped)
+    set(filter TEST_FILTER "-${grouped}")
+    foreach(pattern IN LISTS ARG_GROUPED)
+      string(REPLACE "/*" "" name "${pattern}")
+      string(REPLACE "*" "" name "${name}")
+      add_test(NAME ${name} COMMAND test_${part} --gtest_filter=${pattern}
+               WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+      # A pattern that matches nothing must fail, not pass with zero cases run.
+      set_tests_properties(${name} PROPERTIES TIMEOUT 600 FAIL_REGULAR_EXPRESSION "\\[  PASSED  \\] 0 tests")
+    endforeach()
+  endif()
+  gtest_discover_tests(test_${part} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} ${filter}
                        DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()

@@ -1,1 +1,2 @@
-openmaster_add_tests(session)
+# The safety envelope's 542 per-key cases (two per bounded key) run as one CTest entry.
+openmaster_add_tests(session GROUPED "EveryBoundedKey/*")
