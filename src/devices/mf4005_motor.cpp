@@ -181,6 +181,7 @@ void Mf4005Motor::activate() {
                              std::to_string(config_.reply_timeout_ms) + " ms");
   }
   last_reply_ns_ = clock_.now_ns();
+  read_ns_ = {last_reply_ns_, last_reply_ns_};
   writes_since_status_ = 0;
   state_ = DeviceState::kActive;
   fault_ = {};
@@ -195,14 +196,17 @@ void Mf4005Motor::enter_fault(uint32_t code, const char* what) noexcept {
 bool Mf4005Motor::read(WristFeedback& out) noexcept {
   if (state_ == DeviceState::kUnconfigured) return false;
   drain();
+  const int64_t now = clock_.now_ns();
   if (state_ == DeviceState::kActive) {
     const CanBusState bs = bus_.bus_state();
     if (bs == CanBusState::kBusOff || bs == CanBusState::kDown) {
       enter_fault(mf4005_fault::kBus, "MF4005 CAN bus off or down");
-    } else if (clock_.now_ns() - last_reply_ns_ > config_.watchdog_ms * kNsPerMs) {
+    } else if (now - last_reply_ns_ > config_.watchdog_ms * kNsPerMs &&
+               last_reply_ns_ < read_ns_[1]) {
       enter_fault(mf4005_fault::kNoReply, "MF4005 reply timeout (watchdog)");
     }
   }
+  read_ns_ = {now, read_ns_[0]};
   if (!has_feedback_) return false;
   out = feedback_;
   return true;

@@ -13,10 +13,14 @@
 //   motion since then (encoder_bits per turn). Current = drive-reported iq (on the console's
 //   MF4005 ≈ 0.631 × commanded, see reference §3.6), sign applied.
 // Faults: non-zero error bits in a status reply → motor off (0x80) and Fault(0x100 | bits);
-//   no reply for watchdog_ms while active → motor off and Fault(kNoReply); bus down → Fault.
+//   no reply for watchdog_ms while active → motor off and Fault(kNoReply); bus down → Fault. The
+//   reply counts as missing only once two reads in a row drained nothing newer than the read
+//   before them had: the first read after a stall of the host itself (which paused the requests
+//   too) does not trip; a silent drive at the 200 Hz cadence trips as before.
 // `sign` (±1) flips command and feedback together; with +1 the interface's "motor sign" is the
 // drive's own direction.
 
+#include <array>
 #include <string>
 
 #include "core/clock.hpp"
@@ -124,6 +128,7 @@ class Mf4005Motor final : public WristMotor {
   bool have_encoder0_ = false;
   double bus_voltage_v_ = 0.0;
   int64_t last_reply_ns_ = 0;
+  std::array<int64_t, 2> read_ns_{};  // times of the last two read() calls, newest first
   int writes_since_status_ = 0;
   mf4005::Reply last_{};
 };

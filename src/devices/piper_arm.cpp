@@ -193,6 +193,7 @@ void PiperArm::activate() {
   }
   drain();
   activated_ns_ = clock_.now_ns();
+  read_ns_ = {activated_ns_, activated_ns_};
   state_ = DeviceState::kActive;
   fault_ = {};
 }
@@ -207,22 +208,25 @@ bool PiperArm::complete() const noexcept {
   return true;
 }
 
-bool PiperArm::feedback_fresh(int64_t now_ns) const noexcept {
+bool PiperArm::feedback_fresh(int64_t now_ns, int64_t seen_before_ns) const noexcept {
   const int64_t fb = config_.feedback_timeout_ms * kNsPerMs;
   const int64_t st = config_.status_timeout_ms * kNsPerMs;
   const int64_t lo = config_.low_speed_timeout_ms * kNsPerMs;
   // A frame never seen since activate counts from activate (grace of one timeout).
-  const auto age = [&](int64_t stamp) { return now_ns - std::max(stamp, activated_ns_); };
+  const auto stale = [&](int64_t stamp, int64_t limit) {
+    const int64_t since = std::max(stamp, activated_ns_);
+    return now_ns - since > limit && since < seen_before_ns;
+  };
   for (int64_t s : image_.angle_stamp_ns) {
-    if (age(s) > fb) return false;
+    if (stale(s, fb)) return false;
   }
   for (int64_t s : image_.high_stamp_ns) {
-    if (age(s) > fb) return false;
+    if (stale(s, fb)) return false;
   }
   for (int64_t s : image_.low_stamp_ns) {
-    if (age(s) > lo) return false;
+    if (stale(s, lo)) return false;
   }
-  return age(image_.status_stamp_ns) <= st;
+  return !stale(image_.status_stamp_ns, st);
 }
 
 void PiperArm::enter_fault(uint32_t code, const char* what) noexcept {
@@ -239,12 +243,13 @@ bool PiperArm::read(ArmFeedback& out) noexcept {
     const CanBusState bs = bus_.bus_state();
     if (bs == CanBusState::kBusOff || bs == CanBusState::kDown) {
       enter_fault(piper_fault::kBus, "PiPER CAN bus off or down");
-    } else if (!feedback_fresh(now)) {
+    } else if (!feedback_fresh(now, read_ns_[1])) {
       enter_fault(piper_fault::kFeedbackTimeout, "PiPER feedback timeout (watchdog)");
     } else if (image_.status_stamp_ns >= activated_ns_ && image_.status.arm_status == 1) {
       enter_fault(piper_fault::kEStop, "PiPER reports emergency stop");
     }
   }
+  read_ns_ = {now, read_ns_[0]};
   if (!complete()) return false;
   int64_t newest = -1;
   for (std::size_t j = 0; j < kArmJoints; ++j) {
@@ -342,7 +347,7 @@ bool PiperArm::clear_fault() noexcept {
   const int64_t now = clock_.now_ns();
   const int64_t saved = activated_ns_;
   activated_ns_ = now - 1'000 * kNsPerMs;  // judge freshness without the activation grace
-  const bool fresh = feedback_fresh(now);
+  const bool fresh = feedback_fresh(now, now);
   activated_ns_ = saved;
   const CanBusState bs = bus_.bus_state();
   if (!fresh || bs == CanBusState::kBusOff || bs == CanBusState::kDown ||

@@ -10,7 +10,12 @@
 //
 // Watchdog: every feedback frame (0x2A1, 0x2A5–0x2A7, 0x251–0x256, 0x261–0x266) has its own age
 // limit; when any is exceeded while active, the driver sends zero-torque MIT frames and goes to
-// Fault (kFeedbackTimeout). Host-side torque clamp: min(configured limit, what the frame of this
+// Fault (kFeedbackTimeout). A frame counts as missing only once two reads in a row found nothing
+// newer than what the read before them had: when the host itself was not running (a machine
+// stall of tens of ms pauses the arm's stream as seen by this process, and every age with it),
+// the first read after it does not trip on ages the host could not have observed; a silent arm
+// trips as before at the 200 Hz cadence (its newest frame is five reads old by the time its age
+// exceeds the limit). Host-side torque clamp: min(configured limit, what the frame of this
 // firmware can carry), per joint.
 
 #include <array>
@@ -109,7 +114,8 @@ class PiperArm final : public LeaderArm {
  private:
   void drain() noexcept;
   void decode(const CanFrame& f) noexcept;
-  [[nodiscard]] bool feedback_fresh(int64_t now_ns) const noexcept;
+  // False when a frame's age exceeds its limit and it was received before seen_before_ns.
+  [[nodiscard]] bool feedback_fresh(int64_t now_ns, int64_t seen_before_ns) const noexcept;
   [[nodiscard]] bool complete() const noexcept;
   void send_zero_torque() noexcept;
   void enter_fault(uint32_t code, const char* what) noexcept;
@@ -124,6 +130,7 @@ class PiperArm final : public LeaderArm {
   piper::FeedbackImage image_{};
   PiperCounters counters_{};
   int64_t activated_ns_ = 0;
+  std::array<int64_t, 2> read_ns_{};  // times of the last two read() calls, newest first
   ArmVector last_qd_{};
 };
 

@@ -242,6 +242,34 @@ TEST(Mf4005Motor, SilentDriveTripsTheWatchdog) {
   EXPECT_EQ(hand.m4.fault().code, mf4005_fault::kNoReply);
 }
 
+// The first read after a stall of the host (which paused its requests too) rides through; a
+// drive that still does not answer by the next read trips the watchdog.
+TEST(Mf4005Motor, AHostStallIsRiddenThroughButADriveStillSilentAfterItTrips) {
+  Hand hand;
+  hand.start();
+  WristFeedback f;
+  const auto cycle = [&] {
+    (void)hand.m4.write_current(0.2);
+    hand.advance(5);
+    (void)hand.m4.read(f);
+  };
+  for (int i = 0; i < 6; ++i) cycle();
+  ASSERT_EQ(hand.m4.state(), DeviceState::kActive);
+  hand.clock.advance_ns(40 * kMs);  // host and drive both paused, 40 ms > the 20 ms watchdog
+  (void)hand.m4.read(f);
+  EXPECT_EQ(hand.m4.state(), DeviceState::kActive) << hand.m4.fault().what;
+  for (int i = 0; i < 20; ++i) cycle();
+  EXPECT_EQ(hand.m4.state(), DeviceState::kActive);
+
+  hand.clock.advance_ns(40 * kMs);
+  hand.e4.set_silent(true);
+  (void)hand.m4.read(f);
+  EXPECT_EQ(hand.m4.state(), DeviceState::kActive);
+  cycle();
+  EXPECT_EQ(hand.m4.state(), DeviceState::kFault);
+  EXPECT_EQ(hand.m4.fault().code, mf4005_fault::kNoReply);
+}
+
 TEST(Mf4005Motor, WrongReplyIdIsASetupErrorNamingIt) {
   core::SimClock clock;
   VirtualCanBus bus(clock, "can1");

@@ -186,6 +186,38 @@ TEST(PiperArm, SilentFeedbackTripsTheWatchdogAndZeroesTorque) {
   EXPECT_EQ(rig.arm.state(), DeviceState::kActive);
 }
 
+// A machine stall pauses this process and the arm's stream as it sees it: the first read after
+// it finds every frame older than its limit, though nothing was missed that the host could have
+// observed. That read rides through; a stream still silent at the next read trips.
+TEST(PiperArm, AHostStallIsRiddenThroughButAnArmStillSilentAfterItTrips) {
+  Rig rig("S-V1.8-8");
+  rig.start();
+  ArmFeedback fb;
+  for (int i = 0; i < 10; ++i) ASSERT_TRUE(rig.cycle(torque({3, 3, 3, 1, 1, 1}), fb));
+  rig.clock.advance_ns(40 * kMs);  // host and emulator both paused, 40 ms > the 25 ms limit
+  EXPECT_TRUE(rig.arm.read(fb));
+  EXPECT_EQ(rig.arm.state(), DeviceState::kActive) << rig.arm.fault().what;
+  for (int i = 0; i < 20; ++i) {
+    ASSERT_TRUE(rig.cycle(torque({3, 3, 3, 1, 1, 1}), fb)) << "cycle " << i;
+  }
+  EXPECT_EQ(rig.arm.state(), DeviceState::kActive);
+
+  rig.clock.advance_ns(40 * kMs);
+  rig.emu.set_silent(true);  // this time the arm does not come back
+  (void)rig.arm.read(fb);    // drains what the arm sent just before the stall
+  EXPECT_EQ(rig.arm.state(), DeviceState::kActive);
+  int reads = 1;
+  while (rig.arm.state() == DeviceState::kActive && reads < 10) {
+    rig.advance(5);
+    (void)rig.arm.read(fb);
+    ++reads;
+  }
+  EXPECT_EQ(reads, 3);  // two reads in a row with nothing new after the one that drained
+  EXPECT_EQ(rig.arm.state(), DeviceState::kFault);
+  EXPECT_EQ(rig.arm.fault().code, piper_fault::kFeedbackTimeout);
+  for (double t : rig.emu.commanded_tau_ff_nm()) EXPECT_NEAR(t, 0.0, 0.01);
+}
+
 TEST(PiperArm, MalformedFramesAreCountedAndDropped) {
   Rig rig("S-V1.8-8");
   rig.start();
