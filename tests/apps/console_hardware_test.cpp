@@ -211,10 +211,21 @@ void sixty_second_session(const fs::path& dir, const std::string& domain_, const
     // Every sample after the first second carries fresh arm, wrist and grasp data (a lost or
     // late frame clears its flag).
     int bad = 0;
-    for (std::size_t i = 200; i < m.size(); ++i) bad += (m.flags[i] & 0x0F) != 0x0F;
+    std::array<int, 4> missing{};  // per flag: valid, wrist, grasp, arm
+    std::size_t first_bad = 0;
+    std::size_t last_bad = 0;
+    for (std::size_t i = 200; i < m.size(); ++i) {
+      if ((m.flags[i] & 0x0F) == 0x0F) continue;
+      if (bad++ == 0) first_bad = i;
+      last_bad = i;
+      for (std::size_t b = 0; b < 4; ++b) missing[b] += (m.flags[i] & (1U << b)) == 0;
+    }
     out.not_ok[h] = bad;
-    std::printf("%s: %d samples after the first second without all of valid/arm/wrist/grasp\n",
-                d.hands[h].side.c_str(), bad);
+    std::printf(
+        "%s: %d samples after the first second without all of valid/arm/wrist/grasp (missing "
+        "valid %d, wrist %d, grasp %d, arm %d; samples %zu..%zu)\n",
+        d.hands[h].side.c_str(), bad, missing[0], missing[1], missing[2], missing[3], first_bad,
+        last_bad);
     int n = 0;
     const double rms_mm = tracking_rms(m, truth, h, n) * 1e3;
     std::printf(

@@ -24,7 +24,9 @@ namespace fs = std::filesystem;
 
 TEST(EmulateCommand, CheckPassesEveryDeviceOfBothHandsAgainstTheEmulatorProcess) {
   const fs::path dir = fresh_dir("openmaster_emulate", std::to_string(::getpid()));
-  Proc emu({"emulate", "--dir", (dir / "dev").string()}, dir.string() + ".log");
+  // Hardware answers whatever the host is doing: the emulator threads run at SCHED_FIFO 20.
+  Proc emu({"emulate", "--dir", (dir / "dev").string(), "--rt-priority", "20"},
+           dir.string() + ".log");
   ASSERT_FALSE(emu.wait_line("emulate: ready", 60.0).empty()) << emu.log();
   const fs::path devices = dir / "dev" / "devices.yaml";
   ASSERT_TRUE(fs::exists(devices)) << emu.log();
