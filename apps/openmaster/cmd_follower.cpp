@@ -4,6 +4,14 @@
 // 1 kHz. Publishes each hand's FollowerState back (200 Hz) and records its side to MCAP.
 //
 //   openmaster follower [--out DIR] [--duration S] [--config FILE] [--domain N] [--namespace NS]
+//                       [--endpoint sim|ros2_joint|crtk]
+//
+// Endpoint (config `endpoint`, --endpoint; docs/endpoints.md): `sim` drives the built-in
+// simulated dual FR3 in this process; `ros2_joint` sends each arm's joint targets (7 joints and
+// the jaw) over ROS 2 topics to an external robot or simulator and closes the loop on the joint
+// states it reports (config `ros2_joint`: topics, message type, joint names, QoS, feedback window,
+// divergence bound) — e.g. `openmaster robot-sim --endpoint ros2_joint`; the follower waits for
+// the first feedback of both arms before it starts. `crtk` is not implemented yet.
 //
 // Threads: CycloneDDS's receive thread runs the subscribers' handlers, which only offer the
 // decoded sample (or "malformed") to the side's per-hand lock-free ring; the 1 kHz loop steps the
@@ -35,6 +43,7 @@
 
 #include <fcntl.h>
 #include <fmt/core.h>
+#include <fmt/format.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -60,6 +69,8 @@
 #include "core/realtime.hpp"
 #include "core/spsc_ring.hpp"
 #include "core/units.hpp"
+#include "follower/endpoint.hpp"
+#include "follower/ros2_joint_robot.hpp"
 #include "live/live_commands.hpp"
 #include "openmaster/command.hpp"
 #include "openmaster/command_file.hpp"
@@ -77,6 +88,8 @@ namespace fs = std::filesystem;
 using namespace openmaster;
 
 struct FollowerRunConfig {
+  follower::EndpointKind endpoint = follower::EndpointKind::kSim;
+  follower::Ros2JointConfig ros2_joint;  // endpoint ros2_joint
   sim::FollowerWorldConfig follower_world;
   follower::FollowerConfig follower;  // adapter, rcm, instrument.mount_roll; geometry from world
   link::DdsConfig dds;
@@ -90,6 +103,11 @@ struct FollowerRunConfig {
   double rebind_silence_s = 0.5;
   template <class V>
   void visit(V& v) {
+    v.choice("endpoint", endpoint,
+             {{"sim", follower::EndpointKind::kSim},
+              {"ros2_joint", follower::EndpointKind::kRos2Joint},
+              {"crtk", follower::EndpointKind::kCrtk}});
+    v("ros2_joint", ros2_joint);
     v("follower_world", follower_world);
     v("follower", follower);
     v("dds", dds);
@@ -133,6 +151,30 @@ void print_figures(const session::FollowerSide& side, const core::RateLoopStats&
   }
   fmt::print("  robot failures {}, follower_state write failures {}, events dropped {}\n",
              side.robot_failures(), publish_failures, side.events_dropped());
+}
+
+// The ros2_joint endpoint's figures per arm, and its holds by reason.
+void print_endpoint(const session::FollowerSide& side,
+                    const std::array<std::unique_ptr<follower::Ros2JointRobot>, 2>& robots) {
+  for (int a = 0; a < 2; ++a) {
+    const follower::Ros2JointRobot& r = *robots[static_cast<std::size_t>(a)];
+    const follower::Ros2JointFigures f = r.figures();
+    fmt::print(
+        "  {:5s}: endpoint ros2_joint: {} commands sent on {} ({} failed, {} dropped, {} withheld "
+        "while held), {} feedback samples on {} ({} malformed), longest feedback gap "
+        "{:.2f} ms, largest divergence {:.4f} rad\n",
+        a == 0 ? "right" : "left", f.commands_sent, r.command_topic(), f.command_failures,
+        f.commands_dropped, f.commands_withheld, f.feedback_received, r.feedback_topic(),
+        f.feedback_malformed, f.max_feedback_gap_ms, f.max_divergence_rad);
+    std::string holds;
+    for (const auto ef :
+         {follower::EndpointFault::kNoFeedback, follower::EndpointFault::kFeedbackStale,
+          follower::EndpointFault::kFeedbackMalformed, follower::EndpointFault::kDiverged,
+          follower::EndpointFault::kRobotFault, follower::EndpointFault::kRobotNotReady}) {
+      holds += fmt::format(" {} {}", follower::endpoint_fault_name(ef), side.endpoint_holds(a, ef));
+    }
+    fmt::print("  {:5s}: endpoint holds:{}\n", a == 0 ? "right" : "left", holds);
+  }
 }
 
 // Each hand's master-state sources: the bound writer and every writer seen, with its counts.
@@ -212,9 +254,53 @@ int run_follower(const Options& o) {
                        live::LiveCommandKind::kEstop, live::LiveCommandKind::kScale},
                       "the clutch pedal and the handles are on the console");
   }
-  session::FollowerSide side(
-      cfg.follower_world, cfg.follower,
-      {.record_rate_hz = cfg.record_rate_hz, .state_rate_hz = cfg.state_rate_hz, .events = true});
+  const session::FollowerSideOptions side_options{
+      .record_rate_hz = cfg.record_rate_hz, .state_rate_hz = cfg.state_rate_hz, .events = true};
+  std::unique_ptr<link::DdsParticipant> endpoint_participant;
+  std::array<std::unique_ptr<follower::Ros2JointRobot>, 2> robots;
+  std::unique_ptr<session::FollowerSide> side_ptr;
+  if (cfg.endpoint == follower::EndpointKind::kCrtk) {
+    fmt::print(stderr,
+               "openmaster follower: endpoint 'crtk' is not implemented yet (use sim or "
+               "ros2_joint)\n");
+    return 2;
+  }
+  if (cfg.endpoint == follower::EndpointKind::kRos2Joint) {
+    endpoint_participant = std::make_unique<link::DdsParticipant>(cfg.dds);
+    robots[0] = std::make_unique<follower::Ros2JointRobot>(*endpoint_participant,
+                                                           link::Side::kRight, cfg.ros2_joint);
+    robots[1] = std::make_unique<follower::Ros2JointRobot>(*endpoint_participant, link::Side::kLeft,
+                                                           cfg.ros2_joint);
+    for (const auto& r : robots) {
+      fmt::print(
+          "  endpoint ros2_joint: commands on {} ({}), feedback from {}: waiting up to "
+          "{:.0f} s for the first joint state\n",
+          r->command_topic(),
+          cfg.ros2_joint.command_type == follower::JointCommandType::kJointState
+              ? "sensor_msgs/msg/JointState"
+          : cfg.ros2_joint.command_type == follower::JointCommandType::kFloat64MultiArray
+              ? "std_msgs/msg/Float64MultiArray"
+              : "trajectory_msgs/msg/JointTrajectory",
+          r->feedback_topic(), cfg.ros2_joint.start_timeout_s);
+      std::fflush(stdout);
+      if (!r->wait_for_feedback(core::s_to_ns(cfg.ros2_joint.start_timeout_s))) {
+        fmt::print(stderr,
+                   "openmaster follower: no valid joint state on {} within {:.0f} s "
+                   "(ros2_joint.start_timeout_s): is the robot running, on this domain and "
+                   "namespace, with joint names {}?\n",
+                   r->feedback_topic(), cfg.ros2_joint.start_timeout_s,
+                   fmt::format("{}", fmt::join(cfg.ros2_joint.joint_names, ", ")));
+        return 2;
+      }
+    }
+    side_ptr = std::make_unique<session::FollowerSide>(
+        cfg.follower_world, cfg.follower, side_options, cfg.endpoint,
+        std::array<follower::FollowerRobot*, 2>{robots[0].get(), robots[1].get()});
+  } else {
+    side_ptr =
+        std::make_unique<session::FollowerSide>(cfg.follower_world, cfg.follower, side_options);
+  }
+  session::FollowerSide& side = *side_ptr;
   side.set_source_gate({.presence_window_ns = core::s_to_ns(cfg.second_source_window_s),
                         .rebind_silence_ns = core::s_to_ns(cfg.rebind_silence_s)});
   std::unique_ptr<app::CommandFile> commands;
@@ -223,16 +309,18 @@ int run_follower(const Options& o) {
   std::optional<session::SessionRecorder> rec;
   if (!o.out.empty()) {
     fs::create_directories(o.out);
-    rec.emplace(
-        fs::path(o.out) / "session.mcap", source_dir,
-        record::StringMap{{"command", "follower"},
-                          {"transport", "dds"},
-                          {"devices", "sim"},
-                          {"follower_tau_s", fmt::format("{}", rcm.effective_tau_s())},
-                          {"follower_dead_time_s", fmt::format("{}", rcm.effective_dead_time_s())},
-                          {"follower_lag_s", fmt::format("{}", side.lag_s())},
-                          {"unsafe_overrides", session::overrides_metadata(o.unsafe_overrides)}},
-        /*lossless=*/false);
+    record::StringMap meta{{"command", "follower"},
+                           {"transport", "dds"},
+                           {"devices", "sim"},
+                           {"follower_tau_s", fmt::format("{}", rcm.effective_tau_s())},
+                           {"follower_dead_time_s", fmt::format("{}", rcm.effective_dead_time_s())},
+                           {"follower_lag_s", fmt::format("{}", side.lag_s())},
+                           {"unsafe_overrides", session::overrides_metadata(o.unsafe_overrides)}};
+    if (cfg.endpoint != follower::EndpointKind::kSim) {
+      meta["endpoint"] = follower::endpoint_kind_name(cfg.endpoint);
+      meta["devices"] = "external";
+    }
+    rec.emplace(fs::path(o.out) / "session.mcap", source_dir, meta, /*lossless=*/false);
     side.record_to(&*rec, 0, /*record_master=*/true);
   }
   if (live) {
@@ -250,9 +338,23 @@ int run_follower(const Options& o) {
   if (o.rt_priority > 0) core::set_realtime_priority("openmaster follower", o.rt_priority);
   core::SteadyClock clock;
   core::RateLoop loop(clock, session::kFollowerPeriodNs);
+  for (auto& r : robots) {
+    if (r && o.rt_priority > 0 && !r->set_publisher_priority(o.rt_priority)) {
+      fmt::print(stderr,
+                 "openmaster follower: SCHED_FIFO {} refused for the command publisher of "
+                 "{} (it runs time-shared)\n",
+                 o.rt_priority, r->command_topic());
+    }
+    if (r && !r->prime(core::s_to_ns(1.0))) {
+      fmt::print(stderr, "openmaster follower: the joint states on {} stopped during setup ({})\n",
+                 r->feedback_topic(), follower::endpoint_fault_name(r->endpoint_fault()));
+      return 2;
+    }
+  }
   const int64_t t0 = clock.now_ns();
   if (!side.start(t0)) {
-    fmt::print(stderr, "openmaster follower: the simulated FR3 gives no feedback\n");
+    fmt::print(stderr, "openmaster follower: the {} FR3 gives no feedback\n",
+               cfg.endpoint == follower::EndpointKind::kSim ? "simulated" : "external");
     return 2;
   }
   const int64_t end_ns = o.duration_s > 0 ? t0 + core::s_to_ns(o.duration_s) : INT64_MAX;
@@ -275,7 +377,11 @@ int run_follower(const Options& o) {
   side.stop();
   dds.stop();
   events.stop();
+  for (auto& r : robots) {
+    if (r) r->stop();
+  }
   print_figures(side, loop.stats(), wall_s, dds.publish_failures());
+  if (robots[0]) print_endpoint(side, robots);
   const nlohmann::json sources = source_figures(side, dds, cfg.dds);
   if (live) {
     fmt::print("{}\n", live->summary_line());
@@ -294,7 +400,9 @@ int run_follower(const Options& o) {
   }
   if (!o.out.empty()) write_summary(o.out, sources, o.unsafe_overrides);
   if (live) live->stop();
-  return side.robot_failures() == 0 && dds.publish_failures() == 0 ? 0 : 1;
+  // An external endpoint's failed reads are holds with a reason (printed above), not errors.
+  const bool robot_ok = side.robot_failures() == 0 || cfg.endpoint != follower::EndpointKind::kSim;
+  return robot_ok && dds.publish_failures() == 0 ? 0 : 1;
 }
 
 void setup(CLI::App& app) {
@@ -311,6 +419,7 @@ void setup(CLI::App& app) {
     std::vector<std::string> allow_console;
     std::string follower_id;
     std::string commands;
+    std::string endpoint;
   };
   auto args = std::make_shared<Args>();
   app.add_option("--config", args->config, "YAML overrides (see --dump-config)");
@@ -332,6 +441,10 @@ void setup(CLI::App& app) {
                  "else the host name)");
   app.add_option("--commands", args->commands,
                  "read page commands as JSON lines from FILE (a FIFO or a growing file)");
+  app.add_option("--endpoint", args->endpoint,
+                 "what drives the arms: sim (built-in simulated FR3), ros2_joint (joint targets "
+                 "over ROS 2), crtk (default: config `endpoint`)")
+      ->check(CLI::IsMember({"sim", "ros2_joint", "crtk"}));
   app.add_flag("--dump-config", args->dump_config, "print the effective configuration and exit");
   CLI::Option* ui = app::add_live_ui_options(app, args->ui);
   app.callback([args, ui] {
@@ -346,6 +459,9 @@ void setup(CLI::App& app) {
     if (o.ui.enabled && o.out.empty()) o.out = app::default_ui_out_dir("follower").string();
     std::vector<std::string> named_overrides;  // the file's `unsafe_overrides:`
     if (!args->config.empty()) core::apply_file(o.config, args->config, &named_overrides);
+    if (args->endpoint == "sim") o.config.endpoint = follower::EndpointKind::kSim;
+    if (args->endpoint == "ros2_joint") o.config.endpoint = follower::EndpointKind::kRos2Joint;
+    if (args->endpoint == "crtk") o.config.endpoint = follower::EndpointKind::kCrtk;
     if (args->domain != -2) o.config.dds.domain_id = args->domain;
     if (!args->ns.empty()) o.config.dds.topic_namespace = args->ns;
     if (o.rt_priority > 0) o.config.dds.realtime_priority = o.rt_priority;
@@ -361,7 +477,14 @@ void setup(CLI::App& app) {
       fmt::print(stderr, "openmaster follower: --duration must be >= 0 s, got {}\n", o.duration_s);
       throw cli::ExitCode{2};
     }
-    fmt::print("OpenMaster follower: two FR3 arms (simulated), adapters + RCM at 1 kHz over DDS\n");
+    if (o.config.endpoint == follower::EndpointKind::kRos2Joint) {
+      follower::validate(o.config.ros2_joint,
+                         args->config.empty() ? "follower config" : args->config.c_str());
+    }
+    fmt::print("OpenMaster follower: two FR3 arms ({}), adapters + RCM at 1 kHz over DDS\n",
+               o.config.endpoint == follower::EndpointKind::kSim
+                   ? "simulated"
+                   : fmt::format("endpoint {}", follower::endpoint_kind_name(o.config.endpoint)));
     const int code = run_follower(o);
     if (code != 0) throw cli::ExitCode{code};
   });

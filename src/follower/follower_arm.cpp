@@ -25,6 +25,7 @@ bool FollowerArm::start(int64_t now_ns) {
   adapter_.report(state_);
   state_.stamp_ns = now_ns;
   state_.rcm_deviation_m = rcm_.output().rcm_deviation_m;
+  read_ok_ = true;
   started_ = true;
   return true;
 }
@@ -49,6 +50,13 @@ AdapterEvent FollowerArm::on_decode_error(int64_t now_ns) {
 bool FollowerArm::step(int64_t now_ns) {
   if (!started_) return false;
   bool ok = robot_.read(fb_);
+  // Feedback back after an endpoint fault: the controller restarts from the measured joints, so
+  // its first command is where the arm is (the adapter stays held until a new engagement).
+  if (ok && !read_ok_) rcm_.reset(fb_.q_rad);
+  read_ok_ = ok;
+  endpoint_fault_ = ok ? EndpointFault::kNone : robot_.endpoint_fault();
+  if (!ok && endpoint_fault_ == EndpointFault::kNone) endpoint_fault_ = EndpointFault::kNoFeedback;
+  if (ok && fb_.fault) endpoint_fault_ = EndpointFault::kRobotFault;
   adapter_.set_follower_fault(!ok || fb_.fault, now_ns);
   adapter_.tick(now_ns);
   rcm_.set_target(adapter_.target());
@@ -57,6 +65,7 @@ bool FollowerArm::step(int64_t now_ns) {
     adapter_.set_unreachable(now_ns);
     rcm_.set_target(adapter_.target());
   }
+  robot_.set_jaw(adapter_.target().jaw);
   ok = robot_.write(out.q_cmd_rad, out.qd_cmd_rad_s) && ok;
   if (!ok) adapter_.set_follower_fault(true, now_ns);
   adapter_.set_measured(out.tip_measured_F_m, out.roll_measured_rad);

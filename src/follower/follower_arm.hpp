@@ -2,7 +2,9 @@
 // One patient-side arm: EndpointAdapter + RcmController + a FollowerRobot, wired the same way for
 // the simulated and the real FR3. The 200 Hz side calls on_master_state / on_decode_error; the
 // 1 kHz loop calls step(), which reads the robot, checks staleness, runs the RCM step, writes the
-// joint command and feeds the measured tip back to the adapter. No allocation after start();
+// joint command (and the jaw) and feeds the measured tip back to the adapter. A failed read
+// (an endpoint fault: follower/endpoint.hpp) holds the adapter with kFollowerFault; when reads
+// succeed again the controller restarts from the measured joints. No allocation after start();
 // single thread (the caller serialises 200 Hz events into the 1 kHz thread, e.g. via an SPSC ring).
 
 #include <cstdint>
@@ -36,6 +38,10 @@ class FollowerArm {
   [[nodiscard]] const EndpointAdapter& adapter() const { return adapter_; }
   [[nodiscard]] RcmController& rcm() { return rcm_; }
   [[nodiscard]] const FollowerFeedback& feedback() const { return fb_; }
+  // The endpoint's reason for the current follower fault (kNone: none; kRobotFault: the robot
+  // reported a fault in good feedback), as of the last step().
+  [[nodiscard]] EndpointFault endpoint_fault() const { return endpoint_fault_; }
+  [[nodiscard]] FollowerRobot& robot() { return robot_; }
 
  private:
   link::Side side_;
@@ -45,6 +51,8 @@ class FollowerArm {
   FollowerFeedback fb_;
   link::FollowerState state_;
   bool started_ = false;
+  bool read_ok_ = true;
+  EndpointFault endpoint_fault_ = EndpointFault::kNone;
 };
 
 }  // namespace openmaster::follower

@@ -1,10 +1,14 @@
 #pragma once
 // The follower arm as the RCM controller sees it: an FR3 (7 joints) commanded by joint position
-// and velocity at 1 kHz. Implemented by the simulated follower (src/sim/follower_*) and, on
-// hardware, by a libfranka-side adapter. No MuJoCo or vendor types here.
+// and velocity at 1 kHz, plus the jaw. Implemented by the built-in simulated follower
+// (src/sim/follower_*), by the ros2_joint endpoint (follower/ros2_joint_robot.hpp: joint targets
+// out, joint states in, over ROS 2 topics) and, on hardware, by a libfranka-side adapter. No
+// MuJoCo, DDS or vendor types here.
 
 #include <Eigen/Core>
 #include <cstdint>
+
+#include "follower/endpoint.hpp"
 
 namespace openmaster::follower {
 
@@ -25,6 +29,17 @@ class FollowerRobot {
   // One 1-kHz joint command: desired position (rad) and velocity feed-forward (rad/s).
   [[nodiscard]] virtual bool write(const Fr3Vector& q_cmd_rad,
                                    const Fr3Vector& qd_cmd_rad_s) noexcept = 0;
+  // The jaw command of the same cycle, 0 open … 1 closed (called before write()). An endpoint
+  // without a jaw channel ignores it (the built-in simulated FR3 has no jaw).
+  virtual void set_jaw(double /*jaw*/) noexcept {}
+  // Why the last read() failed, or kNone (an endpoint that only fails by read()'s result
+  // reports kNoFeedback then). RT-safe.
+  [[nodiscard]] virtual EndpointFault endpoint_fault() const noexcept {
+    return EndpointFault::kNone;
+  }
+  // When the cause of the current fault arose (CLOCK_MONOTONIC ns: the newest valid feedback's
+  // arrival for a stale stream, the bad sample's arrival, …); 0: none.
+  [[nodiscard]] virtual int64_t fault_cause_ns() const noexcept { return 0; }
 };
 
 }  // namespace openmaster::follower

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
 
 #include "core/units.hpp"
 #include "link/codec.hpp"
@@ -25,12 +26,17 @@ std::string format_event(const AdapterEventLine& e) {
   for (char& c : reason) {
     if (c == ' ') c = '_';
   }
-  return fmt::format(
+  std::string line = fmt::format(
       "event t_s={:.4f} hand={} state={} reason={} since_rx_ms={:.2f} since_valid_ms={:.2f} "
       "tick_gap_ms={:.2f} late_ms={:.2f} jump_mm={:.4f} resyncs={} source={:x} rejected={}",
       core::ns_to_s(e.t_ns), e.hand == 0 ? "right" : "left", link::adapter_state_name(e.state),
       reason, e.since_rx_ms, e.since_valid_ms, e.tick_gap_ms, e.late_ms, e.jump_mm, e.resyncs,
       e.source, e.rejected);
+  if (e.external) {
+    line += fmt::format(" endpoint={} cause_ms={:.2f} at_ns={}",
+                        follower::endpoint_fault_name(e.endpoint), e.cause_ms, e.at_ns);
+  }
+  return line;
 }
 
 EventPrinter::EventPrinter(EventRing& ring, std::FILE* out) : ring_(ring), out_(out) {
@@ -79,6 +85,43 @@ FollowerSide::FollowerSide(const sim::FollowerWorldConfig& world_config,
     publish_every_ = std::max<int64_t>(1, std::llround(1000.0 / options.state_rate_hz));
   }
   step_s_ = world_->timestep_s() * std::round(1e-3 / world_->timestep_s());
+}
+
+FollowerSide::FollowerSide(const sim::FollowerWorldConfig& world_config,
+                           const follower::FollowerConfig& config,
+                           const FollowerSideOptions& options, follower::EndpointKind endpoint,
+                           std::array<follower::FollowerRobot*, 2> robots)
+    : options_(options),
+      world_(std::make_unique<sim::FollowerWorld>(world_config)),
+      endpoint_(endpoint),
+      external_(true),
+      config_(sim::follower_config_for(config, *world_)),
+      record_{FollowerArmRecord(0, options.record_rate_hz),
+              FollowerArmRecord(1, options.record_rate_hz)} {
+  follower::validate(config_, "follower config (derived from the simulated platform)");
+  for (std::size_t a = 0; a < 2; ++a) {
+    if (robots[a] == nullptr) {
+      throw std::invalid_argument(fmt::format("FollowerSide: no {} robot for the {} endpoint",
+                                              a == 0 ? "right" : "left",
+                                              follower::endpoint_kind_name(endpoint)));
+    }
+    arms_[a] = std::make_unique<follower::FollowerArm>(
+        a == 0 ? link::Side::kRight : link::Side::kLeft, config_, *robots[a]);
+    last_state_[a] = arms_[a]->adapter().state();
+    last_reason_[a] = arms_[a]->adapter().reason();
+    record::ros::JointState& js = external_js_[a];
+    for (int i = 0; i < 7; ++i) js.name.push_back(fmt::format("fr3_joint{}", i + 1));
+    js.position.assign(7, 0.0);
+    js.velocity.assign(7, 0.0);
+    js.effort.assign(7, 0.0);
+    js.header.frame_id = a == 0 ? "right_fr3_base" : "left_fr3_base";
+  }
+  if (options.state_rate_hz > 0.0) {
+    publish_every_ = std::max<int64_t>(1, std::llround(1000.0 / options.state_rate_hz));
+  }
+  step_s_ = 1e-3;
+  record_every_ =
+      std::max<int64_t>(1, std::llround(1000.0 / std::max(1.0, options.record_rate_hz)));
 }
 
 FollowerSide::~FollowerSide() { stop(); }
@@ -232,16 +275,38 @@ void FollowerSide::step(int64_t now, int64_t woke_ns) noexcept {
       out.hand = static_cast<int>(a);
       out.state = arm.state();
       out.state.seq = fs_seq_[a]++;
-      out.state.rcm_deviation_m = world_->rcm_deviation_m(static_cast<int>(a));
+      // The platform's truth in process; an external robot's from its reported joints (FK).
+      if (!external_) out.state.rcm_deviation_m = world_->rcm_deviation_m(static_cast<int>(a));
       (void)outgoing_.try_push(out);
     }
-    if (recorder_ != nullptr) {
+    if (recorder_ != nullptr && !external_) {
       record_[a].record_cycle(*recorder_, recorder_->lane(record_lane_), arm, *world_, cycles_,
                               now);
     }
+    if (recorder_ != nullptr && external_) record_external(a, now);
   }
   ++cycles_;
-  (void)world_->step(step_s_ * static_cast<double>(slots));
+  if (!external_) (void)world_->step(step_s_ * static_cast<double>(slots));
+}
+
+void FollowerSide::record_external(std::size_t a, int64_t now) noexcept {
+  const follower::FollowerArm& arm = *arms_[a];
+  const HandChannels& ch = recorder_->channels(static_cast<int>(a));
+  record::RecordLane& lane = recorder_->lane(record_lane_);
+  if (cycles_ % record_every_ == 0) {
+    const link::FollowerState& fs = arm.state();  // rcm_deviation_m: FK of the reported joints
+    recorder_->push(lane, ch.follower_state, fs.seq, now, now, fs);
+  }
+  if (cycles_ % 10 == 0) {
+    record::ros::JointState& js = external_js_[a];
+    js.header.stamp = record::ros::Time::from_ns(now);
+    const auto& fb = arm.feedback();
+    for (std::size_t j = 0; j < 7; ++j) {
+      js.position[j] = fb.q_rad[static_cast<int>(j)];
+      js.velocity[j] = fb.qd_rad_s[static_cast<int>(j)];
+    }
+    recorder_->push(lane, ch.follower_js, static_cast<uint32_t>(cycles_), now, now, js);
+  }
 }
 
 void FollowerSide::detect_event(std::size_t a, int64_t now, int64_t slots) noexcept {
@@ -261,10 +326,20 @@ void FollowerSide::detect_event(std::size_t a, int64_t now, int64_t slots) noexc
   const link::AdapterState st = arm.adapter().state();
   const link::HoldReason why = arm.adapter().reason();
   const uint64_t source = gates_[a].bound() ? gates_[a].bound_source().writer : 0;
-  if (st == last_state_[a] && why == last_reason_[a] && source == last_source_[a]) return;
+  const follower::EndpointFault ef =
+      external_ ? arm.endpoint_fault() : follower::EndpointFault::kNone;
+  if (st == last_state_[a] && why == last_reason_[a] && source == last_source_[a] &&
+      ef == last_endpoint_[a]) {
+    return;
+  }
+  if (external_ && ef != last_endpoint_[a] && ef != follower::EndpointFault::kNone &&
+      static_cast<std::size_t>(ef) < endpoint_holds_[a].size()) {
+    ++endpoint_holds_[a][static_cast<std::size_t>(ef)];
+  }
   last_state_[a] = st;
   last_reason_[a] = why;
   last_source_[a] = source;
+  last_endpoint_[a] = ef;
   if (!options_.events) return;
   AdapterEventLine e;
   e.t_ns = now - t0_ns_;
@@ -279,6 +354,17 @@ void FollowerSide::detect_event(std::size_t a, int64_t now, int64_t slots) noexc
   e.resyncs = arm.adapter().resyncs();
   e.source = source;
   e.rejected = gates_[a].rejected_total();
+  if (external_) {
+    e.external = true;
+    e.endpoint = ef;
+    const int64_t cause = arms_[a]->robot().fault_cause_ns();
+    // The cause's time is when it was seen (a sample's arrival, a read), which can fall after
+    // the cycle's slot time by up to the cycle's wake-up delay: 0 then.
+    e.cause_ms = ef != follower::EndpointFault::kNone && cause > 0
+                     ? std::max(0.0, static_cast<double>(now - cause) * 1e-6)
+                     : 0.0;
+    e.at_ns = now;
+  }
   if (!events_.try_push(e)) ++events_dropped_;
 }
 

@@ -24,6 +24,11 @@
 //         jump_mm=<target change at this tick> resyncs=<new streams adopted>
 //         source=<bound writer's DDS publication handle, hex; 0: none> rejected=<samples of
 //         other writers rejected so far>
+//   and, with an external endpoint only (the built-in simulated FR3's lines are unchanged):
+//         endpoint=<follower::endpoint_fault_name: why the endpoint holds; none>
+//         cause_ms=<since the endpoint fault's cause arose: the newest valid feedback's
+//         arrival (stale), the bad sample's arrival (malformed), the first divergent cycle;
+//         0 without a cause> at_ns=<the cycle's time, CLOCK_MONOTONIC ns>
 // A line is also printed when the bound writer changes (bound after enable, or re-bound to a
 // restarted console of the same identity).
 // With ticks on time (late_ms ~ 0), a stale stream holds at since_valid_ms in (18, 19] and
@@ -66,6 +71,10 @@ struct AdapterEventLine {
   uint32_t resyncs = 0;
   uint64_t source = 0;    // bound writer (publication handle), 0: none
   uint64_t rejected = 0;  // samples of other writers rejected so far
+  bool external = false;  // an external endpoint: the endpoint fields below are printed
+  follower::EndpointFault endpoint = follower::EndpointFault::kNone;
+  double cause_ms = 0.0;
+  int64_t at_ns = 0;
 };
 using EventRing = core::SpscRing<AdapterEventLine, 256>;
 
@@ -117,6 +126,14 @@ class FollowerSide {
   // (sim::follower_config_for) and validated (throws core::ConfigError-like errors with context).
   FollowerSide(const sim::FollowerWorldConfig& world_config, const follower::FollowerConfig& config,
                const FollowerSideOptions& options);
+  // An external endpoint (issue 21: e.g. follower::Ros2JointRobot per arm, not owned; they must
+  // outlive the side): the arms drive `robots` instead of the built-in simulated FR3s. The world
+  // is still built from world_config, only for the arms' geometry (the external robot runs the
+  // same scene), and is never stepped; follower_state's rcm_deviation_m and
+  // follower/measured_js then come from the joints the robot reports (forward kinematics).
+  FollowerSide(const sim::FollowerWorldConfig& world_config, const follower::FollowerConfig& config,
+               const FollowerSideOptions& options, follower::EndpointKind endpoint,
+               std::array<follower::FollowerRobot*, 2> robots);
   ~FollowerSide();
   FollowerSide(const FollowerSide&) = delete;
   FollowerSide& operator=(const FollowerSide&) = delete;
@@ -170,6 +187,11 @@ class FollowerSide {
   [[nodiscard]] follower::FollowerArm& arm(int h) { return *arms_[idx(h)]; }
   [[nodiscard]] const follower::FollowerArm& arm(int h) const { return *arms_[idx(h)]; }
   [[nodiscard]] sim::FollowerWorld& world() { return *world_; }
+  [[nodiscard]] follower::EndpointKind endpoint() const noexcept { return endpoint_; }
+  // Holds of each hand by endpoint fault (an external endpoint's kFollowerFault entries).
+  [[nodiscard]] uint64_t endpoint_holds(int h, follower::EndpointFault f) const {
+    return endpoint_holds_[idx(h)][static_cast<std::size_t>(f)];
+  }
   [[nodiscard]] const follower::FollowerConfig& config() const noexcept { return config_; }
   [[nodiscard]] FollowerArmFigures figures(int h) const {
     FollowerArmFigures f = fig_[idx(h)];
@@ -201,6 +223,7 @@ class FollowerSide {
              int64_t woke_ns) noexcept;
   void detect_event(std::size_t a, int64_t now_ns, int64_t slots) noexcept;
   void sync_gate(std::size_t a) noexcept;
+  void record_external(std::size_t a, int64_t now_ns) noexcept;
   // Whether the sample passes the hand's source gate (counts the rejected ones).
   [[nodiscard]] bool admit(std::size_t a, const Incoming& in, int64_t now_ns) noexcept;
 
@@ -209,6 +232,11 @@ class FollowerSide {
   int record_lane_ = 0;
   bool record_master_ = false;
   std::unique_ptr<sim::FollowerWorld> world_;
+  follower::EndpointKind endpoint_ = follower::EndpointKind::kSim;
+  bool external_ = false;
+  std::array<std::array<uint64_t, 8>, 2> endpoint_holds_{};
+  std::array<follower::EndpointFault, 2> last_endpoint_{};
+  std::array<record::ros::JointState, 2> external_js_;
   follower::FollowerConfig config_;
   std::array<std::unique_ptr<follower::FollowerArm>, 2> arms_;
   std::array<FollowerArmRecord, 2> record_;
@@ -232,6 +260,7 @@ class FollowerSide {
   int64_t cycles_ = 0;
   int64_t robot_failures_ = 0;
   int64_t publish_every_ = 0;  // 0: no FollowerState output
+  int64_t record_every_ = 2;   // external endpoint: follower_state every this many cycles
   double step_s_ = 0.001;
   bool started_ = false;
 };

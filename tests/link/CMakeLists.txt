@@ -1,4 +1,4 @@
-openmaster_add_tests(link DEPS openmaster_msgs_idl CycloneDDS::ddsc)
+openmaster_add_tests(link DEPS openmaster_msgs_idl openmaster_ros2_idl CycloneDDS::ddsc)
 # The IDL-only interop test (tests/interop) needs the link part; included from here until the
 # lead lists it in tests/CMakeLists.txt.
 if(NOT TARGET interop_idl_subscriber)

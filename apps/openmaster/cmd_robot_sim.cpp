@@ -1,0 +1,431 @@
+// `openmaster robot-sim`: an external robot to test the patient-side endpoints against — the
+// simulated dual FR3 (sim::FollowerWorld, the same MuJoCo scene as the built-in endpoint) as a
+// process of its own that speaks only ROS 2 topics, paced in real time at 1 kHz.
+//
+//   openmaster robot-sim --endpoint ros2_joint [--config FILE] [--duration S] [--domain N]
+//                        [--rt-priority P] [--faults FILE] [--dump-config]
+//
+// --endpoint ros2_joint: an Isaac-Sim-like articulation per arm. It takes joint targets from
+// sensor_msgs/JointState on ros2_joint.command_topic (matched by name: the 7 arm joints required,
+// the jaw optional; a malformed command is counted and ignored: the arm keeps its last one),
+// servos its joints to them, and publishes its joint state (7 joints + the jaw) on
+// ros2_joint.feedback_topic every feedback period. Its config has the follower's keys
+// `ros2_joint`, `follower_world` and `dds` (give both ends the same values: topics, names, the
+// scene) and `feedback_rate_hz`. --endpoint crtk is not implemented yet.
+//
+// --faults FILE: fault injection, one line per fault, read as FILE grows (a FIFO or a file the
+// test appends to): "<fault> <right|left|both>" with fault one of
+//   silence    no feedback published (commands still executed)
+//   freeze     the arm stops where it is and reports those joints (commands ignored)
+//   nan        feedback with NaN in joint 3
+//   missing    feedback without joint 4's name
+//   length     feedback with one position fewer than names
+//   resume     back to normal
+// Each applied fault is printed as "inject <fault> <side> at_ns=<CLOCK_MONOTONIC ns>".
+//
+// Threads: CycloneDDS's receive thread hands commands to the 1 kHz loop through lock-free rings;
+// the loop steps the world and hands the joint states to a publisher thread (the loop never calls
+// DDS, never prints, never allocates); the fault reader is a thread of its own.
+
+#include <fmt/core.h>
+#include <fmt/format.h>
+#include <signal.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <memory>
+#include <semaphore>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/clock.hpp"
+#include "core/config.hpp"
+#include "core/rate_loop.hpp"
+#include "core/realtime.hpp"
+#include "core/spsc_ring.hpp"
+#include "core/units.hpp"
+#include "follower/endpoint.hpp"
+#include "link/dds_transport.hpp"
+#include "link/ros2_joint.hpp"
+#include "openmaster/command.hpp"
+#include "sim/follower_world.hpp"
+
+namespace openmaster::cmd_robot_sim {
+namespace {
+
+using namespace openmaster;
+
+struct RobotSimConfig {
+  follower::EndpointKind endpoint = follower::EndpointKind::kRos2Joint;
+  follower::Ros2JointConfig ros2_joint;
+  sim::FollowerWorldConfig follower_world;
+  link::DdsConfig dds;
+  double feedback_rate_hz = 1000.0;  // joint-state publication rate, Hz
+  template <class V>
+  void visit(V& v) {
+    v.choice("endpoint", endpoint,
+             {{"sim", follower::EndpointKind::kSim},
+              {"ros2_joint", follower::EndpointKind::kRos2Joint},
+              {"crtk", follower::EndpointKind::kCrtk}});
+    v("ros2_joint", ros2_joint);
+    v("follower_world", follower_world);
+    v("dds", dds);
+    v("feedback_rate_hz", feedback_rate_hz);
+  }
+};
+
+enum class Fault : int { kNone = 0, kSilence, kFreeze, kNan, kMissing, kLength };
+
+const char* fault_name(Fault f) {
+  switch (f) {
+    case Fault::kNone:
+      return "resume";
+    case Fault::kSilence:
+      return "silence";
+    case Fault::kFreeze:
+      return "freeze";
+    case Fault::kNan:
+      return "nan";
+    case Fault::kMissing:
+      return "missing";
+    case Fault::kLength:
+      return "length";
+  }
+  return "?";
+}
+
+std::atomic<bool> g_stop{false};
+void on_stop_signal(int /*sig*/) { g_stop.store(true); }
+
+int64_t monotonic_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+struct Feedback {
+  std::array<double, 8> q{};
+  std::array<double, 8> qd{};
+  int64_t stamp_ns = 0;
+  Fault fault = Fault::kNone;
+};
+
+// One arm's ROS side: command reader, feedback writer (+ a raw one for malformed samples).
+struct ArmLink {
+  std::unique_ptr<link::JointStateReader> commands;
+  std::unique_ptr<link::JointWriter> feedback;
+  std::unique_ptr<link::RawJointStateWriter> raw;
+  core::SpscRing<link::JointSample, 64> incoming;
+  core::SpscRing<Feedback, 64> outgoing;
+  std::atomic<uint64_t> incoming_overflow{0};
+  std::atomic<int> fault{0};
+  std::atomic<uint64_t> published{0}, publish_failures{0};
+  uint64_t commands_applied = 0, commands_malformed = 0, commands_rejected = 0;
+  // Largest distance of an applied joint target from where the arm was when it arrived, rad:
+  // a command made from stale or bad feedback (a jump) shows here.
+  double max_command_step_rad = 0.0;
+};
+
+int run_robot_sim(const RobotSimConfig& cfg, double duration_s, int rt_priority,
+                  const std::string& faults_path) {
+  if (cfg.endpoint != follower::EndpointKind::kRos2Joint) {
+    fmt::print(stderr, "openmaster robot-sim: endpoint '{}' is not implemented yet (ros2_joint)\n",
+               follower::endpoint_kind_name(cfg.endpoint));
+    return 2;
+  }
+  follower::validate(cfg.ros2_joint, "robot-sim config");
+  if (!(cfg.feedback_rate_hz >= 1.0 && cfg.feedback_rate_hz <= 1000.0)) {
+    fmt::print(stderr, "openmaster robot-sim: feedback_rate_hz: expected [1, 1000] Hz, got {}\n",
+               cfg.feedback_rate_hz);
+    return 2;
+  }
+  sim::FollowerWorld world(cfg.follower_world);
+  const int step_every = std::max(1, static_cast<int>(std::lround(1e-3 / world.timestep_s())));
+  const int feedback_every =
+      std::max(1, static_cast<int>(std::lround(1000.0 / cfg.feedback_rate_hz)));
+  const follower::Ros2JointConfig& rj = cfg.ros2_joint;
+  std::vector<std::string> names = rj.joint_names;
+  const bool has_jaw = !rj.jaw_joint.empty();
+  if (has_jaw) names.push_back(rj.jaw_joint);
+  const std::size_t n = names.size();
+  const link::Ros2Qos qos{.reliable = rj.reliable, .depth = rj.history_depth};
+
+  // Before any thread starts: the publisher thread inherits the loop's priority.
+  if (rt_priority > 0) core::set_realtime_priority("openmaster robot-sim", rt_priority);
+  link::DdsParticipant participant(cfg.dds);
+  std::array<ArmLink, 2> arms;
+  std::counting_semaphore<1024> pending(0);
+  std::atomic<bool> stop_threads{false};
+  for (std::size_t a = 0; a < 2; ++a) {
+    const bool right = a == 0;
+    arms[a].feedback = std::make_unique<link::JointWriter>(
+        participant, follower::topic_for_side(rj.feedback_topic, right),
+        link::JointMessageType::kJointState, names, qos);
+    arms[a].raw = std::make_unique<link::RawJointStateWriter>(
+        participant, follower::topic_for_side(rj.feedback_topic, right), qos);
+  }
+  // The publisher: newest feedback of each arm, as JointState (or malformed on purpose).
+  std::thread publisher([&] {
+    Feedback f;
+    while (!stop_threads.load()) {
+      if (!pending.try_acquire_for(std::chrono::milliseconds(50))) continue;
+      for (ArmLink& al : arms) {
+        bool any = false;
+        Feedback newest;
+        while (al.outgoing.try_pop(f)) {
+          newest = f;
+          any = true;
+        }
+        if (!any) continue;
+        const int64_t stamp = link::ros_time_from_steady_ns(newest.stamp_ns);
+        bool ok = true;
+        if (newest.fault == Fault::kNan || newest.fault == Fault::kMissing ||
+            newest.fault == Fault::kLength) {
+          std::vector<std::string> nm = names;
+          std::vector<double> q(newest.q.begin(), newest.q.begin() + static_cast<long>(n));
+          std::vector<double> qd(newest.qd.begin(), newest.qd.begin() + static_cast<long>(n));
+          if (newest.fault == Fault::kNan) q[2] = std::numeric_limits<double>::quiet_NaN();
+          if (newest.fault == Fault::kMissing) nm[3] = "not_" + nm[3];
+          if (newest.fault == Fault::kLength) q.pop_back();
+          ok = al.raw->publish(nm, q, qd, stamp);
+        } else {
+          ok = al.feedback->publish(std::span<const double>(newest.q.data(), n),
+                                    std::span<const double>(newest.qd.data(), n), stamp);
+        }
+        (ok ? al.published : al.publish_failures).fetch_add(1);
+      }
+    }
+  });
+  for (std::size_t a = 0; a < 2; ++a) {
+    ArmLink& al = arms[a];
+    al.commands = std::make_unique<link::JointStateReader>(
+        participant, follower::topic_for_side(rj.command_topic, a == 0), names,
+        rj.joint_names.size(), qos, [&al](const link::JointSample& s) {
+          if (!al.incoming.try_push(s)) al.incoming_overflow.fetch_add(1);
+        });
+  }
+  // Fault injection lines.
+  std::thread injector;
+  if (!faults_path.empty()) {
+    injector = std::thread([&] {
+      std::size_t consumed = 0;
+      while (!stop_threads.load()) {
+        std::ifstream f(faults_path);
+        std::string all((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+        while (true) {
+          const std::size_t nl = all.find('\n', consumed);
+          if (nl == std::string::npos) break;
+          const std::string text = all.substr(consumed, nl - consumed);
+          std::istringstream ls(text);
+          consumed = nl + 1;
+          std::string what, side;
+          ls >> what >> side;
+          Fault fault = Fault::kNone;
+          bool known = true;
+          if (what == "silence")
+            fault = Fault::kSilence;
+          else if (what == "freeze")
+            fault = Fault::kFreeze;
+          else if (what == "nan")
+            fault = Fault::kNan;
+          else if (what == "missing")
+            fault = Fault::kMissing;
+          else if (what == "length")
+            fault = Fault::kLength;
+          else if (what == "resume")
+            fault = Fault::kNone;
+          else
+            known = false;
+          if (!known || (side != "right" && side != "left" && side != "both")) {
+            fmt::print(stderr,
+                       "openmaster robot-sim: {}: unknown fault line '{}' (expected "
+                       "<silence|freeze|nan|missing|length|resume> <right|left|both>)\n",
+                       faults_path, text);
+            continue;
+          }
+          const int64_t at = monotonic_ns();
+          for (std::size_t a = 0; a < 2; ++a) {
+            if (side == "both" || (side == "right") == (a == 0))
+              arms[a].fault.store(static_cast<int>(fault));
+          }
+          fmt::print("inject {} {} at_ns={}\n", fault_name(fault), side, at);
+          std::fflush(stdout);
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      }
+    });
+  }
+
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  core::SteadyClock clock;
+  core::RateLoop loop(clock, 1'000'000);
+  const int64_t t0 = clock.now_ns();
+  const int64_t end_ns = duration_s > 0 ? t0 + core::s_to_ns(duration_s) : INT64_MAX;
+  std::array<double, 2> jaw_rad{rj.jaw_open_rad, rj.jaw_open_rad};
+  std::array<follower::Fr3Vector, 2> frozen_q{};
+  std::array<Fault, 2> last_fault{Fault::kNone, Fault::kNone};
+  fmt::print(
+      "  robot-sim: endpoint ros2_joint, 1 kHz, real time; commands on {} / {}, joint "
+      "states on {} / {}\n",
+      arms[0].commands->topic(), arms[1].commands->topic(), arms[0].feedback->topic(),
+      arms[1].feedback->topic());
+  std::fflush(stdout);
+  int64_t last_slot = -1;
+  int64_t cycles = 0;
+  loop.start();
+  while (!g_stop.load(std::memory_order_relaxed)) {
+    const int64_t now = loop.wait_next();
+    if (now >= end_ns) break;
+    const int64_t slots = last_slot < 0 ? 1 : std::max<int64_t>(1, (now - last_slot) / 1'000'000);
+    last_slot = now;
+    for (std::size_t a = 0; a < 2; ++a) {
+      ArmLink& al = arms[a];
+      const auto fault = static_cast<Fault>(al.fault.load(std::memory_order_relaxed));
+      follower::FollowerRobot& robot = world.robot(static_cast<int>(a));
+      if (fault == Fault::kFreeze && last_fault[a] != Fault::kFreeze) {
+        follower::FollowerFeedback fb;
+        (void)robot.read(fb);
+        frozen_q[a] = fb.q_rad;
+      }
+      last_fault[a] = fault;
+      link::JointSample s;
+      bool have = false;
+      link::JointSample newest;
+      while (al.incoming.try_pop(s)) {
+        if (!s.ok()) {
+          ++al.commands_malformed;
+          continue;
+        }
+        newest = s;
+        have = true;
+      }
+      if (fault == Fault::kFreeze) {
+        (void)robot.write(frozen_q[a], follower::Fr3Vector::Zero());
+      } else if (have) {
+        follower::Fr3Vector q, qd;
+        for (int j = 0; j < 7; ++j) {
+          q[j] = newest.position[static_cast<std::size_t>(j)];
+          qd[j] = newest.velocity[static_cast<std::size_t>(j)];
+        }
+        follower::FollowerFeedback at;
+        (void)robot.read(at);
+        al.max_command_step_rad =
+            std::max(al.max_command_step_rad, (q - at.q_rad).cwiseAbs().maxCoeff());
+        if (robot.write(q, qd)) {
+          ++al.commands_applied;
+        } else {
+          ++al.commands_rejected;
+        }
+        if (has_jaw && newest.present[7]) jaw_rad[a] = newest.position[7];
+      }
+    }
+    (void)world.step(world.timestep_s() * static_cast<double>(step_every * slots));
+    if (cycles++ % feedback_every != 0) continue;
+    bool pushed = false;
+    for (std::size_t a = 0; a < 2; ++a) {
+      ArmLink& al = arms[a];
+      const Fault fault = last_fault[a];
+      if (fault == Fault::kSilence) continue;
+      follower::FollowerFeedback fb;
+      (void)world.robot(static_cast<int>(a)).read(fb);
+      Feedback out;
+      for (int j = 0; j < 7; ++j) {
+        out.q[static_cast<std::size_t>(j)] = fault == Fault::kFreeze ? frozen_q[a][j] : fb.q_rad[j];
+        out.qd[static_cast<std::size_t>(j)] = fault == Fault::kFreeze ? 0.0 : fb.qd_rad_s[j];
+      }
+      out.q[7] = jaw_rad[a];
+      out.stamp_ns = now;
+      out.fault = fault;
+      pushed = al.outgoing.try_push(out) || pushed;
+    }
+    if (pushed) pending.release();
+  }
+  stop_threads.store(true);
+  pending.release();
+  for (ArmLink& al : arms) al.commands.reset();
+  publisher.join();
+  if (injector.joinable()) injector.join();
+  const core::RateLoopStats& ls = loop.stats();
+  fmt::print("\nrobot-sim: {:.1f} s, {} cycles at 1 kHz, {} overruns, jitter max {:.1f} us\n",
+             core::ns_to_s(clock.now_ns() - t0), cycles, ls.overruns, ls.jitter_ns.max() * 1e-3);
+  for (std::size_t a = 0; a < 2; ++a) {
+    const ArmLink& al = arms[a];
+    fmt::print(
+        "  {:5s}: commands {} applied, {} malformed, {} rejected by the servo, {} ring overflow, "
+        "largest command-to-arm distance {:.5f} rad; joint states {} published, {} failed\n",
+        a == 0 ? "right" : "left", al.commands_applied, al.commands_malformed, al.commands_rejected,
+        al.incoming_overflow.load(), al.max_command_step_rad, al.published.load(),
+        al.publish_failures.load());
+  }
+  return 0;
+}
+
+void setup(CLI::App& app) {
+  struct Args {
+    std::string endpoint = "ros2_joint";
+    std::string config;
+    double duration_s = 0.0;
+    int domain = -2;
+    int rt_priority = 0;
+    std::string faults;
+    bool dump_config = false;
+  };
+  auto args = std::make_shared<Args>();
+  app.add_option("--endpoint", args->endpoint, "the ROS 2 interface to speak: ros2_joint, crtk")
+      ->check(CLI::IsMember({"ros2_joint", "crtk"}))
+      ->capture_default_str();
+  app.add_option("--config", args->config,
+                 "YAML overrides: ros2_joint, follower_world, dds (as the follower's), "
+                 "feedback_rate_hz");
+  app.add_option("--duration", args->duration_s, "wall seconds to run (0: until SIGINT/SIGTERM)")
+      ->capture_default_str();
+  app.add_option("--domain", args->domain, "DDS domain (default: dds.domain_id / ROS_DOMAIN_ID)");
+  app.add_option("--rt-priority", args->rt_priority,
+                 "SCHED_FIFO priority of the 1 kHz loop and CycloneDDS's threads (0: off)")
+      ->check(CLI::Range(0, 99));
+  app.add_option("--faults", args->faults,
+                 "fault injection lines '<silence|freeze|nan|missing|length|resume> "
+                 "<right|left|both>' read from FILE as it grows");
+  app.add_flag("--dump-config", args->dump_config, "print the effective configuration and exit");
+  app.callback([args] {
+    RobotSimConfig cfg;
+    if (!args->config.empty()) core::apply_file(cfg, args->config);
+    cfg.endpoint = args->endpoint == "crtk" ? follower::EndpointKind::kCrtk
+                                            : follower::EndpointKind::kRos2Joint;
+    if (args->domain != -2) cfg.dds.domain_id = args->domain;
+    if (args->rt_priority > 0) cfg.dds.realtime_priority = args->rt_priority;
+    if (args->dump_config) {
+      fmt::print("{}", core::to_yaml(cfg));
+      return;
+    }
+    if (args->duration_s < 0.0) {
+      fmt::print(stderr, "openmaster robot-sim: --duration must be >= 0 s, got {}\n",
+                 args->duration_s);
+      throw cli::ExitCode{2};
+    }
+    fmt::print("OpenMaster robot-sim: simulated dual FR3 as an external robot over ROS 2 ({})\n",
+               args->endpoint);
+    const int code = run_robot_sim(cfg, args->duration_s, args->rt_priority, args->faults);
+    if (code != 0) throw cli::ExitCode{code};
+  });
+}
+
+const openmaster::cli::Registration reg{
+    "robot-sim",
+    "an external robot for the endpoints: the simulated dual FR3 over ROS 2 topics (ros2_joint)",
+    &setup};
+
+}  // namespace
+}  // namespace openmaster::cmd_robot_sim
