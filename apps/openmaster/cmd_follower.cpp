@@ -169,8 +169,9 @@ void print_endpoint(const session::FollowerSide& side,
     std::string holds;
     for (const auto ef :
          {follower::EndpointFault::kNoFeedback, follower::EndpointFault::kFeedbackStale,
-          follower::EndpointFault::kFeedbackMalformed, follower::EndpointFault::kDiverged,
-          follower::EndpointFault::kRobotFault, follower::EndpointFault::kRobotNotReady}) {
+          follower::EndpointFault::kFeedbackMalformed, follower::EndpointFault::kFeedbackFrozen,
+          follower::EndpointFault::kDiverged, follower::EndpointFault::kRobotFault,
+          follower::EndpointFault::kRobotNotReady}) {
       holds += fmt::format(" {} {}", follower::endpoint_fault_name(ef), side.endpoint_holds(a, ef));
     }
     fmt::print("  {:5s}: endpoint holds:{}\n", a == 0 ? "right" : "left", holds);

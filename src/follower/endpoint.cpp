@@ -28,6 +28,8 @@ const char* endpoint_fault_name(EndpointFault f) {
       return "feedback_stale";
     case EndpointFault::kFeedbackMalformed:
       return "feedback_malformed";
+    case EndpointFault::kFeedbackFrozen:
+      return "feedback_frozen";
     case EndpointFault::kDiverged:
       return "diverged";
     case EndpointFault::kRobotFault:
@@ -70,6 +72,8 @@ void validate(const Ros2JointConfig& c, const char* source) {
           "expected [0.002, 1] s, got " + std::to_string(c.feedback_timeout_s));
   require(c.divergence_max_rad > 0.0 && c.divergence_max_rad <= 1.0, source, "divergence_max_rad",
           "expected (0, 1] rad, got " + std::to_string(c.divergence_max_rad));
+  require(c.frozen_command_rad > 0.0 && c.frozen_command_rad <= 0.1, source, "frozen_command_rad",
+          "expected (0, 0.1] rad, got " + std::to_string(c.frozen_command_rad));
   require(c.start_timeout_s > 0.0, source, "start_timeout_s",
           "expected > 0 s, got " + std::to_string(c.start_timeout_s));
 }

@@ -33,6 +33,8 @@ enum class EndpointFault : uint8_t {
   kNoFeedback,         // no valid feedback received yet
   kFeedbackStale,      // the newest valid feedback is older than feedback_timeout_s
   kFeedbackMalformed,  // feedback with a missing joint name, NaN/Inf or wrong array lengths
+  kFeedbackFrozen,     // reported joints bit-identical for feedback_timeout_s while the command
+                       // moved more than frozen_command_rad: a frozen arm or driver
   kDiverged,           // measured joints farther than divergence_max_rad from the command
   kRobotFault,         // the robot reports a fault (CRTK FAULT, a reflex)
   kRobotNotReady,      // the robot is not enabled and homed (CRTK)
@@ -67,6 +69,9 @@ struct Ros2JointConfig {
   double feedback_timeout_s = 0.018;
   // Measured joint farther than this from the last sent command → hold (kDiverged), rad.
   double divergence_max_rad = 0.1;
+  // Reported joints that stay bit-identical for feedback_timeout_s while the command moves more
+  // than this → hold (kFeedbackFrozen), rad.
+  double frozen_command_rad = 0.002;
   double start_timeout_s = 30.0;  // wait this long for the first feedback before giving up, s
   template <class V>
   void visit(V& v) {
@@ -86,6 +91,7 @@ struct Ros2JointConfig {
     v("history_depth", history_depth);
     v("feedback_timeout_s", feedback_timeout_s);
     v("divergence_max_rad", divergence_max_rad);
+    v("frozen_command_rad", frozen_command_rad);
     v("start_timeout_s", start_timeout_s);
   }
 };

@@ -136,6 +136,13 @@ bool Ros2JointRobot::read(FollowerFeedback& out) noexcept {
     out.fault = false;
     if (has_jaw_ && latest_.present[7]) jaw_measured_rad_ = latest_.position[7];
   }
+  // Frozen-feedback reference: the joints and the command when the reported joints last changed
+  // (or when there was no command to compare with).
+  if (have_latest_ && (!have_sent_ || out.q_rad != frozen_q_)) {
+    frozen_q_ = out.q_rad;
+    frozen_cmd_ = have_sent_ ? q_sent_ : out.q_rad;
+    frozen_since_ns_ = latest_.receive_ns;
+  }
   EndpointFault f = EndpointFault::kNone;
   int64_t cause = 0;
   if (malformed_) {
@@ -146,6 +153,11 @@ bool Ros2JointRobot::read(FollowerFeedback& out) noexcept {
   } else if (now - latest_.receive_ns > timeout_ns_) {
     f = EndpointFault::kFeedbackStale;
     cause = latest_.receive_ns;
+  } else if (have_sent_ && now - frozen_since_ns_ > timeout_ns_ &&
+             (q_sent_ - frozen_cmd_).cwiseAbs().maxCoeff() > cfg_.frozen_command_rad) {
+    f = EndpointFault::kFeedbackFrozen;
+    cause = frozen_since_ns_;
+    have_sent_ = false;  // as for a divergence: re-baselined from the next command
   } else if (have_sent_) {
     const double div = (out.q_rad - q_sent_).cwiseAbs().maxCoeff();
     if (div > cfg_.divergence_max_rad) {

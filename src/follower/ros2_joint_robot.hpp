@@ -11,7 +11,9 @@
 // read() gives the newest valid feedback and fails (the arm holds, FollowerArm) when:
 //   no valid feedback yet (kNoFeedback); the newest valid one is older than feedback_timeout_s
 //   (kFeedbackStale); the newest sample was malformed (kFeedbackMalformed: a missing name, NaN,
-//   wrong lengths — the sample is never used); a measured joint is farther than
+//   wrong lengths — the sample is never used); the reported joints stay bit-identical for
+//   feedback_timeout_s while the command moves more than frozen_command_rad (kFeedbackFrozen:
+//   a frozen arm or driver still publishing); a measured joint is farther than
 //   divergence_max_rad from the last command sent (kDiverged: a frozen or blocked arm; one
 //   failed read — the adapter latches the hold — after which the divergence is measured from the
 //   next command, made from the measured joints).
@@ -125,6 +127,9 @@ class Ros2JointRobot final : public FollowerRobot {
   Fr3Vector q_sent_ = Fr3Vector::Zero();
   bool have_sent_ = false;
   int64_t diverged_ns_ = 0;
+  Fr3Vector frozen_q_ = Fr3Vector::Zero();    // reported joints when they last changed
+  Fr3Vector frozen_cmd_ = Fr3Vector::Zero();  // the command at that time
+  int64_t frozen_since_ns_ = 0;               // arrival of the sample that last changed them
   EndpointFault fault_ = EndpointFault::kNoFeedback;
   int64_t fault_cause_ns_ = 0;
   double jaw_ = 0.0;

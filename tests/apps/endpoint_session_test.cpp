@@ -293,9 +293,10 @@ TEST_F(EndpointSession, InjectedFaultsHoldWithTheirReasonAndNeedReengagement) {
   const std::vector<FaultCase> cases{
       {"silence right", "feedback_stale", true},
       {"nan right", "feedback_malformed", true},
-      // A frozen arm diverges from its command only as the operator moves: the hold comes once
-      // the divergence bound is passed (cause_ms = since that cycle), not at a fixed delay.
-      {"freeze right", "diverged", false},
+      // A frozen arm (joints reported bit-identical) is seen once the command has moved
+      // frozen_command_rad past the frozen joints for the feedback window: how soon depends on
+      // the operator's motion, so only the reason is checked (the delay is printed).
+      {"freeze right", "feedback_frozen", false},
   };
 
   MachineStallWatch machine(kFollowerRt + 1);

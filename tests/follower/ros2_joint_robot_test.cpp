@@ -151,6 +151,28 @@ TEST(Ros2JointRobot, CyclesAllocateNothingAndFaultsHoldWithTheirReason) {
   }
   EXPECT_TRUE(diverged);
   EXPECT_GE(robot.figures().commands_sent + 1, sent);
+
+  // Frozen: fresh samples with bit-identical joints while the command keeps moving (1 mrad per
+  // cycle): held once the joints stood still for the feedback window and the command moved
+  // more than frozen_command_rad.
+  ASSERT_TRUE(feedback.publish(q, qd, 1));
+  ASSERT_TRUE(read_ok(robot, fb));
+  Fr3Vector moving;
+  for (int j = 0; j < 7; ++j) moving[j] = q[static_cast<std::size_t>(j)];
+  bool frozen = false;
+  int cycles = 0;
+  for (; cycles < 200 && !frozen; ++cycles) {
+    ASSERT_TRUE(feedback.publish(q, qd, 1));
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    const bool ok = robot.read(fb);
+    frozen = !ok && robot.endpoint_fault() == EndpointFault::kFeedbackFrozen;
+    if (ok) {
+      moving[0] += 0.001;
+      ASSERT_TRUE(robot.write(moving, Fr3Vector::Zero()));
+    }
+  }
+  EXPECT_TRUE(frozen) << follower::endpoint_fault_name(robot.endpoint_fault());
+  EXPECT_GE(robot.fault_cause_ns(), 1);
 }
 
 TEST(Ros2JointRobot, BadTopicOrNamesAreSetupErrorsNamingThem) {
