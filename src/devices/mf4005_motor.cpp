@@ -105,6 +105,10 @@ void Mf4005Motor::configure() {
     throw std::invalid_argument(at + ": current_limit_a must be in (0, 16.5] A, got " +
                                 std::to_string(config_.current_limit_a));
   }
+  if (config_.host_gap_ms <= 0) {
+    throw std::invalid_argument(at + ": host_gap_ms must be > 0, got " +
+                                std::to_string(config_.host_gap_ms));
+  }
   if (config_.encoder_bits < 10 || config_.encoder_bits > 16) {
     throw std::invalid_argument(at + ": encoder_bits must be 10…16 (0x9C carries uint16), got " +
                                 std::to_string(config_.encoder_bits));
@@ -181,7 +185,8 @@ void Mf4005Motor::activate() {
                              std::to_string(config_.reply_timeout_ms) + " ms");
   }
   last_reply_ns_ = clock_.now_ns();
-  read_ns_ = {last_reply_ns_, last_reply_ns_};
+  absence_.start(last_reply_ns_, int64_t{config_.host_gap_ms} * kNsPerMs);
+  reply_.start(last_reply_ns_);
   writes_since_status_ = 0;
   state_ = DeviceState::kActive;
   fault_ = {};
@@ -197,16 +202,16 @@ bool Mf4005Motor::read(WristFeedback& out) noexcept {
   if (state_ == DeviceState::kUnconfigured) return false;
   drain();
   const int64_t now = clock_.now_ns();
+  reply_.note(last_reply_ns_, absence_);
+  absence_.tick(now);
   if (state_ == DeviceState::kActive) {
     const CanBusState bs = bus_.bus_state();
     if (bs == CanBusState::kBusOff || bs == CanBusState::kDown) {
       enter_fault(mf4005_fault::kBus, "MF4005 CAN bus off or down");
-    } else if (now - last_reply_ns_ > config_.watchdog_ms * kNsPerMs &&
-               last_reply_ns_ < read_ns_[1]) {
+    } else if (reply_.age_ns(now, 0, absence_) > config_.watchdog_ms * kNsPerMs) {
       enter_fault(mf4005_fault::kNoReply, "MF4005 reply timeout (watchdog)");
     }
   }
-  read_ns_ = {now, read_ns_[0]};
   if (!has_feedback_) return false;
   out = feedback_;
   return true;

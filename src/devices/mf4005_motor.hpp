@@ -14,18 +14,17 @@
 //   MF4005 ≈ 0.631 × commanded, see reference §3.6), sign applied.
 // Faults: non-zero error bits in a status reply → motor off (0x80) and Fault(0x100 | bits);
 //   no reply for watchdog_ms while active → motor off and Fault(kNoReply); bus down → Fault. The
-//   reply counts as missing only once two reads in a row drained nothing newer than the read
-//   before them had: the first read after a stall of the host itself (which paused the requests
-//   too) does not trip; a silent drive at the 200 Hz cadence trips as before.
+//   reply's age is running time of the host (host_absence.hpp): a stall of the host itself,
+//   which paused the requests too, is ridden through; a silent drive trips as before.
 // `sign` (±1) flips command and feedback together; with +1 the interface's "motor sign" is the
 // drive's own direction.
 
-#include <array>
 #include <string>
 
 #include "core/clock.hpp"
 #include "core/units.hpp"
 #include "devices/can_bus.hpp"
+#include "devices/host_absence.hpp"
 #include "devices/mf4005_protocol.hpp"
 #include "devices/wrist_motor.hpp"
 
@@ -41,6 +40,7 @@ struct Mf4005Config {
   double sign = 1.0;               // +1 or −1 (axis direction)
   double current_limit_a = 1.5;    // host clamp of the iq command, A (paper: 1.5 A per axis)
   int watchdog_ms = 20;            // max time without a reply while active, ms
+  int host_gap_ms = 10;            // a gap between two read() calls beyond this is host absence
   int encoder_bits = 16;           // encoder counts per turn = 2^encoder_bits
   int status_every_n_writes = 20;  // 0x9A request period in write() calls (10 Hz at 200 Hz)
   int reply_timeout_ms = 50;       // setup requests, ms
@@ -56,6 +56,7 @@ struct Mf4005Config {
     v("sign", sign);
     v("current_limit_a", current_limit_a);
     v("watchdog_ms", watchdog_ms);
+    v("host_gap_ms", host_gap_ms);
     v("encoder_bits", encoder_bits);
     v("status_every_n_writes", status_every_n_writes);
     v("reply_timeout_ms", reply_timeout_ms);
@@ -128,7 +129,8 @@ class Mf4005Motor final : public WristMotor {
   bool have_encoder0_ = false;
   double bus_voltage_v_ = 0.0;
   int64_t last_reply_ns_ = 0;
-  std::array<int64_t, 2> read_ns_{};  // times of the last two read() calls, newest first
+  WatchedStream reply_{};
+  HostAbsence absence_{};
   int writes_since_status_ = 0;
   mf4005::Reply last_{};
 };

@@ -4,6 +4,7 @@
 #include <cctype>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 #include <string_view>
@@ -49,6 +50,10 @@ void PiperArm::configure() {
   if (config_.install_position < 0 || config_.install_position > 3) {
     throw std::invalid_argument(at + ": install_position must be 0…3, got " +
                                 std::to_string(config_.install_position));
+  }
+  if (config_.host_gap_ms <= 0) {
+    throw std::invalid_argument(at + ": host_gap_ms must be > 0, got " +
+                                std::to_string(config_.host_gap_ms));
   }
   for (int j = 0; j < kArmJoints; ++j) {
     const double lim = config_.torque_limit_nm[static_cast<std::size_t>(j)];
@@ -193,7 +198,9 @@ void PiperArm::activate() {
   }
   drain();
   activated_ns_ = clock_.now_ns();
-  read_ns_ = {activated_ns_, activated_ns_};
+  absence_.start(activated_ns_, int64_t{config_.host_gap_ms} * kNsPerMs);
+  for (WatchedStream& w : streams_) w.start(std::numeric_limits<int64_t>::min());
+  note_streams();
   state_ = DeviceState::kActive;
   fault_ = {};
 }
@@ -208,25 +215,38 @@ bool PiperArm::complete() const noexcept {
   return true;
 }
 
-bool PiperArm::feedback_fresh(int64_t now_ns, int64_t seen_before_ns) const noexcept {
+void PiperArm::note_streams() noexcept {
+  std::size_t k = 0;
+  for (int64_t stamp : image_.angle_stamp_ns) streams_[k++].note(stamp, absence_);
+  for (int64_t stamp : image_.high_stamp_ns) streams_[k++].note(stamp, absence_);
+  for (int64_t stamp : image_.low_stamp_ns) streams_[k++].note(stamp, absence_);
+  streams_[k].note(image_.status_stamp_ns, absence_);
+}
+
+const char* PiperArm::stale_stream(int64_t now_ns, bool discount_absence) const noexcept {
   const int64_t fb = config_.feedback_timeout_ms * kNsPerMs;
   const int64_t st = config_.status_timeout_ms * kNsPerMs;
   const int64_t lo = config_.low_speed_timeout_ms * kNsPerMs;
   // A frame never seen since activate counts from activate (grace of one timeout).
+  std::size_t k = 0;
   const auto stale = [&](int64_t stamp, int64_t limit) {
-    const int64_t since = std::max(stamp, activated_ns_);
-    return now_ns - since > limit && since < seen_before_ns;
+    const WatchedStream& w = streams_[k++];
+    const int64_t age = discount_absence ? w.age_ns(now_ns, activated_ns_, absence_)
+                                         : now_ns - std::max(stamp, activated_ns_);
+    return age > limit;
   };
-  for (int64_t s : image_.angle_stamp_ns) {
-    if (stale(s, fb)) return false;
-  }
-  for (int64_t s : image_.high_stamp_ns) {
-    if (stale(s, fb)) return false;
-  }
-  for (int64_t s : image_.low_stamp_ns) {
-    if (stale(s, lo)) return false;
-  }
-  return !stale(image_.status_stamp_ns, st);
+  const char* what = nullptr;
+  const auto check = [&](int64_t stamp, int64_t limit, const char* name) {
+    if (stale(stamp, limit) && what == nullptr) what = name;
+  };
+  for (int64_t stamp : image_.angle_stamp_ns)
+    check(stamp, fb, "PiPER feedback timeout (watchdog): joint angles 0x2A5-0x2A7");
+  for (int64_t stamp : image_.high_stamp_ns)
+    check(stamp, fb, "PiPER feedback timeout (watchdog): high-speed 0x251-0x256");
+  for (int64_t stamp : image_.low_stamp_ns)
+    check(stamp, lo, "PiPER feedback timeout (watchdog): low-speed 0x261-0x266");
+  check(image_.status_stamp_ns, st, "PiPER feedback timeout (watchdog): status 0x2A1");
+  return what;
 }
 
 void PiperArm::enter_fault(uint32_t code, const char* what) noexcept {
@@ -239,17 +259,18 @@ bool PiperArm::read(ArmFeedback& out) noexcept {
   if (state_ == DeviceState::kUnconfigured) return false;
   drain();
   const int64_t now = clock_.now_ns();
+  note_streams();
+  absence_.tick(now);
   if (state_ == DeviceState::kActive) {
     const CanBusState bs = bus_.bus_state();
     if (bs == CanBusState::kBusOff || bs == CanBusState::kDown) {
       enter_fault(piper_fault::kBus, "PiPER CAN bus off or down");
-    } else if (!feedback_fresh(now, read_ns_[1])) {
-      enter_fault(piper_fault::kFeedbackTimeout, "PiPER feedback timeout (watchdog)");
+    } else if (const char* stream = stale_stream(now, true); stream != nullptr) {
+      enter_fault(piper_fault::kFeedbackTimeout, stream);
     } else if (image_.status_stamp_ns >= activated_ns_ && image_.status.arm_status == 1) {
       enter_fault(piper_fault::kEStop, "PiPER reports emergency stop");
     }
   }
-  read_ns_ = {now, read_ns_[0]};
   if (!complete()) return false;
   int64_t newest = -1;
   for (std::size_t j = 0; j < kArmJoints; ++j) {
@@ -347,7 +368,7 @@ bool PiperArm::clear_fault() noexcept {
   const int64_t now = clock_.now_ns();
   const int64_t saved = activated_ns_;
   activated_ns_ = now - 1'000 * kNsPerMs;  // judge freshness without the activation grace
-  const bool fresh = feedback_fresh(now, now);
+  const bool fresh = stale_stream(now, false) == nullptr;
   activated_ns_ = saved;
   const CanBusState bs = bus_.bus_state();
   if (!fresh || bs == CanBusState::kBusOff || bs == CanBusState::kDown ||

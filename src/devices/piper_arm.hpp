@@ -10,19 +10,17 @@
 //
 // Watchdog: every feedback frame (0x2A1, 0x2A5–0x2A7, 0x251–0x256, 0x261–0x266) has its own age
 // limit; when any is exceeded while active, the driver sends zero-torque MIT frames and goes to
-// Fault (kFeedbackTimeout). A frame counts as missing only once two reads in a row found nothing
-// newer than what the read before them had: when the host itself was not running (a machine
-// stall of tens of ms pauses the arm's stream as seen by this process, and every age with it),
-// the first read after it does not trip on ages the host could not have observed; a silent arm
-// trips as before at the 200 Hz cadence (its newest frame is five reads old by the time its age
-// exceeds the limit). Host-side torque clamp: min(configured limit, what the frame of this
-// firmware can carry), per joint.
+// Fault (kFeedbackTimeout). Ages are running time of the host (host_absence.hpp): the excess
+// of a gap between two reads over host_gap_ms is not counted, so a stall of the host itself is
+// ridden through and a silent arm still trips within its limit of running time. Host-side torque
+// clamp: min(configured limit, what the frame of this firmware can carry), per joint.
 
 #include <array>
 #include <string>
 
 #include "core/clock.hpp"
 #include "devices/can_bus.hpp"
+#include "devices/host_absence.hpp"
 #include "devices/leader_arm.hpp"
 #include "devices/piper_protocol.hpp"
 
@@ -36,10 +34,11 @@ struct PiperConfig {
   piper::Variant variant = piper::Variant::kPiper;
   bool round_to_nearest = true;  // MIT quantisation; false = truncation like the vendor SDK
   std::array<double, kArmJoints> torque_limit_nm{8.0, 8.0, 8.0, 6.0, 6.0, 6.0};  // host clamp, N·m
-  int feedback_timeout_ms = 25;       // 0x2A5–0x2A7 and 0x251–0x256 (200 Hz nominal), ms
-  int status_timeout_ms = 50;         // 0x2A1 (200 Hz nominal), ms
-  int low_speed_timeout_ms = 250;     // 0x261–0x266 (~40 Hz, inferred), ms
-  int enable_timeout_ms = 1000;       // activate(): wait for all six "driver enabled" bits, ms
+  int feedback_timeout_ms = 25;    // 0x2A5–0x2A7 and 0x251–0x256 (200 Hz nominal), ms
+  int status_timeout_ms = 50;      // 0x2A1 (200 Hz nominal), ms
+  int low_speed_timeout_ms = 250;  // 0x261–0x266 (~40 Hz, inferred), ms
+  int enable_timeout_ms = 1000;    // activate(): wait for all six "driver enabled" bits, ms
+  int host_gap_ms = 10;            // a gap between two read() calls beyond this is host absence, ms
   bool send_mode_every_cycle = true;  // 0x151 before every MIT set (vendor demo practice)
   int install_position = 0;           // 0x151 byte 5: 0 leave, 1 upright, 2 left, 3 right
   // Collision-protection level per joint (0 off, 1–8), applied and read back at activate()
@@ -61,6 +60,7 @@ struct PiperConfig {
     v("status_timeout_ms", status_timeout_ms);
     v("low_speed_timeout_ms", low_speed_timeout_ms);
     v("enable_timeout_ms", enable_timeout_ms);
+    v("host_gap_ms", host_gap_ms);
     v("send_mode_every_cycle", send_mode_every_cycle);
     v("install_position", install_position);
     v("set_collision_level", set_collision_level);
@@ -114,8 +114,10 @@ class PiperArm final : public LeaderArm {
  private:
   void drain() noexcept;
   void decode(const CanFrame& f) noexcept;
-  // False when a frame's age exceeds its limit and it was received before seen_before_ns.
-  [[nodiscard]] bool feedback_fresh(int64_t now_ns, int64_t seen_before_ns) const noexcept;
+  // The first stream whose age exceeds its limit (nullptr: all fresh); ages on the wall clock
+  // alone unless discount_absence.
+  [[nodiscard]] const char* stale_stream(int64_t now_ns, bool discount_absence) const noexcept;
+  void note_streams() noexcept;
   [[nodiscard]] bool complete() const noexcept;
   void send_zero_torque() noexcept;
   void enter_fault(uint32_t code, const char* what) noexcept;
@@ -130,7 +132,14 @@ class PiperArm final : public LeaderArm {
   piper::FeedbackImage image_{};
   PiperCounters counters_{};
   int64_t activated_ns_ = 0;
-  std::array<int64_t, 2> read_ns_{};  // times of the last two read() calls, newest first
+  // Watchdog streams, in FeedbackImage order: the three angle frames, six high-speed, six
+  // low-speed, the status.
+  static constexpr std::size_t kStreams =
+      std::tuple_size_v<decltype(piper::FeedbackImage::angle_stamp_ns)> +
+      std::tuple_size_v<decltype(piper::FeedbackImage::high_stamp_ns)> +
+      std::tuple_size_v<decltype(piper::FeedbackImage::low_stamp_ns)> + 1;
+  std::array<WatchedStream, kStreams> streams_{};
+  HostAbsence absence_{};
   ArmVector last_qd_{};
 };
 

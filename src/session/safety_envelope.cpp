@@ -132,6 +132,13 @@ void add_follower(core::Envelope& e) {
         "follower.md §1.2 (FR3 limits)"}});
 }
 
+// Host absence discounted by the drivers' watchdogs (host_absence.hpp).
+const char* const kHostGap =
+    "a gap between two reads beyond this is the host's own stall, not the device's silence; above "
+    "20 ms (4 periods) a host that keeps missing slots hides up to that much silence per read "
+    "from the watchdog";
+const char* const kHostGapSrc = "issue 20 (stall ride-through; 200 Hz, 5 ms periods)";
+
 void add_devices(core::Envelope& e) {
   std::vector<core::Bound> piper = piper_torque("torque_limit_nm");
   piper.insert(piper.end(),
@@ -144,7 +151,8 @@ void add_devices(core::Envelope& e) {
                  "hardware-protocols §1.5.1, §1.5.6"},
                 {"low_speed_timeout_ms", 25.0, 500.0, "ms",
                  "0x261–0x266 (~40 Hz) carries the driver temperatures and enabled bits",
-                 "hardware-protocols §1.5.4, §1.5.6"}});
+                 "hardware-protocols §1.5.4, §1.5.6"},
+                {"host_gap_ms", 5.0, 20.0, "ms", kHostGap, kHostGapSrc}});
   e.add<devices::PiperConfig>("devices::PiperConfig", std::move(piper));
   e.add<devices::Mf4005Config>(
       "devices::Mf4005Config",
@@ -152,7 +160,8 @@ void add_devices(core::Envelope& e) {
        {"watchdog_ms", 5.0, 50.0, "ms",
         "a drive that has not replied for 10 cycles still runs its last iq command; the host "
         "cannot rely on a drive timeout",
-        "hardware-protocols §3.2, §3.3"}});
+        "hardware-protocols §3.2, §3.3"},
+       {"host_gap_ms", 5.0, 20.0, "ms", kHostGap, kHostGapSrc}});
   e.add<devices::GraspSerialConfig>(
       "devices::GraspSerialConfig",
       {{"stale_after_ms", 6.0, 50.0, "ms",

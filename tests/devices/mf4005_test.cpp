@@ -242,8 +242,8 @@ TEST(Mf4005Motor, SilentDriveTripsTheWatchdog) {
   EXPECT_EQ(hand.m4.fault().code, mf4005_fault::kNoReply);
 }
 
-// The first read after a stall of the host (which paused its requests too) rides through; a
-// drive that still does not answer by the next read trips the watchdog.
+// A stall of the host (which paused its requests too) is ridden through: the watchdog counts the
+// host's running time; a drive that still does not answer after it trips within 20 ms of it.
 TEST(Mf4005Motor, AHostStallIsRiddenThroughButADriveStillSilentAfterItTrips) {
   Hand hand;
   hand.start();
@@ -256,18 +256,25 @@ TEST(Mf4005Motor, AHostStallIsRiddenThroughButADriveStillSilentAfterItTrips) {
   for (int i = 0; i < 6; ++i) cycle();
   ASSERT_EQ(hand.m4.state(), DeviceState::kActive);
   hand.clock.advance_ns(40 * kMs);  // host and drive both paused, 40 ms > the 20 ms watchdog
-  (void)hand.m4.read(f);
-  EXPECT_EQ(hand.m4.state(), DeviceState::kActive) << hand.m4.fault().what;
+  for (int i = 0; i < 3; ++i) {     // catch-up reads
+    (void)hand.m4.read(f);
+    EXPECT_EQ(hand.m4.state(), DeviceState::kActive) << hand.m4.fault().what;
+  }
   for (int i = 0; i < 20; ++i) cycle();
   EXPECT_EQ(hand.m4.state(), DeviceState::kActive);
 
   hand.clock.advance_ns(40 * kMs);
   hand.e4.set_silent(true);
-  (void)hand.m4.read(f);
-  EXPECT_EQ(hand.m4.state(), DeviceState::kActive);
-  cycle();
+  int ms = 0;
+  while (hand.m4.state() == DeviceState::kActive && ms < 100) {
+    (void)hand.m4.read(f);
+    (void)hand.m4.write_current(0.2);
+    hand.advance(5);
+    ms += 5;
+  }
   EXPECT_EQ(hand.m4.state(), DeviceState::kFault);
   EXPECT_EQ(hand.m4.fault().code, mf4005_fault::kNoReply);
+  EXPECT_LE(ms, 20);
 }
 
 TEST(Mf4005Motor, WrongReplyIdIsASetupErrorNamingIt) {

@@ -186,17 +186,21 @@ TEST(PiperArm, SilentFeedbackTripsTheWatchdogAndZeroesTorque) {
   EXPECT_EQ(rig.arm.state(), DeviceState::kActive);
 }
 
-// A machine stall pauses this process and the arm's stream as it sees it: the first read after
-// it finds every frame older than its limit, though nothing was missed that the host could have
-// observed. That read rides through; a stream still silent at the next read trips.
+// A machine stall pauses this process and the arm's stream as it sees it: after it every frame
+// is older than its limit on the wall clock, though the host was not there to miss anything. The
+// watchdog counts the host's running time (a read gap beyond host_gap_ms, 10 ms, is its absence),
+// so the stall and the catch-up reads after it (a late loop runs its missed cycles back to back)
+// ride through, and an arm still silent after it trips after 25 ms of running time.
 TEST(PiperArm, AHostStallIsRiddenThroughButAnArmStillSilentAfterItTrips) {
   Rig rig("S-V1.8-8");
   rig.start();
   ArmFeedback fb;
   for (int i = 0; i < 10; ++i) ASSERT_TRUE(rig.cycle(torque({3, 3, 3, 1, 1, 1}), fb));
   rig.clock.advance_ns(40 * kMs);  // host and emulator both paused, 40 ms > the 25 ms limit
-  EXPECT_TRUE(rig.arm.read(fb));
-  EXPECT_EQ(rig.arm.state(), DeviceState::kActive) << rig.arm.fault().what;
+  for (int i = 0; i < 3; ++i) {    // catch-up reads before the arm's stream resumes
+    EXPECT_TRUE(rig.arm.read(fb));
+    EXPECT_EQ(rig.arm.state(), DeviceState::kActive) << rig.arm.fault().what;
+  }
   for (int i = 0; i < 20; ++i) {
     ASSERT_TRUE(rig.cycle(torque({3, 3, 3, 1, 1, 1}), fb)) << "cycle " << i;
   }
@@ -204,18 +208,36 @@ TEST(PiperArm, AHostStallIsRiddenThroughButAnArmStillSilentAfterItTrips) {
 
   rig.clock.advance_ns(40 * kMs);
   rig.emu.set_silent(true);  // this time the arm does not come back
-  (void)rig.arm.read(fb);    // drains what the arm sent just before the stall
-  EXPECT_EQ(rig.arm.state(), DeviceState::kActive);
-  int reads = 1;
-  while (rig.arm.state() == DeviceState::kActive && reads < 10) {
-    rig.advance(5);
+  int ms = 0;
+  while (rig.arm.state() == DeviceState::kActive && ms < 100) {
     (void)rig.arm.read(fb);
-    ++reads;
+    rig.advance(5);
+    ms += 5;
   }
-  EXPECT_EQ(reads, 3);  // two reads in a row with nothing new after the one that drained
   EXPECT_EQ(rig.arm.state(), DeviceState::kFault);
   EXPECT_EQ(rig.arm.fault().code, piper_fault::kFeedbackTimeout);
+  // 25 ms of running time since the last frame (of the stall's gap at most host_gap_ms counts):
+  // the trip comes 20–25 ms after the stall, at the read after which the loop stops (+5 ms).
+  EXPECT_GE(ms, 20);
+  EXPECT_LE(ms, 30);
   for (double t : rig.emu.commanded_tau_ff_nm()) EXPECT_NEAR(t, 0.0, 0.01);
+}
+
+// A host that is always late still trips: each read counts at most host_gap_ms of its gap.
+TEST(PiperArm, ALoopThatIsAlwaysLateStillTripsOnASilentArm) {
+  Rig rig("S-V1.8-8");
+  rig.start();
+  ArmFeedback fb;
+  for (int i = 0; i < 5; ++i) ASSERT_TRUE(rig.cycle(torque({3, 3, 3, 1, 1, 1}), fb));
+  rig.emu.set_silent(true);
+  int ms = 0;
+  while (rig.arm.state() == DeviceState::kActive && ms < 200) {
+    (void)rig.arm.read(fb);
+    rig.advance(15);  // 15 ms between reads: 10 ms of each gap count
+    ms += 15;
+  }
+  EXPECT_EQ(rig.arm.state(), DeviceState::kFault);
+  EXPECT_LE(ms, 60);
 }
 
 TEST(PiperArm, MalformedFramesAreCountedAndDropped) {
