@@ -168,8 +168,11 @@ TEST_F(DdsSecondSource, ASecondWriterWithHigherOrLowerSequenceNumbersNeverMovesT
         EXPECT_NE(e.reason, "second_source") << describe(ev);
         continue;
       }
-      EXPECT_EQ(e.state, "fault") << "seq from " << first_seq << ":\n" << describe(ev);
       EXPECT_EQ(e.source, bound_source) << "the binding did not change\n" << describe(ev);
+      // The console's simulated operator keeps working its pedal: a release (and a new
+      // engagement) of the bound console's own is its transition, not the second writer's.
+      if (e.state == "released" || e.state == "engaged") continue;
+      EXPECT_EQ(e.state, "fault") << "seq from " << first_seq << ":\n" << describe(ev);
       // While the second writer published, the right hand's only transition is the hold — or,
       // when the machine itself stalled for longer than the stale window allows (18 ms less a
       // 5 ms sample period and 3 ms of slack: the reference loops, which only sleep to 1 ms

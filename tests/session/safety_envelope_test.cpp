@@ -213,11 +213,11 @@ INSTANTIATE_TEST_SUITE_P(EveryBoundedKey, EnvelopeKey, ::testing::ValuesIn(all_c
 TEST(SafetyEnvelope, EveryCommandConfigHasItsBoundedKeys) {
   // Guards the walk: a config whose bounded structs went missing would pass vacuously.
   std::map<std::string, std::size_t> expected{
-      {"sim", 2 * 23 + 8},  {"console", 2 * 23 + 2 * 15},
-      {"devices", 2 * 15},  {"hardware_console", 2 * 23 + 15 + 4},
+      {"sim", 2 * 23 + 8},  {"console", 2 * 23 + 2 * 18},
+      {"devices", 2 * 18},  {"hardware_console", 2 * 23 + 18 + 4},
       {"leader_right", 23}, {"leader_left", 23}};
   for (const Loader& l : loaders()) EXPECT_EQ(l.values().size(), expected.at(l.name)) << l.name;
-  EXPECT_EQ(all_cases().size(), 54U + 76U + 30U + 65U + 46U);
+  EXPECT_EQ(all_cases().size(), 54U + 82U + 36U + 68U + 46U);
 }
 
 TEST(SafetyEnvelope, ShippedConfigFilesAndDefaultsPass) {
