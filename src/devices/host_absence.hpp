@@ -3,15 +3,15 @@
 // header-only, no allocation).
 //
 // A watchdog asks "has the device been silent for longer than its limit?". Measured on the wall
-// clock alone, a stall of the host itself (this VM pauses for 10–30 ms several times a minute; a
-// real-time host can be held up by an SMI or a page fault) makes every stream look as old as the
-// stall, though the host was not there to see the device: the device's frames were paused with it
-// (same machine) or are still queued in the adapter. HostAbsence counts, per read(), how much the
-// gap since the previous read exceeded `gap_ns` (the longest gap a running loop makes), and a
-// WatchedStream's age is its wall age minus the absence accumulated since its frame last changed.
-// A device silent while the host runs trips exactly as on the wall clock; one silent across a
-// host stall trips `limit` of running time after its last frame. A host that is always late still
-// trips: each read counts at most `gap_ns`.
+// clock alone, a stall of the host itself (a virtual machine can pause for 10–30 ms several times
+// a minute; a real-time host can be held up by an SMI or a page fault) makes every stream look as
+// old as the stall, though the host was not there to see the device: the device's frames were
+// paused with it (same machine) or are still queued in the adapter. HostAbsence counts, per read(),
+// how much the gap since the previous read exceeded `gap_ns` (the longest gap a running loop
+// makes), and a WatchedStream's age is its wall age minus the absence accumulated since its frame
+// last changed. A device silent while the host runs trips exactly as on the wall clock; one silent
+// across a host stall trips `limit` of running time after its last frame. A host that is always
+// late still trips: each read counts at most `gap_ns`.
 
 #include <algorithm>
 #include <cstdint>
