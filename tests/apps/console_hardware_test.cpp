@@ -115,9 +115,9 @@ class ConsoleHardware : public ::testing::Test {
 
 // The 60 s soak (build with -DOPENMASTER_SOAK_TESTS=ON): not in `make test` yet. On this VM the
 // machine stalls for 10–25 ms several times a minute (the bare reference loops see it); such a
-// stall has tripped the PiPER's 25 ms feedback watchdog, and one left a hand's flags not ok for
-// 13 s — the hardware path's recovery from a host stall is open work (issue notes). Measured when
-// the machine did not stall: 12001 cycles, 0 missed slots, 0.024–0.026 mm RMS against the truth.
+// stall tripped the PiPER's 25 ms feedback watchdog until the drivers counted the host's running
+// time (host_absence.hpp); since, a 20.7 ms stall was ridden through with 1 sample per hand
+// without its wrist flag, 0.019–0.039 mm RMS against the truth.
 #ifdef OPENMASTER_SOAK_TESTS
 // What one 60 s session on the emulate process measured.
 struct Session {
@@ -125,6 +125,7 @@ struct Session {
   std::array<int, 2> not_ok{-1, -1};         // samples after 1 s without every flag
   bool missed_slots = false;                 // the console's loop missed a 5 ms slot
   double stall_ms = 0.0;                     // the machine's worst stall beside it
+  int stall_samples = 0;  // samples the machine's stalls explain (per stall: its 5 ms slots + 2)
 };
 
 // One 60 s session (files under `dir`): the console's figures and the bare subscriber checked,
@@ -182,7 +183,20 @@ void sixty_second_session(const fs::path& dir, const std::string& domain_, const
   ASSERT_EQ(code, 0) << clog;
   EXPECT_NE(clog.find("console: stopped: end"), std::string::npos) << clog;
   // 200 Hz on the wall clock: no missed slot, unless the machine itself stalled beside it.
-  for (const auto& l : machine.late()) out.stall_ms = std::max(out.stall_ms, l.late_ns * 1e-6);
+  auto late = machine.late();  // per reference loop (one per CPU): merged in deadline order
+  std::sort(late.begin(), late.end(),
+            [](const auto& a, const auto& b) { return a.deadline_ns < b.deadline_ns; });
+  int64_t last_stall_ns = -1;
+  for (const auto& l : late) {
+    out.stall_ms = std::max(out.stall_ms, l.late_ns * 1e-6);
+    // A stall of >= 5 ms (a whole 200 Hz slot) may leave that many samples with a stale flag,
+    // plus the sample at each end; late reference cycles within 100 ms are one stall.
+    if (l.late_ns < 5'000'000) continue;
+    if (last_stall_ns < 0 || l.deadline_ns - last_stall_ns > 100'000'000) {
+      out.stall_samples += static_cast<int>(l.late_ns / 5'000'000) + 2;
+    }
+    last_stall_ns = l.deadline_ns;
+  }
   out.missed_slots = clog.find(" 0 missed slots") == std::string::npos;
   if (out.missed_slots) {
     EXPECT_GE(out.stall_ms, 5.0) << "missed slots while the reference loops were on time\n" << clog;
@@ -241,14 +255,16 @@ void sixty_second_session(const fs::path& dir, const std::string& domain_, const
 // The tracking bound holds on a run the machine did not stall. A run in which the console's loop
 // missed slots while the bare reference loops beside it were late too (the machine stalled, as
 // this VM does for up to ~100 ms) and the bound failed is followed by one more run, which must
-// meet it (issue 19: proven, not assumed). The same for samples without every flag: after an
-// 18 ms stall 2577 samples per hand (13 s) lacked one — a slow recovery, open in the notes.
+// meet it (issue 19: proven, not assumed). Samples without every flag are allowed only as many as
+// the stalls the reference loops measured explain (the hand's own stale checks see a stall too).
 TEST_F(ConsoleHardware, SixtySecondsOnTheEmulatedRigTrackLikeTheEmulatedMode) {
   Session first;
   sixty_second_session(dir_ / "run1", domain_, ns_, first);
   if (HasFatalFailure()) return;
+  // Samples without every flag only as many as the machine's measured stalls explain.
   const auto ok = [](const Session& r) {
-    return r.rms_mm[0] <= 0.1 && r.rms_mm[1] <= 0.1 && r.not_ok[0] == 0 && r.not_ok[1] == 0;
+    return r.rms_mm[0] <= 0.1 && r.rms_mm[1] <= 0.1 && r.not_ok[0] <= r.stall_samples &&
+           r.not_ok[1] <= r.stall_samples;
   };
   if (ok(first)) return;
   if (!(first.missed_slots && first.stall_ms >= 5.0)) {
@@ -266,8 +282,8 @@ TEST_F(ConsoleHardware, SixtySecondsOnTheEmulatedRigTrackLikeTheEmulatedMode) {
   if (HasFatalFailure()) return;
   EXPECT_LE(second.rms_mm[0], 0.1) << "right, run 2";
   EXPECT_LE(second.rms_mm[1], 0.1) << "left, run 2";
-  EXPECT_EQ(second.not_ok[0], 0) << "right, run 2";
-  EXPECT_EQ(second.not_ok[1], 0) << "left, run 2";
+  EXPECT_LE(second.not_ok[0], second.stall_samples) << "right, run 2";
+  EXPECT_LE(second.not_ok[1], second.stall_samples) << "left, run 2";
 }
 
 #endif  // OPENMASTER_SOAK_TESTS
