@@ -244,6 +244,49 @@ void write_summary(const fs::path& dir, const nlohmann::json& dds,
   std::ofstream(p) << doc.dump(2) << "\n";
 }
 
+// The ros2_joint endpoint of both arms, each waiting for its first valid joint state; false
+// (printed) when one does not come within ros2_joint.start_timeout_s.
+bool open_ros2_joint(const FollowerRunConfig& cfg, link::DdsParticipant& participant,
+                     std::array<std::unique_ptr<follower::Ros2JointRobot>, 2>& robots) {
+  robots[0] =
+      std::make_unique<follower::Ros2JointRobot>(participant, link::Side::kRight, cfg.ros2_joint);
+  robots[1] =
+      std::make_unique<follower::Ros2JointRobot>(participant, link::Side::kLeft, cfg.ros2_joint);
+  for (const auto& r : robots) {
+    fmt::print(
+        "  endpoint ros2_joint: commands on {} ({}), feedback from {}: waiting up to "
+        "{:.0f} s for the first joint state\n",
+        r->command_topic(),
+        cfg.ros2_joint.command_type == follower::JointCommandType::kJointState
+            ? "sensor_msgs/msg/JointState"
+        : cfg.ros2_joint.command_type == follower::JointCommandType::kFloat64MultiArray
+            ? "std_msgs/msg/Float64MultiArray"
+            : "trajectory_msgs/msg/JointTrajectory",
+        r->feedback_topic(), cfg.ros2_joint.start_timeout_s);
+    std::fflush(stdout);
+    if (!r->wait_for_feedback(core::s_to_ns(cfg.ros2_joint.start_timeout_s))) {
+      fmt::print(stderr,
+                 "openmaster follower: no valid joint state on {} within {:.0f} s "
+                 "(ros2_joint.start_timeout_s): is the robot running, on this domain and "
+                 "namespace, with joint names {}?\n",
+                 r->feedback_topic(), cfg.ros2_joint.start_timeout_s,
+                 fmt::format("{}", fmt::join(cfg.ros2_joint.joint_names, ", ")));
+      return false;
+    }
+  }
+  return true;
+}
+
+// What the live page asked of each arm.
+void print_page_stats(session::FollowerSide& side) {
+  for (int a = 0; a < 2; ++a) {
+    const session::LiveHandStats& p = side.page_stats(a);
+    fmt::print("page   {}: engage {}, disable {}, estop {}, scale {} ({} refused), scale {:.3f}\n",
+               a == 0 ? "right" : "left", p.engage, p.disable, p.estop, p.scale, p.scale_refused,
+               side.arm(a).adapter().scale());
+  }
+}
+
 int run_follower(const Options& o) {
   FollowerRunConfig cfg = o.config;
   session::apply_follower_tau(cfg.follower, o.follower_tau_s);
@@ -268,32 +311,7 @@ int run_follower(const Options& o) {
   }
   if (cfg.endpoint == follower::EndpointKind::kRos2Joint) {
     endpoint_participant = std::make_unique<link::DdsParticipant>(cfg.dds);
-    robots[0] = std::make_unique<follower::Ros2JointRobot>(*endpoint_participant,
-                                                           link::Side::kRight, cfg.ros2_joint);
-    robots[1] = std::make_unique<follower::Ros2JointRobot>(*endpoint_participant, link::Side::kLeft,
-                                                           cfg.ros2_joint);
-    for (const auto& r : robots) {
-      fmt::print(
-          "  endpoint ros2_joint: commands on {} ({}), feedback from {}: waiting up to "
-          "{:.0f} s for the first joint state\n",
-          r->command_topic(),
-          cfg.ros2_joint.command_type == follower::JointCommandType::kJointState
-              ? "sensor_msgs/msg/JointState"
-          : cfg.ros2_joint.command_type == follower::JointCommandType::kFloat64MultiArray
-              ? "std_msgs/msg/Float64MultiArray"
-              : "trajectory_msgs/msg/JointTrajectory",
-          r->feedback_topic(), cfg.ros2_joint.start_timeout_s);
-      std::fflush(stdout);
-      if (!r->wait_for_feedback(core::s_to_ns(cfg.ros2_joint.start_timeout_s))) {
-        fmt::print(stderr,
-                   "openmaster follower: no valid joint state on {} within {:.0f} s "
-                   "(ros2_joint.start_timeout_s): is the robot running, on this domain and "
-                   "namespace, with joint names {}?\n",
-                   r->feedback_topic(), cfg.ros2_joint.start_timeout_s,
-                   fmt::format("{}", fmt::join(cfg.ros2_joint.joint_names, ", ")));
-        return 2;
-      }
-    }
+    if (!open_ros2_joint(cfg, *endpoint_participant, robots)) return 2;
     side_ptr = std::make_unique<session::FollowerSide>(
         cfg.follower_world, cfg.follower, side_options, cfg.endpoint,
         std::array<follower::FollowerRobot*, 2>{robots[0].get(), robots[1].get()});
@@ -386,13 +404,7 @@ int run_follower(const Options& o) {
   const nlohmann::json sources = source_figures(side, dds, cfg.dds);
   if (live) {
     fmt::print("{}\n", live->summary_line());
-    for (int a = 0; a < 2; ++a) {
-      const session::LiveHandStats& p = side.page_stats(a);
-      fmt::print(
-          "page   {}: engage {}, disable {}, estop {}, scale {} ({} refused), scale {:.3f}\n",
-          a == 0 ? "right" : "left", p.engage, p.disable, p.estop, p.scale, p.scale_refused,
-          side.arm(a).adapter().scale());
-    }
+    print_page_stats(side);
   }
   if (rec) {
     const record::RecorderStats st = rec->stop();

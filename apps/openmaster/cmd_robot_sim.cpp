@@ -30,7 +30,6 @@
 #include <fmt/core.h>
 #include <fmt/format.h>
 #include <signal.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <array>
@@ -105,12 +104,6 @@ const char* fault_name(Fault f) {
 std::atomic<bool> g_stop{false};
 void on_stop_signal(int /*sig*/) { g_stop.store(true); }
 
-int64_t monotonic_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-
 struct Feedback {
   std::array<double, 8> q{};
   std::array<double, 8> qd{};
@@ -134,6 +127,145 @@ struct ArmLink {
   double max_command_step_rad = 0.0;
 };
 
+// Publisher thread: the newest queued feedback of one arm as JointState, or malformed on purpose
+// for the nan / missing / length faults.
+void publish_newest(ArmLink& al, const std::vector<std::string>& names) {
+  const std::size_t n = names.size();
+  Feedback f;
+  bool any = false;
+  Feedback newest;
+  while (al.outgoing.try_pop(f)) {
+    newest = f;
+    any = true;
+  }
+  if (!any) return;
+  const int64_t stamp = link::ros_time_from_steady_ns(newest.stamp_ns);
+  bool ok = true;
+  if (newest.fault == Fault::kNan || newest.fault == Fault::kMissing ||
+      newest.fault == Fault::kLength) {
+    std::vector<std::string> nm = names;
+    std::vector<double> q(newest.q.begin(), newest.q.begin() + static_cast<long>(n));
+    std::vector<double> qd(newest.qd.begin(), newest.qd.begin() + static_cast<long>(n));
+    if (newest.fault == Fault::kNan) q[2] = std::numeric_limits<double>::quiet_NaN();
+    if (newest.fault == Fault::kMissing) nm[3] = "not_" + nm[3];
+    if (newest.fault == Fault::kLength) q.pop_back();
+    ok = al.raw->publish(nm, q, qd, stamp);
+  } else {
+    ok = al.feedback->publish(std::span<const double>(newest.q.data(), n),
+                              std::span<const double>(newest.qd.data(), n), stamp);
+  }
+  (ok ? al.published : al.publish_failures).fetch_add(1);
+}
+
+// One fault line, "<fault> <side>"; false when the fault or the side is unknown.
+bool parse_fault_line(const std::string& text, Fault& fault, std::string& side) {
+  std::istringstream ls(text);
+  std::string what;
+  ls >> what >> side;
+  fault = Fault::kNone;
+  bool known = true;
+  if (what == "silence")
+    fault = Fault::kSilence;
+  else if (what == "freeze")
+    fault = Fault::kFreeze;
+  else if (what == "nan")
+    fault = Fault::kNan;
+  else if (what == "missing")
+    fault = Fault::kMissing;
+  else if (what == "length")
+    fault = Fault::kLength;
+  else if (what == "resume")
+    fault = Fault::kNone;
+  else
+    known = false;
+  return known && (side == "right" || side == "left" || side == "both");
+}
+
+// 1 kHz loop, one arm: the newest well-formed command received since the last cycle becomes the
+// servo target (a frozen arm keeps its posture instead); no allocation, no blocking.
+void apply_commands(ArmLink& al, follower::FollowerRobot& robot, Fault fault,
+                    const follower::Fr3Vector& frozen_q, bool has_jaw, double& jaw_rad) {
+  link::JointSample s;
+  bool have = false;
+  link::JointSample newest;
+  while (al.incoming.try_pop(s)) {
+    if (!s.ok()) {
+      ++al.commands_malformed;
+      continue;
+    }
+    newest = s;
+    have = true;
+  }
+  if (fault == Fault::kFreeze) {
+    (void)robot.write(frozen_q, follower::Fr3Vector::Zero());
+  } else if (have) {
+    follower::Fr3Vector q, qd;
+    for (int j = 0; j < 7; ++j) {
+      q[j] = newest.position[static_cast<std::size_t>(j)];
+      qd[j] = newest.velocity[static_cast<std::size_t>(j)];
+    }
+    follower::FollowerFeedback at;
+    (void)robot.read(at);
+    al.max_command_step_rad =
+        std::max(al.max_command_step_rad, (q - at.q_rad).cwiseAbs().maxCoeff());
+    if (robot.write(q, qd)) {
+      ++al.commands_applied;
+    } else {
+      ++al.commands_rejected;
+    }
+    if (has_jaw && newest.present[7]) jaw_rad = newest.position[7];
+  }
+}
+
+// Fault-injection thread: applies each new line of the file (re-read every 2 ms) to its arms.
+void read_fault_lines(const std::string& faults_path, std::array<ArmLink, 2>& arms,
+                      const std::atomic<bool>& stop_threads) {
+  std::size_t consumed = 0;
+  while (!stop_threads.load()) {
+    std::ifstream f(faults_path);
+    std::string all((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    while (true) {
+      const std::size_t nl = all.find('\n', consumed);
+      if (nl == std::string::npos) break;
+      const std::string text = all.substr(consumed, nl - consumed);
+      consumed = nl + 1;
+      Fault fault = Fault::kNone;
+      std::string side;
+      if (!parse_fault_line(text, fault, side)) {
+        fmt::print(stderr,
+                   "openmaster robot-sim: {}: unknown fault line '{}' (expected "
+                   "<silence|freeze|nan|missing|length|resume> <right|left|both>)\n",
+                   faults_path, text);
+        continue;
+      }
+      const int64_t at = core::SteadyClock{}.now_ns();
+      for (std::size_t a = 0; a < 2; ++a) {
+        if (side == "both" || (side == "right") == (a == 0))
+          arms[a].fault.store(static_cast<int>(fault));
+      }
+      fmt::print("inject {} {} at_ns={}\n", fault_name(fault), side, at);
+      std::fflush(stdout);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+}
+
+// The end figures: loop timing, then per arm the commands and joint states.
+void print_report(const std::array<ArmLink, 2>& arms, const core::RateLoopStats& ls, double wall_s,
+                  int64_t cycles) {
+  fmt::print("\nrobot-sim: {:.1f} s, {} cycles at 1 kHz, {} overruns, jitter max {:.1f} us\n",
+             wall_s, cycles, ls.overruns, ls.jitter_ns.max() * 1e-3);
+  for (std::size_t a = 0; a < 2; ++a) {
+    const ArmLink& al = arms[a];
+    fmt::print(
+        "  {:5s}: commands {} applied, {} malformed, {} rejected by the servo, {} ring overflow, "
+        "largest command-to-arm distance {:.5f} rad; joint states {} published, {} failed\n",
+        a == 0 ? "right" : "left", al.commands_applied, al.commands_malformed, al.commands_rejected,
+        al.incoming_overflow.load(), al.max_command_step_rad, al.published.load(),
+        al.publish_failures.load());
+  }
+}
+
 int run_robot_sim(const RobotSimConfig& cfg, double duration_s, int rt_priority,
                   const std::string& faults_path) {
   if (cfg.endpoint != follower::EndpointKind::kRos2Joint) {
@@ -155,7 +287,6 @@ int run_robot_sim(const RobotSimConfig& cfg, double duration_s, int rt_priority,
   std::vector<std::string> names = rj.joint_names;
   const bool has_jaw = !rj.jaw_joint.empty();
   if (has_jaw) names.push_back(rj.jaw_joint);
-  const std::size_t n = names.size();
   const link::Ros2Qos qos{.reliable = rj.reliable, .depth = rj.history_depth};
 
   // Before any thread starts: the publisher thread inherits the loop's priority.
@@ -174,34 +305,9 @@ int run_robot_sim(const RobotSimConfig& cfg, double duration_s, int rt_priority,
   }
   // The publisher: newest feedback of each arm, as JointState (or malformed on purpose).
   std::thread publisher([&] {
-    Feedback f;
     while (!stop_threads.load()) {
       if (!pending.try_acquire_for(std::chrono::milliseconds(50))) continue;
-      for (ArmLink& al : arms) {
-        bool any = false;
-        Feedback newest;
-        while (al.outgoing.try_pop(f)) {
-          newest = f;
-          any = true;
-        }
-        if (!any) continue;
-        const int64_t stamp = link::ros_time_from_steady_ns(newest.stamp_ns);
-        bool ok = true;
-        if (newest.fault == Fault::kNan || newest.fault == Fault::kMissing ||
-            newest.fault == Fault::kLength) {
-          std::vector<std::string> nm = names;
-          std::vector<double> q(newest.q.begin(), newest.q.begin() + static_cast<long>(n));
-          std::vector<double> qd(newest.qd.begin(), newest.qd.begin() + static_cast<long>(n));
-          if (newest.fault == Fault::kNan) q[2] = std::numeric_limits<double>::quiet_NaN();
-          if (newest.fault == Fault::kMissing) nm[3] = "not_" + nm[3];
-          if (newest.fault == Fault::kLength) q.pop_back();
-          ok = al.raw->publish(nm, q, qd, stamp);
-        } else {
-          ok = al.feedback->publish(std::span<const double>(newest.q.data(), n),
-                                    std::span<const double>(newest.qd.data(), n), stamp);
-        }
-        (ok ? al.published : al.publish_failures).fetch_add(1);
-      }
+      for (ArmLink& al : arms) publish_newest(al, names);
     }
   });
   for (std::size_t a = 0; a < 2; ++a) {
@@ -215,53 +321,7 @@ int run_robot_sim(const RobotSimConfig& cfg, double duration_s, int rt_priority,
   // Fault injection lines.
   std::thread injector;
   if (!faults_path.empty()) {
-    injector = std::thread([&] {
-      std::size_t consumed = 0;
-      while (!stop_threads.load()) {
-        std::ifstream f(faults_path);
-        std::string all((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-        while (true) {
-          const std::size_t nl = all.find('\n', consumed);
-          if (nl == std::string::npos) break;
-          const std::string text = all.substr(consumed, nl - consumed);
-          std::istringstream ls(text);
-          consumed = nl + 1;
-          std::string what, side;
-          ls >> what >> side;
-          Fault fault = Fault::kNone;
-          bool known = true;
-          if (what == "silence")
-            fault = Fault::kSilence;
-          else if (what == "freeze")
-            fault = Fault::kFreeze;
-          else if (what == "nan")
-            fault = Fault::kNan;
-          else if (what == "missing")
-            fault = Fault::kMissing;
-          else if (what == "length")
-            fault = Fault::kLength;
-          else if (what == "resume")
-            fault = Fault::kNone;
-          else
-            known = false;
-          if (!known || (side != "right" && side != "left" && side != "both")) {
-            fmt::print(stderr,
-                       "openmaster robot-sim: {}: unknown fault line '{}' (expected "
-                       "<silence|freeze|nan|missing|length|resume> <right|left|both>)\n",
-                       faults_path, text);
-            continue;
-          }
-          const int64_t at = monotonic_ns();
-          for (std::size_t a = 0; a < 2; ++a) {
-            if (side == "both" || (side == "right") == (a == 0))
-              arms[a].fault.store(static_cast<int>(fault));
-          }
-          fmt::print("inject {} {} at_ns={}\n", fault_name(fault), side, at);
-          std::fflush(stdout);
-        }
-        std::this_thread::sleep_for(std::chrono::milliseconds(2));
-      }
-    });
+    injector = std::thread([&] { read_fault_lines(faults_path, arms, stop_threads); });
   }
 
   struct sigaction sa {};
@@ -300,36 +360,7 @@ int run_robot_sim(const RobotSimConfig& cfg, double duration_s, int rt_priority,
         frozen_q[a] = fb.q_rad;
       }
       last_fault[a] = fault;
-      link::JointSample s;
-      bool have = false;
-      link::JointSample newest;
-      while (al.incoming.try_pop(s)) {
-        if (!s.ok()) {
-          ++al.commands_malformed;
-          continue;
-        }
-        newest = s;
-        have = true;
-      }
-      if (fault == Fault::kFreeze) {
-        (void)robot.write(frozen_q[a], follower::Fr3Vector::Zero());
-      } else if (have) {
-        follower::Fr3Vector q, qd;
-        for (int j = 0; j < 7; ++j) {
-          q[j] = newest.position[static_cast<std::size_t>(j)];
-          qd[j] = newest.velocity[static_cast<std::size_t>(j)];
-        }
-        follower::FollowerFeedback at;
-        (void)robot.read(at);
-        al.max_command_step_rad =
-            std::max(al.max_command_step_rad, (q - at.q_rad).cwiseAbs().maxCoeff());
-        if (robot.write(q, qd)) {
-          ++al.commands_applied;
-        } else {
-          ++al.commands_rejected;
-        }
-        if (has_jaw && newest.present[7]) jaw_rad[a] = newest.position[7];
-      }
+      apply_commands(al, robot, fault, frozen_q[a], has_jaw, jaw_rad[a]);
     }
     (void)world.step(world.timestep_s() * static_cast<double>(step_every * slots));
     if (cycles++ % feedback_every != 0) continue;
@@ -357,18 +388,7 @@ int run_robot_sim(const RobotSimConfig& cfg, double duration_s, int rt_priority,
   for (ArmLink& al : arms) al.commands.reset();
   publisher.join();
   if (injector.joinable()) injector.join();
-  const core::RateLoopStats& ls = loop.stats();
-  fmt::print("\nrobot-sim: {:.1f} s, {} cycles at 1 kHz, {} overruns, jitter max {:.1f} us\n",
-             core::ns_to_s(clock.now_ns() - t0), cycles, ls.overruns, ls.jitter_ns.max() * 1e-3);
-  for (std::size_t a = 0; a < 2; ++a) {
-    const ArmLink& al = arms[a];
-    fmt::print(
-        "  {:5s}: commands {} applied, {} malformed, {} rejected by the servo, {} ring overflow, "
-        "largest command-to-arm distance {:.5f} rad; joint states {} published, {} failed\n",
-        a == 0 ? "right" : "left", al.commands_applied, al.commands_malformed, al.commands_rejected,
-        al.incoming_overflow.load(), al.max_command_step_rad, al.published.load(),
-        al.publish_failures.load());
-  }
+  print_report(arms, loop.stats(), core::ns_to_s(clock.now_ns() - t0), cycles);
   return 0;
 }
 
