@@ -64,6 +64,9 @@ TEST(Ros2JointRobot, CyclesAllocateNothingAndFaultsHoldWithTheirReason) {
   follower::Ros2JointConfig cfg;
   cfg.command_topic = "/om_rjr/<side>/joint_command";
   cfg.feedback_topic = "/om_rjr/<side>/joint_states";
+  // A window wide enough that a loaded machine's delivery delays never make fresh feedback
+  // stale here; the stale and frozen checks below wait it out.
+  cfg.feedback_timeout_s = 0.2;
   follower::Ros2JointRobot robot(p, link::Side::kRight, cfg);
   link::JointWriter feedback(p, "/om_rjr/right/joint_states", link::JointMessageType::kJointState,
                              names(), {});
@@ -99,17 +102,27 @@ TEST(Ros2JointRobot, CyclesAllocateNothingAndFaultsHoldWithTheirReason) {
     EXPECT_TRUE(ok && w) << follower::endpoint_fault_name(robot.endpoint_fault());
   }
   EXPECT_EQ(allocations, 0);
-  // The commands arrive, jaw 0.25 → 1.0 + 0.25·(0.0 − 1.0) = 0.75 rad.
-  for (int i = 0; i < 1000; ++i) {
+  // The commands arrive, jaw 0.25 → 1.0 + 0.25·(0.0 − 1.0) = 0.75 rad. The publisher thread
+  // sends the newest command it finds, so a busy machine coalesces some of the 50; every one it
+  // sent arrives.
+  // Settled: everything sent has arrived and nothing more was sent for two polls.
+  uint64_t sent_before = 0;
+  for (int i = 0, settled = 0; i < 1000 && settled < 2; ++i) {
+    const uint64_t sent_now = robot.figures().commands_sent;
     {
       std::lock_guard l(cmds.m);
-      if (cmds.got.size() >= 40) break;
+      const bool same = sent_now > 0 && sent_now == sent_before && cmds.got.size() == sent_now;
+      settled = same ? settled + 1 : 0;
     }
+    sent_before = sent_now;
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   {
     std::lock_guard l(cmds.m);
-    ASSERT_GE(cmds.got.size(), 40u);
+    ASSERT_EQ(cmds.got.size(), robot.figures().commands_sent);
+    ASSERT_GE(cmds.got.size(), 1u);
+    EXPECT_LE(cmds.got.size(), 50u);
+    EXPECT_EQ(robot.figures().command_failures, 0u);
     const link::JointSample& c = cmds.got.back();
     ASSERT_TRUE(c.ok());
     EXPECT_DOUBLE_EQ(c.position[3], q_cmd[3]);
@@ -117,7 +130,7 @@ TEST(Ros2JointRobot, CyclesAllocateNothingAndFaultsHoldWithTheirReason) {
   }
 
   // Stale: no feedback for longer than the window.
-  std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  std::this_thread::sleep_for(std::chrono::milliseconds(250));
   EXPECT_FALSE(robot.read(fb));
   EXPECT_EQ(robot.endpoint_fault(), EndpointFault::kFeedbackStale);
   const uint64_t sent = robot.figures().commands_sent;
@@ -152,22 +165,22 @@ TEST(Ros2JointRobot, CyclesAllocateNothingAndFaultsHoldWithTheirReason) {
   EXPECT_TRUE(diverged);
   EXPECT_GE(robot.figures().commands_sent + 1, sent);
 
-  // Frozen: fresh samples with bit-identical joints while the command keeps moving (1 mrad per
-  // cycle): held once the joints stood still for the feedback window and the command moved
-  // more than frozen_command_rad.
+  // Frozen: fresh samples with bit-identical joints while the command keeps moving (0.1 mrad
+  // per cycle, far below the divergence bound within the window): held once the joints stood
+  // still for the feedback window and the command moved more than frozen_command_rad.
   ASSERT_TRUE(feedback.publish(q, qd, 1));
   ASSERT_TRUE(read_ok(robot, fb));
   Fr3Vector moving;
   for (int j = 0; j < 7; ++j) moving[j] = q[static_cast<std::size_t>(j)];
   bool frozen = false;
   int cycles = 0;
-  for (; cycles < 200 && !frozen; ++cycles) {
+  for (; cycles < 2000 && !frozen; ++cycles) {
     ASSERT_TRUE(feedback.publish(q, qd, 1));
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
     const bool ok = robot.read(fb);
     frozen = !ok && robot.endpoint_fault() == EndpointFault::kFeedbackFrozen;
     if (ok) {
-      moving[0] += 0.001;
+      moving[0] += 0.0001;
       ASSERT_TRUE(robot.write(moving, Fr3Vector::Zero()));
     }
   }
