@@ -1,6 +1,7 @@
 #include "follower/endpoint.hpp"
 
 #include <cmath>
+#include <utility>
 
 #include "core/config.hpp"
 
@@ -76,6 +77,50 @@ void validate(const Ros2JointConfig& c, const char* source) {
           "expected (0, 0.1] rad, got " + std::to_string(c.frozen_command_rad));
   require(c.start_timeout_s > 0.0, source, "start_timeout_s",
           "expected > 0 s, got " + std::to_string(c.start_timeout_s));
+}
+
+namespace {
+void require_crtk(bool ok, const char* source, const std::string& key, const std::string& what) {
+  if (!ok) throw core::ConfigError(std::string(source) + ": crtk." + key + ": " + what);
+}
+}  // namespace
+
+void validate(const CrtkConfig& c, const char* source) {
+  for (const auto& [key, ns] :
+       {std::pair<const char*, const std::string&>{"namespace_right", c.namespace_right},
+        {"namespace_left", c.namespace_left}}) {
+    require_crtk(!ns.empty() && ns.front() == '/' && ns.back() != '/', source, key,
+                 "expected an absolute ROS namespace without a trailing '/', got '" + ns + "'");
+  }
+  require_crtk(c.namespace_right != c.namespace_left, source, "namespace_left",
+               "must differ from namespace_right ('" + c.namespace_right + "')");
+  for (const auto& [key, t] : {std::pair<const char*, const std::string&>{"servo_cp", c.servo_cp},
+                               {"jaw_servo_jp", c.jaw_servo_jp},
+                               {"state_command", c.state_command},
+                               {"measured_cp", c.measured_cp},
+                               {"jaw_measured_js", c.jaw_measured_js},
+                               {"operating_state", c.operating_state}}) {
+    require_crtk(!t.empty() && t.front() != '/', source, key,
+                 "expected a name relative to the arm's namespace, got '" + t + "'");
+  }
+  require_crtk(!c.jaw_joint.empty(), source, "jaw_joint", "is empty");
+  require_crtk(std::isfinite(c.jaw_open_rad) && std::isfinite(c.jaw_closed_rad), source,
+               "jaw_open_rad", "expected finite jaw positions");
+  require_crtk(c.publish_rate_hz >= 1.0 && c.publish_rate_hz <= 1000.0, source, "publish_rate_hz",
+               "expected [1, 1000] Hz, got " + std::to_string(c.publish_rate_hz));
+  require_crtk(c.history_depth >= 1 && c.history_depth <= 1000, source, "history_depth",
+               "expected 1..1000, got " + std::to_string(c.history_depth));
+  require_crtk(c.feedback_timeout_s >= 0.002 && c.feedback_timeout_s <= 1.0, source,
+               "feedback_timeout_s",
+               "expected [0.002, 1] s, got " + std::to_string(c.feedback_timeout_s));
+  require_crtk(c.frozen_command_m > 0.0 && c.frozen_command_m <= 0.01, source, "frozen_command_m",
+               "expected (0, 0.01] m, got " + std::to_string(c.frozen_command_m));
+  require_crtk(c.start_timeout_s > 0.0, source, "start_timeout_s",
+               "expected > 0 s, got " + std::to_string(c.start_timeout_s));
+}
+
+std::string crtk_topic(const CrtkConfig& config, bool right, const std::string& relative) {
+  return (right ? config.namespace_right : config.namespace_left) + "/" + relative;
 }
 
 std::string topic_for_side(const std::string& topic, bool right) {

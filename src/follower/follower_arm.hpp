@@ -6,6 +6,12 @@
 // (an endpoint fault: follower/endpoint.hpp) holds the adapter with kFollowerFault; when reads
 // succeed again the controller restarts from the measured joints. No allocation after start();
 // single thread (the caller serialises 200 Hz events into the 1 kHz thread, e.g. via an SPSC ring).
+// An arm that owns its RCM (FollowerRobot::tool_endpoint(), the crtk endpoint) takes the
+// adapter's target as a tool pose in its RCM frame P instead: step() reads its measured pose
+// (tip and roll in F for the adapter, the shaft line's distance from the trocar as
+// rcm_deviation_m), and sends the target — tip clamped to the port's cone and depth, shaft
+// through the trocar, roll about it — only while the hand is engaged and the endpoint healthy;
+// the jaw while released or engaged. This arm's own RCM controller is not used then.
 
 #include <cstdint>
 
@@ -42,10 +48,21 @@ class FollowerArm {
   // reported a fault in good feedback), as of the last step().
   [[nodiscard]] EndpointFault endpoint_fault() const { return endpoint_fault_; }
   [[nodiscard]] FollowerRobot& robot() { return robot_; }
+  // The arm owns its RCM (tool poses out, measured pose in).
+  [[nodiscard]] bool owns_rcm() const { return tool_ != nullptr; }
+  // Tool pose in the port frame P ↔ tip (F) and roll of this arm's port (RT-safe).
+  void tool_to_port(const ToolPose& pose, core::Vec3& tip_F_m, double& roll_rad,
+                    double& rcm_m) const;
+  [[nodiscard]] bool port_to_tool(const link::ToolTarget& target, ToolPose& pose) const;
 
  private:
+  bool step_tool(int64_t now_ns);
+
   link::Side side_;
   FollowerRobot& robot_;
+  ToolEndpoint* tool_ = nullptr;
+  ToolPose tool_measured_;
+  ToolPose tool_servo_;
   RcmController rcm_;
   EndpointAdapter adapter_;
   FollowerFeedback fb_;
