@@ -1,0 +1,147 @@
+#!/bin/sh
+# A real session as processes on loopback, with the IDL-only subscriber on the follower's command
+# topics (issue 21): `openmaster robot-sim --endpoint ros2_joint` (the simulated dual FR3: joint
+# states out, JointState commands in) → `openmaster follower --endpoint ros2_joint` with the
+# given command_type → interop_joint_command_subscriber, driven by `openmaster console
+# --transport dds` (bench scenario, 4 s). For float64_multi_array and joint_trajectory the
+# subscriber re-sends each decoded command as JointState to robot-sim (what a ros2_control
+# controller would execute), so the arms follow the commands in every case.
+# Per command type the follower's YAML varies what the subscriber must see:
+#   joint_state          send_velocity true,  1 kHz, jaw 1.0 (open) .. 0.0 (closed) rad
+#   float64_multi_array                       1 kHz, jaw 0.8 .. -0.2 rad
+#   joint_trajectory     send_velocity false, 500 Hz (time_from_start 2 ms), jaw 0.0 .. 1.2 rad
+# Its own DDS domain (221..232, above the other interop tests' range) and topics named after
+# this process, so concurrent runs do not meet. Exit status 0: the subscriber's checks passed,
+# every process exited cleanly, and both hands engaged.
+# Usage: run_interop_joint_command.sh OPENMASTER SUBSCRIBER COMMAND_TYPE
+set -eu
+OM=$1
+SUB=$2
+TYPE=$3
+case "$TYPE" in
+  joint_state) IDX=0 VEL=true RATE=1000 PERIOD=1000000 JOPEN=1.0 JCLOSED=0.0 ;;
+  float64_multi_array) IDX=1 VEL=true RATE=1000 PERIOD=1000000 JOPEN=0.8 JCLOSED=-0.2 ;;
+  joint_trajectory) IDX=2 VEL=false RATE=500 PERIOD=2000000 JOPEN=0.0 JCLOSED=1.2 ;;
+  *) echo "unknown command type $TYPE" >&2; exit 2 ;;
+esac
+DOMAIN=$((221 + ($$ % 4) * 3 + IDX))
+ROS_DOMAIN_ID=$DOMAIN
+export ROS_DOMAIN_ID
+NS="jcmd_$$"
+ROOT="/itest_$$"
+DIR=$(mktemp -d "${TMPDIR:-/tmp}/om_interop_jcmd.XXXXXX")
+SUB_PID=""
+RS_PID=""
+FO_PID=""
+cleanup() {
+  for p in $FO_PID $SUB_PID $RS_PID; do kill "$p" 2>/dev/null || true; done
+  wait 2>/dev/null || true
+  rm -rf "$DIR"
+}
+trap cleanup EXIT
+
+CMD_TOPIC="$ROOT/<side>/joint_command"
+FB_TOPIC="$ROOT/<side>/joint_states"
+ROBOT_CMD="$CMD_TOPIC"
+RELAY=""
+if [ "$TYPE" != joint_state ]; then
+  ROBOT_CMD="$ROOT/<side>/relayed_command"
+  RELAY="--relay $ROBOT_CMD"
+fi
+write_yaml() {  # file command_topic
+  cat >"$1" <<EOF
+ros2_joint:
+  command_topic: $2
+  command_type: $TYPE
+  feedback_topic: $FB_TOPIC
+  jaw_open_rad: $JOPEN
+  jaw_closed_rad: $JCLOSED
+  send_velocity: $VEL
+  publish_rate_hz: $RATE
+EOF
+}
+write_yaml "$DIR/follower.yaml" "$CMD_TOPIC"
+write_yaml "$DIR/robot.yaml" "$ROBOT_CMD"
+
+dump() {
+  for f in robot follower console subscriber; do
+    [ -f "$DIR/$f.log" ] && { echo "---- $f.log (tail)"; tail -n 40 "$DIR/$f.log"; }
+  done
+  return 0
+}
+wait_line() {  # file text timeout_s
+  n=0
+  while ! grep -q "$2" "$1" 2>/dev/null; do
+    n=$((n + 1))
+    if [ "$n" -gt $(($3 * 10)) ]; then
+      echo "no '$2' in $1 within $3 s" >&2
+      dump
+      exit 1
+    fi
+    sleep 0.1
+  done
+}
+
+# shellcheck disable=SC2086  # RELAY is two words or none
+"$SUB" --type "$TYPE" --topic "$CMD_TOPIC" $RELAY --min-count 200 --timeout 80 \
+  --velocity "$( [ "$VEL" = true ] && echo yes || echo no)" --jaw-open "$JOPEN" \
+  --jaw-closed "$JCLOSED" --period-ns "$PERIOD" --min-motion 0.005 >"$DIR/subscriber.log" 2>&1 &
+SUB_PID=$!
+wait_line "$DIR/subscriber.log" "left: reading" 30
+"$OM" robot-sim --endpoint ros2_joint --config "$DIR/robot.yaml" --duration 0 --domain "$DOMAIN" \
+  --rt-priority 20 >"$DIR/robot.log" 2>&1 &
+RS_PID=$!
+wait_line "$DIR/robot.log" "robot-sim: endpoint ros2_joint" 60
+"$OM" follower --endpoint ros2_joint --config "$DIR/follower.yaml" --duration 0 \
+  --domain "$DOMAIN" --namespace "$NS" --rt-priority 20 >"$DIR/follower.log" 2>&1 &
+FO_PID=$!
+wait_line "$DIR/follower.log" "follower: 1 kHz" 60
+if ! "$OM" console --devices sim --scenario bench --duration 4 --seed 5 --transport dds \
+    --realtime --dds-wait 60 --domain "$DOMAIN" --namespace "$NS" --rt-priority 10 \
+    >"$DIR/console.log" 2>&1; then
+  echo "openmaster console failed" >&2
+  dump
+  exit 1
+fi
+sleep 0.3
+status=0
+kill -TERM "$FO_PID"
+wait "$FO_PID" || { echo "follower exited with $?" >&2; status=1; }
+FO_PID=""
+kill -TERM "$SUB_PID"
+wait "$SUB_PID" || { echo "subscriber failed ($?)" >&2; status=1; }
+SUB_PID=""
+kill -TERM "$RS_PID"
+wait "$RS_PID" || { echo "robot-sim exited with $?" >&2; status=1; }
+RS_PID=""
+# Both hands engaged; per arm the subscriber got no more commands than the follower sent, and
+# robot-sim executed commands (its own JointState input: the follower's, or the relayed ones)
+# with none malformed.
+for hand in right left; do
+  if ! grep -q "hand=$hand state=engaged" "$DIR/follower.log"; then
+    echo "the $hand hand never engaged" >&2
+    status=1
+  fi
+  sent=$(sed -n "s/^ *$hand *: endpoint ros2_joint: \([0-9]*\) commands sent.*/\1/p" \
+    "$DIR/follower.log")
+  got=$(sed -n "s/^$hand: \([0-9]*\) commands;.*/\1/p" "$DIR/subscriber.log")
+  applied=$(sed -n "s/^ *$hand *: commands \([0-9]*\) applied, \([0-9]*\) malformed.*/\1 \2/p" \
+    "$DIR/robot.log")
+  echo "$hand: follower sent ${sent:-?} commands, the IDL-only subscriber decoded ${got:-?}," \
+    "robot-sim applied/malformed ${applied:-?}"
+  if [ -z "$sent" ] || [ -z "$got" ] || [ "$got" -gt "$sent" ]; then
+    echo "$hand: decoded more commands than were sent, or a count is missing" >&2
+    status=1
+  fi
+  set -- $applied
+  if [ "$#" -ne 2 ] || [ "$1" -eq 0 ] || [ "$2" -ne 0 ]; then
+    echo "$hand: robot-sim applied no command, or some were malformed" >&2
+    status=1
+  fi
+done
+echo "---- $TYPE: subscriber"
+cat "$DIR/subscriber.log"
+echo "---- follower (endpoint figures)"
+grep -E "endpoint ros2_joint|state=engaged|state=fault" "$DIR/follower.log" | head -n 20 || true
+if [ "$status" -ne 0 ]; then dump; fi
+exit "$status"
