@@ -11,7 +11,11 @@
 // the jaw) over ROS 2 topics to an external robot or simulator and closes the loop on the joint
 // states it reports (config `ros2_joint`: topics, message type, joint names, QoS, feedback window,
 // divergence bound) — e.g. `openmaster robot-sim --endpoint ros2_joint`; the follower waits for
-// the first feedback of both arms before it starts. `crtk` is not implemented yet.
+// the first feedback of both arms before it starts. `crtk` drives arms that own their RCM (a dVRK
+// PSM, any CRTK robot, `openmaster robot-sim --endpoint crtk`; config `crtk`): each engaged
+// hand's tool target goes out as servo_cp in the arm's RCM frame, the jaw as jaw/servo_jp; the
+// follower enables the arms over state_command and starts once both report ENABLED, homed and a
+// valid measured_cp.
 //
 // Threads: CycloneDDS's receive thread runs the subscribers' handlers, which only offer the
 // decoded sample (or "malformed") to the side's per-hand lock-free ring; the 1 kHz loop steps the
@@ -69,6 +73,7 @@
 #include "core/realtime.hpp"
 #include "core/spsc_ring.hpp"
 #include "core/units.hpp"
+#include "follower/crtk_robot.hpp"
 #include "follower/endpoint.hpp"
 #include "follower/ros2_joint_robot.hpp"
 #include "live/live_commands.hpp"
@@ -90,6 +95,7 @@ using namespace openmaster;
 struct FollowerRunConfig {
   follower::EndpointKind endpoint = follower::EndpointKind::kSim;
   follower::Ros2JointConfig ros2_joint;  // endpoint ros2_joint
+  follower::CrtkConfig crtk;             // endpoint crtk
   sim::FollowerWorldConfig follower_world;
   follower::FollowerConfig follower;  // adapter, rcm, instrument.mount_roll; geometry from world
   link::DdsConfig dds;
@@ -108,6 +114,7 @@ struct FollowerRunConfig {
               {"ros2_joint", follower::EndpointKind::kRos2Joint},
               {"crtk", follower::EndpointKind::kCrtk}});
     v("ros2_joint", ros2_joint);
+    v("crtk", crtk);
     v("follower_world", follower_world);
     v("follower", follower);
     v("dds", dds);
@@ -153,30 +160,155 @@ void print_figures(const session::FollowerSide& side, const core::RateLoopStats&
              side.robot_failures(), publish_failures, side.events_dropped());
 }
 
-// The ros2_joint endpoint's figures per arm, and its holds by reason.
-void print_endpoint(const session::FollowerSide& side,
-                    const std::array<std::unique_ptr<follower::Ros2JointRobot>, 2>& robots) {
-  for (int a = 0; a < 2; ++a) {
-    const follower::Ros2JointRobot& r = *robots[static_cast<std::size_t>(a)];
-    const follower::Ros2JointFigures f = r.figures();
-    fmt::print(
-        "  {:5s}: endpoint ros2_joint: {} commands sent on {} ({} failed, {} dropped, {} withheld "
-        "while held), {} feedback samples on {} ({} malformed), longest feedback gap "
-        "{:.2f} ms, largest divergence {:.4f} rad\n",
-        a == 0 ? "right" : "left", f.commands_sent, r.command_topic(), f.command_failures,
-        f.commands_dropped, f.commands_withheld, f.feedback_received, r.feedback_topic(),
-        f.feedback_malformed, f.max_feedback_gap_ms, f.max_divergence_rad);
-    std::string holds;
-    for (const auto ef :
-         {follower::EndpointFault::kNoFeedback, follower::EndpointFault::kFeedbackStale,
-          follower::EndpointFault::kFeedbackMalformed, follower::EndpointFault::kFeedbackFrozen,
-          follower::EndpointFault::kDiverged, follower::EndpointFault::kRobotFault,
-          follower::EndpointFault::kRobotNotReady}) {
-      holds += fmt::format(" {} {}", follower::endpoint_fault_name(ef), side.endpoint_holds(a, ef));
-    }
-    fmt::print("  {:5s}: endpoint holds:{}\n", a == 0 ? "right" : "left", holds);
+// The endpoint's holds of one arm by reason.
+void print_holds(const session::FollowerSide& side, int a) {
+  std::string holds;
+  for (const auto ef :
+       {follower::EndpointFault::kNoFeedback, follower::EndpointFault::kFeedbackStale,
+        follower::EndpointFault::kFeedbackMalformed, follower::EndpointFault::kFeedbackFrozen,
+        follower::EndpointFault::kDiverged, follower::EndpointFault::kRobotFault,
+        follower::EndpointFault::kRobotNotReady}) {
+    holds += fmt::format(" {} {}", follower::endpoint_fault_name(ef), side.endpoint_holds(a, ef));
   }
+  fmt::print("  {:5s}: endpoint holds:{}\n", a == 0 ? "right" : "left", holds);
 }
+
+// The external endpoint of both arms (ros2_joint or crtk): set-up, start, figures, stop.
+struct ExternalArms {
+  std::array<std::unique_ptr<follower::Ros2JointRobot>, 2> joint;
+  std::array<std::unique_ptr<follower::CrtkRobot>, 2> crtk;
+
+  [[nodiscard]] std::array<follower::FollowerRobot*, 2> robots() const {
+    if (crtk[0]) return {crtk[0].get(), crtk[1].get()};
+    return {joint[0].get(), joint[1].get()};
+  }
+  [[nodiscard]] bool any() const { return joint[0] || crtk[0]; }
+
+  // Both arms, each waiting for its first valid feedback (crtk: enabled, homed, a valid pose);
+  // false (printed) when one does not come within start_timeout_s.
+  bool open(const FollowerRunConfig& cfg, link::DdsParticipant& participant) {
+    if (cfg.endpoint == follower::EndpointKind::kCrtk) return open_crtk(cfg.crtk, participant);
+    return open_joint(cfg.ros2_joint, participant);
+  }
+
+  bool open_joint(const follower::Ros2JointConfig& c, link::DdsParticipant& participant) {
+    joint[0] = std::make_unique<follower::Ros2JointRobot>(participant, link::Side::kRight, c);
+    joint[1] = std::make_unique<follower::Ros2JointRobot>(participant, link::Side::kLeft, c);
+    for (const auto& r : joint) {
+      fmt::print(
+          "  endpoint ros2_joint: commands on {} ({}), feedback from {}: waiting up to "
+          "{:.0f} s for the first joint state\n",
+          r->command_topic(),
+          c.command_type == follower::JointCommandType::kJointState ? "sensor_msgs/msg/JointState"
+          : c.command_type == follower::JointCommandType::kFloat64MultiArray
+              ? "std_msgs/msg/Float64MultiArray"
+              : "trajectory_msgs/msg/JointTrajectory",
+          r->feedback_topic(), c.start_timeout_s);
+      std::fflush(stdout);
+      if (!r->wait_for_feedback(core::s_to_ns(c.start_timeout_s))) {
+        fmt::print(stderr,
+                   "openmaster follower: no valid joint state on {} within {:.0f} s "
+                   "(ros2_joint.start_timeout_s): is the robot running, on this domain and "
+                   "namespace, with joint names {}?\n",
+                   r->feedback_topic(), c.start_timeout_s,
+                   fmt::format("{}", fmt::join(c.joint_names, ", ")));
+        return false;
+      }
+    }
+    return true;
+  }
+
+  bool open_crtk(const follower::CrtkConfig& c, link::DdsParticipant& participant) {
+    crtk[0] = std::make_unique<follower::CrtkRobot>(participant, link::Side::kRight, c);
+    crtk[1] = std::make_unique<follower::CrtkRobot>(participant, link::Side::kLeft, c);
+    for (const auto& r : crtk) {
+      fmt::print(
+          "  endpoint crtk: servo_cp on {}, measured_cp from {}: waiting up to {:.0f} s for the "
+          "arm to be ENABLED and homed{}\n",
+          r->servo_topic(), r->feedback_topic(), c.start_timeout_s,
+          c.enable_on_start ? " (sending enable / home)" : "");
+      std::fflush(stdout);
+      if (!r->wait_until_ready(core::s_to_ns(c.start_timeout_s))) {
+        fmt::print(stderr,
+                   "openmaster follower: the CRTK arm of {} is not ready within {:.0f} s "
+                   "(crtk.start_timeout_s; operating state {}{}): is it running, on this domain, "
+                   "enabled and homed?\n",
+                   r->feedback_topic(), c.start_timeout_s,
+                   link::crtk_state_name(r->operating_state()), r->ready() ? ", ready" : "");
+        return false;
+      }
+    }
+    return true;
+  }
+
+  // On the 1 kHz thread, right before the arms start: publisher priority, fresh feedback.
+  bool prepare(int rt_priority) {
+    for (auto& r : joint) {
+      if (r && !prepare_one(*r, r->command_topic(), r->feedback_topic(), rt_priority)) return false;
+    }
+    for (auto& r : crtk) {
+      if (r && !prepare_one(*r, r->servo_topic(), r->feedback_topic(), rt_priority)) return false;
+    }
+    return true;
+  }
+
+  template <class Robot>
+  static bool prepare_one(Robot& r, const std::string& out, const std::string& in, int prio) {
+    if (prio > 0 && !r.set_publisher_priority(prio)) {
+      fmt::print(stderr,
+                 "openmaster follower: SCHED_FIFO {} refused for the command publisher of "
+                 "{} (it runs time-shared)\n",
+                 prio, out);
+    }
+    if (!r.prime(core::s_to_ns(1.0))) {
+      fmt::print(stderr, "openmaster follower: the feedback on {} stopped during setup ({})\n", in,
+                 follower::endpoint_fault_name(r.endpoint_fault()));
+      return false;
+    }
+    return true;
+  }
+
+  void stop() {
+    for (auto& r : joint) {
+      if (r) r->stop();
+    }
+    for (auto& r : crtk) {
+      if (r) r->stop();
+    }
+  }
+
+  // The endpoint's figures per arm, and its holds by reason.
+  void print(const session::FollowerSide& side) const {
+    for (int a = 0; a < 2; ++a) {
+      const auto i = static_cast<std::size_t>(a);
+      const char* hand = a == 0 ? "right" : "left";
+      if (joint[i]) {
+        const follower::Ros2JointRobot& r = *joint[i];
+        const follower::Ros2JointFigures f = r.figures();
+        fmt::print(
+            "  {:5s}: endpoint ros2_joint: {} commands sent on {} ({} failed, {} dropped, {} "
+            "withheld while held), {} feedback samples on {} ({} malformed), longest feedback "
+            "gap {:.2f} ms, largest divergence {:.4f} rad\n",
+            hand, f.commands_sent, r.command_topic(), f.command_failures, f.commands_dropped,
+            f.commands_withheld, f.feedback_received, r.feedback_topic(), f.feedback_malformed,
+            f.max_feedback_gap_ms, f.max_divergence_rad);
+      }
+      if (crtk[i]) {
+        const follower::CrtkRobot& r = *crtk[i];
+        const follower::CrtkFigures f = r.figures();
+        fmt::print(
+            "  {:5s}: endpoint crtk: {} servo_cp sent on {}, {} jaw/servo_jp ({} failed, {} "
+            "dropped, {} withheld while held), {} state commands, {} measured_cp on {} ({} "
+            "invalid, {} malformed), longest feedback gap {:.2f} ms, operating state {}\n",
+            hand, f.servo_sent, r.servo_topic(), f.jaw_sent, f.send_failures, f.commands_dropped,
+            f.commands_withheld, f.state_commands, f.feedback_received, r.feedback_topic(),
+            f.feedback_invalid, f.feedback_malformed, f.max_feedback_gap_ms,
+            link::crtk_state_name(r.operating_state()));
+      }
+      print_holds(side, a);
+    }
+  }
+};
 
 // Each hand's master-state sources: the bound writer and every writer seen, with its counts.
 nlohmann::json source_figures(const session::FollowerSide& side, const app::FollowerDdsLink& dds,
@@ -244,39 +376,6 @@ void write_summary(const fs::path& dir, const nlohmann::json& dds,
   std::ofstream(p) << doc.dump(2) << "\n";
 }
 
-// The ros2_joint endpoint of both arms, each waiting for its first valid joint state; false
-// (printed) when one does not come within ros2_joint.start_timeout_s.
-bool open_ros2_joint(const FollowerRunConfig& cfg, link::DdsParticipant& participant,
-                     std::array<std::unique_ptr<follower::Ros2JointRobot>, 2>& robots) {
-  robots[0] =
-      std::make_unique<follower::Ros2JointRobot>(participant, link::Side::kRight, cfg.ros2_joint);
-  robots[1] =
-      std::make_unique<follower::Ros2JointRobot>(participant, link::Side::kLeft, cfg.ros2_joint);
-  for (const auto& r : robots) {
-    fmt::print(
-        "  endpoint ros2_joint: commands on {} ({}), feedback from {}: waiting up to "
-        "{:.0f} s for the first joint state\n",
-        r->command_topic(),
-        cfg.ros2_joint.command_type == follower::JointCommandType::kJointState
-            ? "sensor_msgs/msg/JointState"
-        : cfg.ros2_joint.command_type == follower::JointCommandType::kFloat64MultiArray
-            ? "std_msgs/msg/Float64MultiArray"
-            : "trajectory_msgs/msg/JointTrajectory",
-        r->feedback_topic(), cfg.ros2_joint.start_timeout_s);
-    std::fflush(stdout);
-    if (!r->wait_for_feedback(core::s_to_ns(cfg.ros2_joint.start_timeout_s))) {
-      fmt::print(stderr,
-                 "openmaster follower: no valid joint state on {} within {:.0f} s "
-                 "(ros2_joint.start_timeout_s): is the robot running, on this domain and "
-                 "namespace, with joint names {}?\n",
-                 r->feedback_topic(), cfg.ros2_joint.start_timeout_s,
-                 fmt::format("{}", fmt::join(cfg.ros2_joint.joint_names, ", ")));
-      return false;
-    }
-  }
-  return true;
-}
-
 // What the live page asked of each arm.
 void print_page_stats(session::FollowerSide& side) {
   for (int a = 0; a < 2; ++a) {
@@ -301,20 +400,13 @@ int run_follower(const Options& o) {
   const session::FollowerSideOptions side_options{
       .record_rate_hz = cfg.record_rate_hz, .state_rate_hz = cfg.state_rate_hz, .events = true};
   std::unique_ptr<link::DdsParticipant> endpoint_participant;
-  std::array<std::unique_ptr<follower::Ros2JointRobot>, 2> robots;
+  ExternalArms robots;
   std::unique_ptr<session::FollowerSide> side_ptr;
-  if (cfg.endpoint == follower::EndpointKind::kCrtk) {
-    fmt::print(stderr,
-               "openmaster follower: endpoint 'crtk' is not implemented yet (use sim or "
-               "ros2_joint)\n");
-    return 2;
-  }
-  if (cfg.endpoint == follower::EndpointKind::kRos2Joint) {
+  if (cfg.endpoint != follower::EndpointKind::kSim) {
     endpoint_participant = std::make_unique<link::DdsParticipant>(cfg.dds);
-    if (!open_ros2_joint(cfg, *endpoint_participant, robots)) return 2;
-    side_ptr = std::make_unique<session::FollowerSide>(
-        cfg.follower_world, cfg.follower, side_options, cfg.endpoint,
-        std::array<follower::FollowerRobot*, 2>{robots[0].get(), robots[1].get()});
+    if (!robots.open(cfg, *endpoint_participant)) return 2;
+    side_ptr = std::make_unique<session::FollowerSide>(cfg.follower_world, cfg.follower,
+                                                       side_options, cfg.endpoint, robots.robots());
   } else {
     side_ptr =
         std::make_unique<session::FollowerSide>(cfg.follower_world, cfg.follower, side_options);
@@ -357,19 +449,7 @@ int run_follower(const Options& o) {
   if (o.rt_priority > 0) core::set_realtime_priority("openmaster follower", o.rt_priority);
   core::SteadyClock clock;
   core::RateLoop loop(clock, session::kFollowerPeriodNs);
-  for (auto& r : robots) {
-    if (r && o.rt_priority > 0 && !r->set_publisher_priority(o.rt_priority)) {
-      fmt::print(stderr,
-                 "openmaster follower: SCHED_FIFO {} refused for the command publisher of "
-                 "{} (it runs time-shared)\n",
-                 o.rt_priority, r->command_topic());
-    }
-    if (r && !r->prime(core::s_to_ns(1.0))) {
-      fmt::print(stderr, "openmaster follower: the joint states on {} stopped during setup ({})\n",
-                 r->feedback_topic(), follower::endpoint_fault_name(r->endpoint_fault()));
-      return 2;
-    }
-  }
+  if (!robots.prepare(o.rt_priority)) return 2;
   const int64_t t0 = clock.now_ns();
   if (!side.start(t0)) {
     fmt::print(stderr, "openmaster follower: the {} FR3 gives no feedback\n",
@@ -396,11 +476,9 @@ int run_follower(const Options& o) {
   side.stop();
   dds.stop();
   events.stop();
-  for (auto& r : robots) {
-    if (r) r->stop();
-  }
+  robots.stop();
   print_figures(side, loop.stats(), wall_s, dds.publish_failures());
-  if (robots[0]) print_endpoint(side, robots);
+  if (robots.any()) robots.print(side);
   const nlohmann::json sources = source_figures(side, dds, cfg.dds);
   if (live) {
     fmt::print("{}\n", live->summary_line());
@@ -490,10 +568,12 @@ void setup(CLI::App& app) {
       fmt::print(stderr, "openmaster follower: --duration must be >= 0 s, got {}\n", o.duration_s);
       throw cli::ExitCode{2};
     }
+    const char* source = args->config.empty() ? "follower config" : args->config.c_str();
     if (o.config.endpoint == follower::EndpointKind::kRos2Joint) {
-      follower::validate(o.config.ros2_joint,
-                         args->config.empty() ? "follower config" : args->config.c_str());
+      follower::validate(o.config.ros2_joint, source);
     }
+    if (o.config.endpoint == follower::EndpointKind::kCrtk)
+      follower::validate(o.config.crtk, source);
     fmt::print("OpenMaster follower: two FR3 arms ({}), adapters + RCM at 1 kHz over DDS\n",
                o.config.endpoint == follower::EndpointKind::kSim
                    ? "simulated"
