@@ -105,13 +105,13 @@ if ! "$OM" console --devices sim --scenario bench --duration 4 --seed 5 --transp
 fi
 sleep 0.3
 status=0
-kill -TERM "$FO_PID"
+kill -TERM "$FO_PID" 2>/dev/null || true
 wait "$FO_PID" || { echo "follower exited with $?" >&2; status=1; }
 FO_PID=""
-kill -TERM "$SUB_PID"
+kill -TERM "$SUB_PID" 2>/dev/null || true
 wait "$SUB_PID" || { echo "subscriber failed ($?)" >&2; status=1; }
 SUB_PID=""
-kill -TERM "$RS_PID"
+kill -TERM "$RS_PID" 2>/dev/null || true
 wait "$RS_PID" || { echo "robot-sim exited with $?" >&2; status=1; }
 RS_PID=""
 # Both hands engaged; per arm the subscriber got no more commands than the follower sent, and
@@ -133,6 +133,7 @@ for hand in right left; do
     echo "$hand: decoded more commands than were sent, or a count is missing" >&2
     status=1
   fi
+  # shellcheck disable=SC2086  # split "applied malformed" into $1 $2
   set -- $applied
   if [ "$#" -ne 2 ] || [ "$1" -eq 0 ] || [ "$2" -ne 0 ]; then
     echo "$hand: robot-sim applied no command, or some were malformed" >&2
