@@ -1,13 +1,16 @@
 // Three processes over DDS on loopback (issue 21): `openmaster console --transport dds` →
-// `openmaster follower --endpoint ros2_joint` → `openmaster robot-sim --endpoint ros2_joint`
-// (the simulated dual FR3 as an external robot: JointState commands in, JointState out), each
-// test on its own DDS domain, every process at SCHED_FIFO.
+// `openmaster follower --endpoint ros2_joint|crtk` → `openmaster robot-sim --endpoint
+// ros2_joint|crtk` (the simulated dual FR3 as an external robot: JointState commands in,
+// JointState out; or CRTK arms with their own RCM: servo_cp + jaw/servo_jp + state_command in,
+// measured_cp + jaw/measured_js + operating_state out), each test on its own DDS domain, every
+// process at SCHED_FIFO.
 //   1. The bench scenario tracks as the in-process built-in endpoint (`openmaster sim`) does for
 //      the same seed: every master state delivered, delay-aligned tip error within 20 %.
-//   2. Faults injected in robot-sim (feedback silence, NaN in the feedback, a frozen arm) each
-//      hold the hand with its reason, within 20 ms of its cause, and the
-//      hand only follows again after a release and a new engagement; the commands robot-sim got
-//      never jump (no command made from unvalidated feedback).
+//   2. Faults injected in robot-sim (feedback silence, NaN in the feedback, a frozen arm; with
+//      crtk also a FAULT state and invalid (stamp 0) poses) each hold the hand with its reason,
+//      within 20 ms of its cause, and the hand only follows again after a release and a new
+//      engagement; the commands robot-sim got never jump (no command made from unvalidated
+//      feedback).
 // Timing: a hold or a late hold while the machine itself stalled (MachineStallWatch, as in
 // dds_session_test.cpp) is reported and the run repeated once; that run must pass.
 // In a Debug tree, set OPENMASTER_CONSOLE_EXE to an optimised `openmaster` for the console.
@@ -105,7 +108,7 @@ class EndpointSession : public ::testing::Test {
   [[nodiscard]] std::vector<std::string> robot_args(const fs::path& faults) const {
     return {"robot-sim",
             "--endpoint",
-            "ros2_joint",
+            endpoint_,
             "--duration",
             "0",
             "--domain",
@@ -118,7 +121,7 @@ class EndpointSession : public ::testing::Test {
   [[nodiscard]] std::vector<std::string> follower_args(const fs::path& out) const {
     return {"follower",
             "--endpoint",
-            "ros2_joint",
+            endpoint_,
             "--out",
             out.string(),
             "--duration",
@@ -139,8 +142,21 @@ class EndpointSession : public ::testing::Test {
             "--dds-wait",  "60",          "--domain",      domain_,
             "--namespace", ns_,           "--rt-priority", std::to_string(kConsoleRt)};
   }
+  void bench_tracks_as_the_builtin_endpoint();
+  struct FaultCase;
+  // What robot-sim's end report says about the commands it executed: the figure after `key` on
+  // the right arm's line must stay below `bound` (a command made from stale or bad feedback, a
+  // jump, would show there).
+  struct CommandCheck {
+    std::string key;
+    double bound = 0.0;
+    std::string unit;
+  };
+  void faults_hold_and_need_reengagement(const std::vector<FaultCase>& cases,
+                                         const CommandCheck& check);
   fs::path dir_;
   std::string domain_, ns_;
+  std::string endpoint_ = "ros2_joint";  // --endpoint of the follower and robot-sim
 };
 
 // The worst lateness of the machine's reference loops around a moment (CLOCK_MONOTONIC ns).
@@ -161,7 +177,7 @@ void run_bench(const EndpointSession& t, const std::vector<std::string>& robot,
                const std::string& tag, BenchRun& out) {
   MachineStallWatch machine(kFollowerRt + 1);
   Proc rs(robot, dir / ("robot" + tag + ".log"));
-  ASSERT_FALSE(rs.wait_line("robot-sim: endpoint ros2_joint", 60.0).empty()) << rs.log();
+  ASSERT_FALSE(rs.wait_line("robot-sim: endpoint ", 60.0).empty()) << rs.log();
   Proc fo(follower_a, dir / ("follower" + tag + ".log"));
   ASSERT_FALSE(fo.wait_line("follower: 1 kHz", 60.0).empty()) << fo.log() << rs.log();
   ASSERT_EQ(run_console(console_a, dir / ("console" + tag + ".log")), 0)
@@ -223,7 +239,7 @@ void run_bench(const EndpointSession& t, const std::vector<std::string>& robot,
   (void)t;
 }
 
-TEST_F(EndpointSession, BenchOverRos2JointTracksAsTheBuiltInEndpoint) {
+void EndpointSession::bench_tracks_as_the_builtin_endpoint() {
   const std::string seed = "5";
   const std::string duration = "8";
   const fs::path inproc = dir_ / "inproc";
@@ -272,36 +288,67 @@ TEST_F(EndpointSession, BenchOverRos2JointTracksAsTheBuiltInEndpoint) {
     EXPECT_NEAR(g["tip_error_mm"]["aligned_mean"].get<double>(), want, std::max(0.1, 0.2 * want))
         << side;
     EXPECT_EQ(g["timing"]["master_state"]["lost"], 0) << side;
-    // The follower's own model of the reported joints keeps the shaft on the trocar.
+    // The shaft stays on the trocar: the follower's own model of the reported joints
+    // (ros2_joint), or the shaft line of the arm's measured_cp in its RCM frame (crtk).
     EXPECT_LT(g["rcm_deviation_mm"]["p99"].get<double>(), 0.5) << side;
   }
 }
 
+TEST_F(EndpointSession, BenchOverRos2JointTracksAsTheBuiltInEndpoint) {
+  bench_tracks_as_the_builtin_endpoint();
+}
+
+TEST_F(EndpointSession, BenchOverCrtkTracksAsTheBuiltInEndpoint) {
+  endpoint_ = "crtk";
+  bench_tracks_as_the_builtin_endpoint();
+}
+
 // One injected fault on the right hand: robot-sim's line, then the follower's hold with its
 // reason; then "resume" and a release + new engagement before the next.
-struct FaultCase {
+struct EndpointSession::FaultCase {
   std::string line;      // robot-sim --faults line
   std::string endpoint;  // the follower's endpoint= reason
   bool timed = true;     // hold within 20 ms of the cause (cause_ms) and of the injection
 };
 
 TEST_F(EndpointSession, InjectedFaultsHoldWithTheirReasonAndNeedReengagement) {
-  const fs::path faults = dir_ / "faults.txt";
-  std::ofstream(faults).close();
   // (Every malformed kind — missing name, NaN, wrong lengths — is checked at the reader in
   // tests/link/ros2_joint_test.cpp; here NaN stands for them end to end.)
-  const std::vector<FaultCase> cases{
-      {"silence right", "feedback_stale", true},
-      {"nan right", "feedback_malformed", true},
-      // A frozen arm (joints reported bit-identical) is seen once the command has moved
-      // frozen_command_rad past the frozen joints for the feedback window: how soon depends on
-      // the operator's motion, so only the reason is checked (the delay is printed).
-      {"freeze right", "feedback_frozen", false},
-  };
+  faults_hold_and_need_reengagement(
+      {
+          {"silence right", "feedback_stale", true},
+          {"nan right", "feedback_malformed", true},
+          // A frozen arm (joints reported bit-identical) is seen once the command has moved
+          // frozen_command_rad past the frozen joints for the feedback window: how soon depends
+          // on the operator's motion, so only the reason is checked (the delay is printed).
+          {"freeze right", "feedback_frozen", false},
+      },
+      {"largest command-to-arm distance ", 0.05, "rad"});
+}
 
+TEST_F(EndpointSession, InjectedCrtkFaultsHoldWithTheirReasonAndNeedReengagement) {
+  endpoint_ = "crtk";
+  faults_hold_and_need_reengagement(
+      {
+          {"silence right", "feedback_stale", true},
+          {"fault right", "robot_fault", true},
+          {"invalid right", "feedback_malformed", true},
+          // As for ros2_joint: seen once servo_cp has moved frozen_command_m past the frozen
+          // pose for the feedback window (the delay depends on the operator's motion; printed).
+          {"freeze right", "feedback_frozen", false},
+      },
+      // The largest step of the servo_cp tip robot-sim executed (from the measured tip for the
+      // first after a hold).
+      {"largest servo_cp step ", 0.002, "m"});
+}
+
+void EndpointSession::faults_hold_and_need_reengagement(const std::vector<FaultCase>& cases,
+                                                        const CommandCheck& check) {
+  const fs::path faults = dir_ / "faults.txt";
+  std::ofstream(faults).close();
   MachineStallWatch machine(kFollowerRt + 1);
   Proc rs(robot_args(faults), dir_ / "robot.log");
-  ASSERT_FALSE(rs.wait_line("robot-sim: endpoint ros2_joint", 60.0).empty()) << rs.log();
+  ASSERT_FALSE(rs.wait_line("robot-sim: endpoint " + endpoint_, 60.0).empty()) << rs.log();
   Proc fo(follower_args(dir_ / "follower"), dir_ / "follower.log");
   ASSERT_FALSE(fo.wait_line("follower: 1 kHz", 60.0).empty()) << fo.log() << rs.log();
   // The console runs its whole session (long enough for every case) on a thread of the test.
@@ -405,14 +452,13 @@ TEST_F(EndpointSession, InjectedFaultsHoldWithTheirReasonAndNeedReengagement) {
   // No command made from unvalidated feedback: while held the follower sent nothing, and no
   // command robot-sim executed was far from where its arm was (a target computed from stale or
   // bad joints would be).
-  const auto at = rlog.find("right: commands");
+  const auto at = rlog.find("  right: ");
   ASSERT_NE(at, std::string::npos) << rlog;
-  const std::string key = "largest command-to-arm distance ";
-  const auto st = rlog.find(key, at);
+  const auto st = rlog.find(check.key, at);
   ASSERT_NE(st, std::string::npos) << rlog;
-  const double step = std::atof(rlog.c_str() + st + key.size());
-  std::printf("right: largest command-to-arm distance %.5f rad\n", step);
-  EXPECT_LT(step, 0.05) << rlog;
+  const double step = std::atof(rlog.c_str() + st + check.key.size());
+  std::printf("right: %s%.6f %s\n", check.key.c_str(), step, check.unit.c_str());
+  EXPECT_LT(step, check.bound) << rlog;
   EXPECT_NE(flog.find("withheld while held"), std::string::npos) << flog;
 }
 
