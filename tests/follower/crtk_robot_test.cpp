@@ -320,3 +320,36 @@ TEST(CrtkFollowerArm, SendsServoPosesOnlyWhileEngagedAndHoldsOnFault) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(CrtkConfig, BadValuesAreSetupErrorsNamingTheKey) {
+  auto error_of = [](const openmaster::follower::CrtkConfig& c) {
+    try {
+      openmaster::follower::validate(c, "f.yaml");
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  openmaster::follower::CrtkConfig c;
+  EXPECT_EQ(error_of(c), "");
+  EXPECT_EQ(openmaster::follower::crtk_topic(c, true, c.measured_cp),
+            "/openmaster/right/measured_cp");
+  c.namespace_right = "PSM1";
+  EXPECT_NE(error_of(c).find("f.yaml: crtk.namespace_right"), std::string::npos) << error_of(c);
+  c = {};
+  c.namespace_left = c.namespace_right;
+  EXPECT_NE(error_of(c).find("crtk.namespace_left"), std::string::npos);
+  c = {};
+  c.measured_cp = "/PSM1/measured_cp";
+  EXPECT_NE(error_of(c).find("crtk.measured_cp"), std::string::npos);
+  c = {};
+  c.feedback_timeout_s = 0.0;
+  EXPECT_NE(error_of(c).find("crtk.feedback_timeout_s"), std::string::npos);
+  c = {};
+  c.frozen_command_m = 0.0;
+  EXPECT_NE(error_of(c).find("crtk.frozen_command_m"), std::string::npos);
+}
+
+}  // namespace
