@@ -2,7 +2,7 @@
 // simulated dual FR3 (sim::FollowerWorld, the same MuJoCo scene as the built-in endpoint) as a
 // process of its own that speaks only ROS 2 topics, paced in real time at 1 kHz.
 //
-//   openmaster robot-sim --endpoint ros2_joint [--config FILE] [--duration S] [--domain N]
+//   openmaster robot-sim --endpoint ros2_joint|crtk [--config FILE] [--duration S] [--domain N]
 //                        [--rt-priority P] [--faults FILE] [--dump-config]
 //
 // --endpoint ros2_joint: an Isaac-Sim-like articulation per arm. It takes joint targets from
@@ -18,10 +18,10 @@
 // simulated arm needs no homing), "home" → homed, "disable" → DISABLED; other strings are
 // counted. While ENABLED and homed it runs OpenMaster's RCM controller (config `follower`: rcm,
 // instrument; the geometry from the scene) on each valid servo_cp (header stamp 0 = invalid:
-// counted and ignored; servo_cp while not enabled: counted, refused) and follows jaw/servo_jp;
-// otherwise it holds where it is. It publishes measured_cp (the tool pose of its measured joints
-// in its RCM frame: the port frame P) and jaw/measured_js every feedback period, and
-// operating_state on every change and every 10 ms.
+// counted and ignored; servo_cp while not enabled or frozen: counted, refused) and follows
+// jaw/servo_jp; otherwise it holds where it is. It publishes measured_cp (the tool pose of its
+// measured joints in its RCM frame: the port frame P) and jaw/measured_js every feedback period,
+// and operating_state on every change and every 10 ms.
 //
 // --faults FILE: fault injection, one line per fault, read as FILE grows (a FIFO or a file the
 // test appends to): "<fault> <right|left|both>" with fault one of
@@ -530,7 +530,7 @@ void print_crtk_report(const std::array<CrtkArm, 2>& arms, const core::RateLoopS
   for (std::size_t a = 0; a < 2; ++a) {
     const CrtkArm& arm = arms[a];
     fmt::print(
-        "  {:5s}: servo_cp {} applied, {} invalid (stamp 0), {} refused (not enabled), {} ring "
+        "  {:5s}: servo_cp {} applied, {} invalid (stamp 0), {} refused (not following), {} ring "
         "overflow, largest servo_cp step {:.6f} m; state commands {} ({} unknown), final {}{}; "
         "measured_cp {} published, {} failed\n",
         a == 0 ? "right" : "left", arm.servo_applied, arm.servo_invalid, arm.servo_refused,
