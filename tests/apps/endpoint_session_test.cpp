@@ -164,6 +164,57 @@ double machine_late_ms(const MachineStallWatch& m, int64_t from_ns, int64_t to_n
   return static_cast<double>(m.worst_in(from_ns, to_ns).late_ns) * 1e-6;
 }
 
+// A hold timed from the target's motion (a frozen arm), checked in the follower's recording.
+struct MotionTimedHold {
+  std::string line;
+  double moved_m = 0.0;
+  int64_t inject_ns = 0, hold_ns = 0;
+};
+
+// Each hold must come within 20 ms of the moment the right hand's recorded target had moved
+// moved_m past where it was at the injection (or of the injection, if that is later); a later
+// hold fails unless the machine stalled then.
+void check_motion_timed_holds(const fs::path& mcap, const std::vector<MotionTimedHold>& holds,
+                              const MachineStallWatch& machine) {
+  if (holds.empty()) return;
+  const openmaster::analysis::SessionData d = openmaster::analysis::read_session(mcap);
+  const openmaster::analysis::HandData* right = nullptr;
+  for (const auto& h : d.hands) {
+    if (h.side == "right") right = &h;
+  }
+  ASSERT_NE(right, nullptr) << mcap;
+  const openmaster::analysis::Trajectory& tr = right->target.tip_F;
+  for (const MotionTimedHold& h : holds) {
+    std::size_t i0 = 0;
+    while (i0 + 1 < tr.size() && tr.t_ns[i0 + 1] <= h.inject_ns) ++i0;
+    int64_t moved_ns = -1;
+    for (std::size_t i = i0; i < tr.size() && tr.t_ns[i] <= h.hold_ns; ++i) {
+      if ((tr.p_m[i] - tr.p_m[i0]).norm() > h.moved_m) {
+        moved_ns = tr.t_ns[i];
+        break;
+      }
+    }
+    EXPECT_GE(moved_ns, 0) << h.line << ": the target had not moved " << h.moved_m
+                           << " m before the hold";
+    if (moved_ns < 0) continue;
+    const double after_ms = static_cast<double>(h.hold_ns - std::max(moved_ns, h.inject_ns)) * 1e-6;
+    std::printf(
+        "%s: held %.2f ms after the target had moved %.2f mm past its place at the injection "
+        "(%.2f ms after the injection)\n",
+        h.line.c_str(), after_ms, h.moved_m * 1e3,
+        static_cast<double>(h.hold_ns - h.inject_ns) * 1e-6);
+    if (after_ms > 20.0) {
+      const double m = machine_late_ms(machine, moved_ns - 5'000'000, h.hold_ns + 5'000'000);
+      std::printf("late hold: %s: %.2f ms after the motion; machine late %.2f ms\n", h.line.c_str(),
+                  after_ms, m);
+      if (m < after_ms - 20.0) {
+        ADD_FAILURE() << h.line << ": held " << after_ms << " ms after the target moved "
+                      << h.moved_m << " m; machine late " << m << " ms";
+      }
+    }
+  }
+}
+
 struct BenchRun {
   nlohmann::json analysis;
   std::string flog, rlog;
@@ -309,6 +360,10 @@ struct EndpointSession::FaultCase {
   std::string line;      // robot-sim --faults line
   std::string endpoint;  // the follower's endpoint= reason
   bool timed = true;     // hold within 20 ms of the cause (cause_ms) and of the injection
+  // > 0: a frozen arm, seen once the target has moved this far (m) past where it was at the
+  // injection: the hold must come within 20 ms of that moment (or of the injection, if later),
+  // found in the follower's recording of the target after the run.
+  double moved_m = 0.0;
 };
 
 TEST_F(EndpointSession, InjectedFaultsHoldWithTheirReasonAndNeedReengagement) {
@@ -333,9 +388,10 @@ TEST_F(EndpointSession, InjectedCrtkFaultsHoldWithTheirReasonAndNeedReengagement
           {"silence right", "feedback_stale", true},
           {"fault right", "robot_fault", true},
           {"invalid right", "feedback_malformed", true},
-          // As for ros2_joint: seen once servo_cp has moved frozen_command_m past the frozen
-          // pose for the feedback window (the delay depends on the operator's motion; printed).
-          {"freeze right", "feedback_frozen", false},
+          // Seen once servo_cp has moved frozen_command_m (0.2 mm) past the frozen pose for
+          // the feedback window: the delay after the injection depends on the operator's
+          // motion, so it is timed from when the recorded target had moved that far.
+          {"freeze right", "feedback_frozen", false, 0.0002},
       },
       // The largest step of the servo_cp tip robot-sim executed (from the measured tip for the
       // first after a hold).
@@ -381,6 +437,7 @@ void EndpointSession::faults_hold_and_need_reengagement(const std::vector<FaultC
   std::size_t cursor = wait_engaged(0);
   ASSERT_GT(cursor, 0u) << "right never engaged\n" << fo.log();
   std::vector<std::string> late;  // holds later than 20 ms, with the machine's view
+  std::vector<MotionTimedHold> motion_timed;
   for (const FaultCase& c : cases) {
     // Let it follow for a moment, then inject.
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
@@ -423,6 +480,7 @@ void EndpointSession::faults_hold_and_need_reengagement(const std::vector<FaultC
                      (m >= after_inject_ms - 20.0 ? " (the machine stalled)" : ""));
       if (m < after_inject_ms - 20.0) ADD_FAILURE() << late.back();
     }
+    if (c.moved_m > 0.0) motion_timed.push_back({c.line, c.moved_m, inject_ns, hold.at_ns});
     append("resume right");
     // Re-engagement: the hand follows again only after a release and a new engagement.
     const std::size_t again = wait_engaged(reengage_from);
@@ -460,6 +518,7 @@ void EndpointSession::faults_hold_and_need_reengagement(const std::vector<FaultC
   std::printf("right: %s%.6f %s\n", check.key.c_str(), step, check.unit.c_str());
   EXPECT_LT(step, check.bound) << rlog;
   EXPECT_NE(flog.find("withheld while held"), std::string::npos) << flog;
+  check_motion_timed_holds(dir_ / "follower" / "session.mcap", motion_timed, machine);
 }
 
 }  // namespace
