@@ -101,3 +101,10 @@ add_test(NAME interop.idl_only_crtk_commands
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run_interop_crtk.sh
                  $<TARGET_FILE:interop_crtk_publisher> $<TARGET_FILE:interop_joint_command_subscriber>)
 set_tests_properties(interop.idl_only_crtk_commands PROPERTIES TIMEOUT 60)
+
+# The same session with the crtk endpoint (robot-sim and follower --endpoint crtk): the
+# subscriber decodes the follower's servo_cp, jaw/servo_jp and state_command.
+add_test(NAME interop.idl_only_crtk_session_commands
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run_interop_joint_command.sh
+                 $<TARGET_FILE:openmaster> $<TARGET_FILE:interop_joint_command_subscriber> crtk)
+set_tests_properties(interop.idl_only_crtk_session_commands PROPERTIES TIMEOUT 90)

@@ -1,9 +1,11 @@
-// A subscriber for the follower's ros2_joint command topics that knows them only as a ROS 2 node
-// does: the ROS 2 .msg definitions (tests/interop/ros2_msgs: the IDL rosidl_generator_dds_idl
-// makes of them, compiled here by idlc without type information) and the documented topics
-// (docs/endpoints.md). No OpenMaster header, no OpenMaster library, not OpenMaster's IDL.
+// A subscriber for the follower's command topics (ros2_joint and crtk) that knows them only as a
+// ROS 2 node does: the ROS 2 .msg definitions (tests/interop/ros2_msgs: the IDL
+// rosidl_generator_dds_idl makes of them, compiled here by idlc without type information) and the
+// documented topics (docs/endpoints.md). No OpenMaster header, no OpenMaster library, not
+// OpenMaster's IDL.
 //
-//   interop_joint_command_subscriber --type joint_state|float64_multi_array|joint_trajectory|crtk
+//   interop_joint_command_subscriber
+//       --type joint_state|float64_multi_array|joint_trajectory|crtk|crtk_session
 //       --topic /ros/name/with/<side>/in/it [--relay /ros/name/<side>/...] [--min-count N]
 //       [--timeout S] [--velocity yes|no] [--jaw-open RAD] [--jaw-closed RAD] [--period-ns NS]
 //       [--min-motion RAD]
@@ -33,6 +35,15 @@
 // (crtk_msgs/StringStamped) — --min-count samples of each, every field checked against the
 // pattern crtk_publisher.cpp promises, including stamp 0 where it marks a sample invalid. With
 // OPENMASTER_INTEROP_READY set it creates that file once its readers have matched.
+//
+// --type crtk_session --topic /ns/<side>: the follower's crtk endpoint in a session, both arms,
+// until SIGTERM/SIGINT or --timeout: servo_cp with frame_id "<side>_rcm", a stamp never 0, near
+// the wall clock and never more than 5 ms before the previous one, a finite tip position inside
+// the patient (z > 0 in the RCM frame, within 0.5 m), a unit quaternion whose z axis (the shaft)
+// runs through the RCM point to the tip (within 1e-6 rad); jaw/servo_jp with name ["jaw"], one
+// position within the jaw range, no velocity or effort; state_command only "enable", "home" or
+// "disable", with a "disable" per arm (the follower runs with disable_on_exit). Per arm at least
+// --min-count servo_cp and jaw/servo_jp, and a tip range >= --min-motion m.
 // Domain: ROS_DOMAIN_ID (0 if unset). Confined to loopback by its own CycloneDDS configuration.
 // Exit 0: every check passed.
 
@@ -68,7 +79,7 @@ constexpr std::array<double, kArm> kQMin{-2.7437, -1.7837, -2.9007, -3.0421,
 constexpr std::array<double, kArm> kQMax{2.7437, 1.7837, 2.9007, -0.1518, 2.8065, 4.5169, 3.0159};
 constexpr std::array<double, kArm> kDqMax{2.62, 2.62, 2.62, 2.62, 5.26, 4.18, 5.26};
 
-enum class Type { kJointState, kMultiArray, kTrajectory, kCrtk };
+enum class Type { kJointState, kMultiArray, kTrajectory, kCrtk, kCrtkSession };
 
 struct Args {
   Type type = Type::kJointState;
@@ -232,6 +243,7 @@ void take_all(const Args& args, Arm& a) {
                         *static_cast<trajectory_msgs_msg_dds__JointTrajectory_*>(samples[0]));
           break;
         case Type::kCrtk:
+        case Type::kCrtkSession:
           break;
       }
       ++a.count;
@@ -262,6 +274,8 @@ bool parse(int argc, char** argv, Args& a) {
         a.type = Type::kTrajectory;
       } else if (v == "crtk") {
         a.type = Type::kCrtk;
+      } else if (v == "crtk_session") {
+        a.type = Type::kCrtkSession;
       } else {
         return false;
       }
@@ -299,6 +313,7 @@ const dds_topic_descriptor_t* descriptor(Type t) {
     case Type::kTrajectory:
       return &trajectory_msgs_msg_dds__JointTrajectory__desc;
     case Type::kCrtk:
+    case Type::kCrtkSession:
       break;
   }
   return nullptr;
@@ -501,16 +516,168 @@ int run_crtk(dds_entity_t pp, const Args& args) {
   return c.n_cp >= n && c.n_jaw >= n && c.n_state >= n && failures == 0 ? 0 : 1;
 }
 
+// --- CRTK session (--type crtk_session): the follower's crtk endpoint, per arm <topic>/servo_cp,
+// <topic>/jaw/servo_jp, <topic>/state_command with <side> = right, left, until SIGTERM.
+struct CrtkArm {
+  const char* side = "";
+  std::string frame_id;  // expected servo_cp frame: <side>_rcm
+  dds_entity_t cp = 0, jaw = 0, state = 0;
+  int n_cp = 0, n_jaw = 0, n_state = 0, n_disable = 0;
+  int64_t prev_stamp = 0;
+  double max_age_ms = 0, max_back_ms = 0, max_axis_rad = 0;
+  std::array<double, 3> lo{}, hi{};
+  double jaw_lo = 0, jaw_hi = 0;
+};
+
+// A command stamp: never 0 (the follower sends nothing invalid), near the wall clock.
+void check_command_stamp(const char* what, int k, const builtin_interfaces_msg_dds__Time_& t,
+                         double& max_age_ms) {
+  const int64_t stamp = static_cast<int64_t>(t.sec) * 1000000000 + t.nanosec;
+  if (stamp == 0) fail(what, k, "header.stamp (0: invalid, never sent)");
+  if (t.nanosec >= 1000000000U) fail(what, k, "header.stamp.nanosec", t.nanosec);
+  const double age_ms = static_cast<double>(wall_ns() - stamp) * 1e-6;
+  if (!(std::fabs(age_ms) < 5000.0)) fail(what, k, "header.stamp (ms from wall clock)", age_ms);
+  max_age_ms = std::max(max_age_ms, std::fabs(age_ms));
+}
+
+// servo_cp: the tool target in the arm's RCM frame (the port frame P, z into the patient): a
+// finite tip position inside the patient (z > 0, within 0.5 m of the RCM), a unit quaternion,
+// and the shaft axis (the orientation's z) through the RCM point toward the tip.
+void on_session_servo_cp(CrtkArm& a, const geometry_msgs_msg_dds__PoseStamped_& m) {
+  const int k = a.n_cp;
+  check_command_stamp(a.side, k, m.header.stamp, a.max_age_ms);
+  const int64_t stamp =
+      static_cast<int64_t>(m.header.stamp.sec) * 1000000000 + m.header.stamp.nanosec;
+  if (k > 0) {
+    const double back_ms = static_cast<double>(a.prev_stamp - stamp) * 1e-6;
+    a.max_back_ms = std::max(a.max_back_ms, back_ms);
+    if (back_ms > 5.0) fail(a.side, k, "servo_cp header.stamp (ms before the previous)", back_ms);
+  }
+  a.prev_stamp = stamp;
+  if (m.header.frame_id == nullptr || a.frame_id != m.header.frame_id) {
+    fail(a.side, k, "servo_cp header.frame_id");
+  }
+  const std::array<double, 3> p{m.pose.position.x, m.pose.position.y, m.pose.position.z};
+  const double r = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+  if (!std::isfinite(r) || !(p[2] > 0.0) || r > 0.5) fail(a.side, k, "servo_cp position", r);
+  for (int i = 0; i < 3; ++i) {
+    a.lo[i] = k == 0 ? p[i] : std::min(a.lo[i], p[i]);
+    a.hi[i] = k == 0 ? p[i] : std::max(a.hi[i], p[i]);
+  }
+  const double x = m.pose.orientation.x, y = m.pose.orientation.y, z = m.pose.orientation.z,
+               w = m.pose.orientation.w;
+  const double n = std::sqrt(x * x + y * y + z * z + w * w);
+  if (!(std::fabs(n - 1.0) < 1e-9)) fail(a.side, k, "servo_cp orientation (unit)", n);
+  // z axis of the rotation (third column of R) against the direction RCM → tip.
+  const std::array<double, 3> zs{2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)};
+  if (r > 1e-6) {
+    const double c = (zs[0] * p[0] + zs[1] * p[1] + zs[2] * p[2]) / r;
+    a.max_axis_rad = std::max(a.max_axis_rad, std::acos(std::clamp(c, -1.0, 1.0)));
+  }
+}
+
+void on_session_jaw(const Args& args, CrtkArm& a, const sensor_msgs_msg_dds__JointState_& m) {
+  const int k = a.n_jaw;
+  double unused = 0;
+  check_command_stamp(a.side, k, m.header.stamp, unused);
+  if (m.name._length != 1 || m.name._buffer[0] == nullptr ||
+      std::strcmp(m.name._buffer[0], "jaw") != 0) {
+    fail(a.side, k, "jaw/servo_jp name ([jaw])");
+  }
+  if (m.position._length != 1) return fail(a.side, k, "jaw/servo_jp position count");
+  const double v = m.position._buffer[0];
+  if (!(v >= std::min(args.jaw_open, args.jaw_closed) &&
+        v <= std::max(args.jaw_open, args.jaw_closed))) {
+    fail(a.side, k, "jaw/servo_jp position", v);
+  }
+  a.jaw_lo = k == 0 ? v : std::min(a.jaw_lo, v);
+  a.jaw_hi = k == 0 ? v : std::max(a.jaw_hi, v);
+  if (m.velocity._length != 0) fail(a.side, k, "jaw/servo_jp velocity (empty)");
+  if (m.effort._length != 0) fail(a.side, k, "jaw/servo_jp effort (empty)");
+}
+
+void on_session_state(CrtkArm& a, const crtk_msgs_msg_dds__StringStamped_& m) {
+  double unused = 0;
+  check_command_stamp(a.side, a.n_state, m.header.stamp, unused);
+  const char* s = m.string_ != nullptr ? m.string_ : "";
+  if (std::strcmp(s, "disable") == 0) ++a.n_disable;
+  if (std::strcmp(s, "enable") != 0 && std::strcmp(s, "home") != 0 &&
+      std::strcmp(s, "disable") != 0) {
+    fail(a.side, a.n_state, "state_command (enable/home/disable)");
+  }
+  std::printf("%s: state_command '%s'\n", a.side, s);
+}
+
+// Per arm: counts and what was measured; false if a count check fails.
+bool report_crtk_arm(const Args& args, const CrtkArm& a) {
+  double motion = 0;
+  for (int i = 0; i < 3; ++i) motion = std::max(motion, a.hi[i] - a.lo[i]);
+  std::printf(
+      "%s: %d servo_cp, %d jaw/servo_jp, %d state_command (%d disable); tip range %.4f m, shaft "
+      "axis off the RCM-to-tip line by at most %.2e rad, jaw %.4f..%.4f rad, largest |stamp - "
+      "wall clock| %.2f ms, largest stamp step back %.3f ms\n",
+      a.side, a.n_cp, a.n_jaw, a.n_state, a.n_disable, motion, a.max_axis_rad, a.jaw_lo, a.jaw_hi,
+      a.max_age_ms, a.max_back_ms);
+  const bool ok = a.n_cp >= args.min_count && a.n_jaw >= args.min_count && a.n_disable >= 1 &&
+                  motion >= args.min_motion && a.max_axis_rad < 1e-6;
+  if (!ok) {
+    std::fprintf(stderr,
+                 "%s: expected >= %d servo_cp and jaw/servo_jp, a 'disable' at exit, a tip range "
+                 ">= %.4f m and the shaft axis through the RCM\n",
+                 a.side, args.min_count, args.min_motion);
+  }
+  return ok;
+}
+
+int run_crtk_session(dds_entity_t pp, const Args& args) {
+  std::array<CrtkArm, 2> arms;
+  arms[0].side = "right";
+  arms[1].side = "left";
+  const dds_entity_t ws = dds_create_waitset(pp);
+  for (CrtkArm& a : arms) {
+    const std::string ns = for_side(args.topic, a.side).substr(2);  // the ROS name
+    a.frame_id = std::string(a.side) + "_rcm";
+    a.cp = crtk_reader(pp, &geometry_msgs_msg_dds__PoseStamped__desc, ns + "/servo_cp");
+    a.jaw = crtk_reader(pp, &sensor_msgs_msg_dds__JointState__desc, ns + "/jaw/servo_jp");
+    a.state = crtk_reader(pp, &crtk_msgs_msg_dds__StringStamped__desc, ns + "/state_command");
+    if (a.cp < 0 || a.jaw < 0 || a.state < 0) return 1;
+    for (dds_entity_t r : {a.cp, a.jaw, a.state}) {
+      dds_waitset_attach(ws, dds_create_readcondition(r, DDS_ANY_STATE), 0);
+    }
+  }
+  std::fflush(stdout);
+  const dds_time_t deadline = dds_time() + DDS_SECS(args.timeout_s);
+  bool last = false;
+  while (!last) {
+    last = g_stop != 0 || dds_time() >= deadline;  // one more pass after the stop
+    if (!last) dds_waitset_wait(ws, nullptr, 0, DDS_MSECS(100));
+    for (CrtkArm& a : arms) {
+      take_crtk<geometry_msgs_msg_dds__PoseStamped_>(
+          a.cp, a.n_cp, [&a](const auto& m) { on_session_servo_cp(a, m); });
+      take_crtk<sensor_msgs_msg_dds__JointState_>(
+          a.jaw, a.n_jaw, [&](const auto& m) { on_session_jaw(args, a, m); });
+      take_crtk<crtk_msgs_msg_dds__StringStamped_>(a.state, a.n_state,
+                                                   [&a](const auto& m) { on_session_state(a, m); });
+    }
+  }
+  bool ok = true;
+  for (const CrtkArm& a : arms) ok = report_crtk_arm(args, a) && ok;
+  std::printf("IDL-only CRTK command subscriber: field failures %d\n", failures);
+  return ok && failures == 0 ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   Args args;
   if (!parse(argc, argv, args)) {
-    std::fprintf(stderr,
-                 "usage: %s --type joint_state|float64_multi_array|joint_trajectory|crtk --topic T "
-                 "[--relay T] [--min-count N] [--timeout S] [--velocity yes|no] [--jaw-open R] "
-                 "[--jaw-closed R] [--period-ns NS] [--min-motion R]\n",
-                 argv[0]);
+    std::fprintf(
+        stderr,
+        "usage: %s --type joint_state|float64_multi_array|joint_trajectory|crtk|crtk_session "
+        "--topic T "
+        "[--relay T] [--min-count N] [--timeout S] [--velocity yes|no] [--jaw-open R] "
+        "[--jaw-closed R] [--period-ns NS] [--min-motion R]\n",
+        argv[0]);
     return 2;
   }
   signal(SIGTERM, on_signal);
@@ -530,8 +697,9 @@ int main(int argc, char** argv) {
     return 1;
   }
   const dds_entity_t pp = dds_create_participant(domain, nullptr, nullptr);
-  if (args.type == Type::kCrtk) {
-    const int rc = pp < 0 ? 1 : run_crtk(pp, args);
+  if (args.type == Type::kCrtk || args.type == Type::kCrtkSession) {
+    const int rc =
+        pp < 0 ? 1 : (args.type == Type::kCrtk ? run_crtk(pp, args) : run_crtk_session(pp, args));
     dds_delete(dom);
     return rc;
   }
