@@ -43,7 +43,7 @@
 // runs through the RCM point to the tip (within 1e-6 rad); jaw/servo_jp with name ["jaw"], one
 // position within the jaw range, no velocity or effort; state_command only "enable", "home" or
 // "disable", with a "disable" per arm (the follower runs with disable_on_exit). Per arm at least
-// --min-count servo_cp and jaw/servo_jp, and a tip range >= --min-motion m.
+// --min-count servo_cp and a tenth as many jaw/servo_jp, and a tip range >= --min-motion m.
 // Domain: ROS_DOMAIN_ID (0 if unset). Confined to loopback by its own CycloneDDS configuration.
 // Exit 0: every check passed.
 
@@ -618,13 +618,15 @@ bool report_crtk_arm(const Args& args, const CrtkArm& a) {
       "wall clock| %.2f ms, largest stamp step back %.3f ms\n",
       a.side, a.n_cp, a.n_jaw, a.n_state, a.n_disable, motion, a.max_axis_rad, a.jaw_lo, a.jaw_hi,
       a.max_age_ms, a.max_back_ms);
-  const bool ok = a.n_cp >= args.min_count && a.n_jaw >= args.min_count && a.n_disable >= 1 &&
+  // The jaw is sent at least every 10 servo_cp (and when it changes): a tenth of the count.
+  const int min_jaw = std::max(1, args.min_count / 10);
+  const bool ok = a.n_cp >= args.min_count && a.n_jaw >= min_jaw && a.n_disable >= 1 &&
                   motion >= args.min_motion && a.max_axis_rad < 1e-6;
   if (!ok) {
     std::fprintf(stderr,
-                 "%s: expected >= %d servo_cp and jaw/servo_jp, a 'disable' at exit, a tip range "
-                 ">= %.4f m and the shaft axis through the RCM\n",
-                 a.side, args.min_count, args.min_motion);
+                 "%s: expected >= %d servo_cp, >= %d jaw/servo_jp, a 'disable' at exit, a tip "
+                 "range >= %.4f m and the shaft axis through the RCM\n",
+                 a.side, args.min_count, min_jaw, args.min_motion);
   }
   return ok;
 }
