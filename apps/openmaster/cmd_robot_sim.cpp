@@ -20,8 +20,8 @@
 // instrument; the geometry from the scene) on each valid servo_cp (header stamp 0 = invalid:
 // counted and ignored; servo_cp while not enabled or frozen: counted, refused) and follows
 // jaw/servo_jp; otherwise it holds where it is. It publishes measured_cp (the tool pose of its
-// measured joints in its RCM frame: the port frame P) and jaw/measured_js every feedback period,
-// and operating_state on every change and every 10 ms.
+// measured joints in its RCM frame: the port frame P) every feedback period, and jaw/measured_js
+// and operating_state every 10 feedback periods and on every state change.
 //
 // --faults FILE: fault injection, one line per fault, read as FILE grows (a FIFO or a file the
 // test appends to): "<fault> <right|left|both>" with fault one of
@@ -306,7 +306,7 @@ struct CrtkOut {
   link::CrtkPose pose;     // measured_cp (stamp 0: invalid on purpose)
   double jaw_rad = 0.0;    // jaw/measured_js
   link::CrtkOperating op;  // operating_state
-  bool send_op = false;    // publish operating_state with this sample
+  bool send_op = false;    // publish operating_state and jaw/measured_js with this sample
   bool send_pose = true;   // false: silence
   Fault fault = Fault::kNone;
 };
@@ -486,10 +486,12 @@ void crtk_publish_newest(CrtkArm& arm) {
   }
   if (!any) return;
   bool ok = arm.measured->publish(newest.pose);
-  ok = arm.jaw_js->publish(std::span<const double>(&newest.jaw_rad, 1), {},
-                           newest.op.stamp_ros_ns) &&
-       ok;
-  if (op) ok = arm.op->publish(newest.op) && ok;
+  if (op) {
+    ok = arm.jaw_js->publish(std::span<const double>(&newest.jaw_rad, 1), {},
+                             newest.op.stamp_ros_ns) &&
+         ok;
+    ok = arm.op->publish(newest.op) && ok;
+  }
   (ok ? arm.published : arm.publish_failures).fetch_add(1);
 }
 

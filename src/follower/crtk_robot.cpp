@@ -255,10 +255,17 @@ bool CrtkRobot::write_tool(const ToolPose& servo, bool servo_valid, double jaw,
     have_sent_ = true;
   }
   if (jaw_valid) {
-    c.jaw = true;
-    c.jaw_rad =
+    // The jaw when it changes, and at least every kJawRefreshCycles commands.
+    const double jaw_rad =
         cfg_.jaw_open_rad + std::clamp(jaw, 0.0, 1.0) * (cfg_.jaw_closed_rad - cfg_.jaw_open_rad);
+    if (jaw_rad != jaw_sent_rad_ || ++jaw_age_ >= kJawRefreshCycles) {
+      c.jaw = true;
+      c.jaw_rad = jaw_rad;
+      jaw_sent_rad_ = jaw_rad;
+      jaw_age_ = 0;
+    }
   }
+  if (!c.servo && !c.jaw) return true;
   if (!commands_.try_push(c)) {
     ++dropped_;
     return true;

@@ -7,7 +7,8 @@
 //                         in the arm's RCM frame (ToolEndpoint::write_tool, 1 kHz decimated to
 //                         publish_rate_hz); header.stamp = wall-clock time of the command, never
 //                         0 (no command is ever sent invalid or from an unvalidated target);
-//        jaw/servo_jp     sensor_msgs/msg/JointState     the jaw joint's position;
+//        jaw/servo_jp     sensor_msgs/msg/JointState     the jaw joint's position, when it changes
+//                         and at least every 10 commands;
 //        state_command    crtk_msgs/msg/StringStamped    "enable", "home", "disable" (setup time);
 //   in:  measured_cp      geometry_msgs/msg/PoseStamped  the tool pose in the RCM frame;
 //        jaw/measured_js  sensor_msgs/msg/JointState     the jaw (kept for display, not checked);
@@ -36,6 +37,7 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <semaphore>
 #include <string>
@@ -165,6 +167,9 @@ class CrtkRobot final : public FollowerRobot, public ToolEndpoint {
   bool have_sent_ = false;
   EndpointFault fault_ = EndpointFault::kNoFeedback;
   int64_t fault_cause_ns_ = 0;
+  static constexpr int kJawRefreshCycles = 10;
+  double jaw_sent_rad_ = std::numeric_limits<double>::quiet_NaN();  // last jaw sent, rad
+  int jaw_age_ = 0;                                                 // commands since then
   uint64_t writes_ = 0;
   uint64_t withheld_ = 0;
   uint64_t dropped_ = 0;
