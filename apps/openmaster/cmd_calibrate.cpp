@@ -8,22 +8,35 @@
 //   openmaster calibrate wrist-breakaway --config config/leader_right.yaml --json
 //   openmaster calibrate arm-gravity | grasp | pedal ...
 // Backends: sim (the simulated console's devices), emulated (the real drivers against the protocol
-// emulators, plant = the same MuJoCo rig; --devices-config, default config/devices_emulated.yaml);
-// hardware is refused until the operator-guided steps are wired to real devices.
+// emulators, plant = the same MuJoCo rig; --devices-config, default config/devices_emulated.yaml),
+// hardware (the real drivers of the --side hand built from the console's device file
+// --devices-config, on the wall clock; a person does the manual actions: each is prompted on the
+// terminal with live readings and confirmed with Enter; Ctrl-C or end of input at a prompt, or a
+// device fault, aborts and writes nothing; the arm and the wrist get zero torque / zero current
+// and are deactivated, the PiPER disabled, on every exit).
 // Exit codes: 0 done and written, 1 aborted (nothing written), 2 bad arguments / backend.
 
 #include <fmt/core.h>
+#include <poll.h>
+#include <unistd.h>
 
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <iostream>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "calibration/arm_gravity.hpp"
 #include "calibration/grasp_pedal.hpp"
 #include "calibration/session.hpp"
 #include "calibration/wrist.hpp"
+#include "core/clock.hpp"
 #include "core/config.hpp"
+#include "core/realtime.hpp"
 #include "devices/devices_config.hpp"
+#include "devices/hardware_devices.hpp"
 #include "leader/config.hpp"
 #include "openmaster/command.hpp"
 #include "openmaster/envelope_check.hpp"
@@ -54,6 +67,7 @@ struct Options {
   int repeats = 2;
   int postures = 0;  // 0: the step's default (13 wrist postures, 8 arm postures)
   std::string evdev;
+  int rt_priority = 0;  // hardware: SCHED_FIFO priority of the step's loop (0: off)
 };
 
 // The calibration steps' manual actions, performed by the simulated person of the rig.
@@ -157,6 +171,214 @@ std::string run_step(calibration::Session& s, const Options& o, leader::LeaderCo
   throw std::invalid_argument("unknown step " + st);
 }
 
+// Runs the step on the session and writes the result (nothing when it aborts: exit 1).
+void run_and_write(calibration::Session& s, const Options& o, const leader::LeaderConfig& cfg,
+                   const std::vector<std::string>& named_overrides) {
+  leader::LeaderConfig out_cfg = cfg;
+  std::string json;
+  std::string summary;
+  try {
+    summary = run_step(s, o, out_cfg, json);
+  } catch (const calibration::Aborted& e) {
+    fmt::print(stderr, "{}\nThe configuration was not changed.\n", e.what());
+    throw cli::ExitCode{1};
+  }
+  s.stop();
+  const std::string out = o.out.empty() ? o.config : o.out;
+  // The overrides stay with the file (it loads again as it was given).
+  if (o.step != "pedal") {
+    calibration::write_leader_config(out, out_cfg, session::overrides_yaml(named_overrides));
+  }
+  if (o.json) {
+    fmt::print("{}\n", json);
+  } else {
+    fmt::print("{}", summary);
+    if (o.step != "pedal") fmt::print("Written: {}\n", out);
+  }
+}
+
+// ---- --devices hardware ----------------------------------------------------------------------
+
+// The person at the console: each request is printed and confirmed with Enter, with the hand's
+// live readings shown meanwhile. While it waits the session keeps running (the arm held, the
+// wrist at zero current, every limit, device fault and the interrupt flag checked), so Ctrl-C
+// or a fault at a prompt aborts the step; so does the end of input.
+class TerminalOperator final : public calibration::Operator {
+ public:
+  void request(const calibration::Request& req) override {
+    if (session == nullptr) throw std::logic_error("calibrate: terminal operator without session");
+    fmt::print("\n>> {}\n   [Enter: done; Ctrl-C: abort, nothing is written]\n", req.text);
+    std::fflush(stdout);
+    for (int n = 0;; ++n) {
+      pollfd p{STDIN_FILENO, POLLIN, 0};
+      if (::poll(&p, 1, 0) > 0) {
+        char buf[256];
+        const ssize_t r = ::read(STDIN_FILENO, buf, sizeof buf);
+        if (r == 0 || (r < 0 && errno != EINTR && errno != EAGAIN)) {
+          session->stop();
+          throw calibration::Aborted("calibration aborted: end of input (stdin) at the prompt '" +
+                                     req.text + "' (zero current and zero torque commanded)");
+        }
+        if (r > 0 && std::memchr(buf, '\n', static_cast<std::size_t>(r)) != nullptr) break;
+      }
+      session->step();
+      if (n % 20 == 0) show_live();
+    }
+    fmt::print("\n");
+    std::fflush(stdout);
+  }
+  calibration::Session* session = nullptr;
+
+ private:
+  void show_live() const {
+    const calibration::Session& s = *session;
+    std::string line = "   live:";
+    if (s.rig().wrist[0] != nullptr) {
+      const auto q = s.wrist_q();
+      line += fmt::format(" wrist q7 {:+.3f} q8 {:+.3f} rad", q[0], q[1]);
+    }
+    if (s.has_arm()) {
+      const auto& a = s.arm().q_rad;
+      line += fmt::format(" | arm {:+.2f} {:+.2f} {:+.2f} {:+.2f} {:+.2f} {:+.2f} rad", a[0], a[1],
+                          a[2], a[3], a[4], a[5]);
+    }
+    devices::GraspSample g;
+    if (s.rig().grasp != nullptr && s.rig().grasp->read(g) && g.stamp_ns >= 0) {
+      line += fmt::format(" | grasp {:.2f} deg raw", g.angle_deg);
+    }
+    if (s.rig().pedal != nullptr) {
+      line += fmt::format(" | pedal {}", s.rig().pedal->pressed() ? "down" : "up");
+    }
+    fmt::print("\r{}   ", line);
+    std::fflush(stdout);
+  }
+};
+
+// The step's devices of one hand, active for the step's lifetime. On every exit (done, abort,
+// exception) each is deactivated in reverse order: the arm gets zero-torque frames and is disabled
+// (0x471), the wrist axes zero current and a motor stop, then the grasp and the pedal.
+class ActiveHand {
+ public:
+  ActiveHand(devices::HandHardware& h, bool arm_and_wrist, bool grasp, bool pedal) {
+    std::vector<devices::Device*> want;
+    if (arm_and_wrist) want = {h.wrist[0].get(), h.wrist[1].get(), h.arm.get()};
+    if (grasp) want.push_back(h.grasp.get());
+    if (pedal) want.push_back(h.pedal.get());
+    for (devices::Device* d : want) {
+      active_.push_back(d);  // first: a half-done activation is deactivated too
+      try {
+        d->activate();
+      } catch (const std::exception& e) {
+        throw std::runtime_error(std::string(d->name()) + ": " + e.what());
+      }
+    }
+  }
+  ~ActiveHand() {
+    for (auto it = active_.rbegin(); it != active_.rend(); ++it) (*it)->deactivate();
+  }
+  ActiveHand(const ActiveHand&) = delete;
+  ActiveHand& operator=(const ActiveHand&) = delete;
+
+ private:
+  std::vector<devices::Device*> active_;
+};
+
+// The --side hand of the console's device file (alone: the other hand's devices stay closed).
+devices::DevicesConfig hardware_hand_config(const Options& o, leader::Side side) {
+  if (o.devices_config.empty()) {
+    fmt::print(stderr,
+               "calibrate: --devices hardware needs --devices-config FILE (the console's device "
+               "file, e.g. config/devices_hardware.yaml)\n");
+    throw cli::ExitCode{2};
+  }
+  devices::DevicesConfig dc;
+  std::vector<std::string> named;
+  core::apply_file(dc, o.devices_config, &named);
+  (void)app::enforce_envelope_or_exit(dc, named, o.devices_config, "calibrate");
+  const std::string name = leader::side_name(side);
+  const auto it = std::find_if(dc.hands.begin(), dc.hands.end(),
+                               [&](const devices::HandDevicesConfig& h) { return h.side == name; });
+  if (it == dc.hands.end()) {
+    fmt::print(stderr, "calibrate: {} lists no {} hand (devices.hands[].side)\n", o.devices_config,
+               name);
+    throw cli::ExitCode{2};
+  }
+  devices::DevicesConfig one = dc;
+  one.hands = {*it};
+  one.hands[0].arm.disable_on_deactivate = true;  // the PiPER ends disabled on every exit
+  return one;
+}
+
+void run_hardware(const Options& o, const leader::LeaderConfig& cfg,
+                  const std::vector<std::string>& named_overrides) {
+  const devices::DevicesConfig dc = hardware_hand_config(o, cfg.side);
+  const bool uses_arm = o.step != "grasp" && o.step != "pedal";
+  if (o.rt_priority > 0) core::set_realtime_priority("openmaster calibrate", o.rt_priority);
+  core::SteadyClock clock;
+  std::unique_ptr<devices::HardwareDevices> hw;
+  try {
+    hw = std::make_unique<devices::HardwareDevices>(dc, clock);
+    for (const std::string& line : hw->preflight({})) fmt::print(stderr, "calibrate: {}\n", line);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "calibrate: refused before the step ({}): {}\n", o.devices_config, e.what());
+    throw cli::ExitCode{1};
+  }
+  devices::HandHardware& h = hw->hand(0);
+  TerminalOperator op;
+  calibration::Rig r;
+  if (uses_arm) {
+    r.arm = h.arm.get();
+    r.wrist = {h.wrist[0].get(), h.wrist[1].get()};
+  }
+  if (o.step == "grasp") r.grasp = h.grasp.get();
+  if (o.step == "pedal") r.pedal = h.pedal.get();
+  // The loop's timing, printed on every exit (a drive watchdog trips after 20–25 ms without a
+  // cycle: the worst lateness tells a stalled host from a silent device).
+  struct Timing {
+    int64_t ticks = 0, worst_late_ns = 0;
+    ~Timing() {
+      fmt::print(stderr,
+                 "calibrate: {} cycles at 200 Hz on the wall clock, worst lateness {:.2f} ms\n",
+                 ticks, 1e-6 * static_cast<double>(worst_late_ns));
+    }
+  } timing;
+  int64_t next_ns = clock.now_ns();
+  r.tick = [&] {
+    next_ns += static_cast<int64_t>(std::llround(r.period_s * 1e9));
+    const int64_t now = clock.now_ns();
+    ++timing.ticks;
+    timing.worst_late_ns = std::max(timing.worst_late_ns, now - next_ns);
+    if (now - next_ns > 50'000'000) next_ns = now;  // a stall: no burst of late ticks after it
+    clock.sleep_until_ns(next_ns);
+  };
+  r.now_ns = [&clock] { return clock.now_ns(); };
+  r.op = &op;
+  r.cancel = &calibration::interrupt_flag();
+  r.hardware = true;
+  if (!o.quiet) {
+    r.progress = [](const std::string& line) {
+      if (line.rfind(">> ", 0) != 0) fmt::print(stderr, "{}\n", line);  // requests: the prompt
+    };
+  }
+  calibration::install_sigint_handler();
+  // The session (its model loaded, the hold target read) before anything is switched on: an
+  // enabled arm without commands falls, and an MF4005 without them trips its reply watchdog.
+  calibration::Session s(r, cfg, {}, std::string(OPENMASTER_SOURCE_DIR));
+  op.session = &s;
+  std::unique_ptr<ActiveHand> active;  // destroyed before the session: deactivation comes first
+  try {
+    active = std::make_unique<ActiveHand>(h, uses_arm, o.step == "grasp", o.step == "pedal");
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "calibrate: refused before the step ({}): {}\n", o.devices_config, e.what());
+    throw cli::ExitCode{1};
+  }
+  if (!o.quiet) {
+    fmt::print(stderr, "calibrate {}: {} hand on the hardware of {} (wall clock, 200 Hz)\n", o.step,
+               leader::side_name(cfg.side), o.devices_config);
+  }
+  run_and_write(s, o, cfg, named_overrides);
+}
+
 void run(const Options& o) {
   std::vector<std::string> named_overrides;  // the file's `unsafe_overrides:`
   leader::LeaderConfig cfg = leader::load_leader_config(o.config, &named_overrides);
@@ -167,11 +389,8 @@ void run(const Options& o) {
     throw cli::ExitCode{2};
   }
   if (o.devices == "hardware") {
-    fmt::print(stderr,
-               "calibrate: --devices hardware is not wired into this command yet; the steps run on "
-               "the device interfaces and are tested on the simulated console and the protocol "
-               "emulators (use --devices sim or --devices emulated)\n");
-    throw cli::ExitCode{2};
+    run_hardware(o, cfg, named_overrides);
+    return;
   }
   sim::SimConsoleConfig sc;
   if (!o.sim_config.empty()) core::apply_file(sc, o.sim_config);  // the simulated plant: no bounds
@@ -211,26 +430,7 @@ void run(const Options& o) {
     fmt::print(stderr, "calibrate {}: {} hand, simulated console (seeded truth {}), {}\n", o.step,
                leader::side_name(cfg.side), sc.world.truth.seed, backend);
   }
-  leader::LeaderConfig out_cfg = cfg;
-  std::string json;
-  std::string summary;
-  try {
-    summary = run_step(s, o, out_cfg, json);
-  } catch (const calibration::Aborted& e) {
-    fmt::print(stderr, "{}\nThe configuration was not changed.\n", e.what());
-    throw cli::ExitCode{1};
-  }
-  const std::string out = o.out.empty() ? o.config : o.out;
-  // The overrides stay with the file (it loads again as it was given).
-  if (o.step != "pedal") {
-    calibration::write_leader_config(out, out_cfg, session::overrides_yaml(named_overrides));
-  }
-  if (o.json) {
-    fmt::print("{}\n", json);
-  } else {
-    fmt::print("{}", summary);
-    if (o.step != "pedal") fmt::print("Written: {}\n", out);
-  }
+  run_and_write(s, o, cfg, named_overrides);
 }
 
 void setup(CLI::App& app) {
@@ -251,7 +451,8 @@ void setup(CLI::App& app) {
   app.add_option("--sim-config", o->sim_config,
                  "simulated console YAML (the rig of the sim and emulated backends)");
   app.add_option("--devices-config", o->devices_config,
-                 "emulated: drivers YAML (default config/devices_emulated.yaml)");
+                 "emulated: drivers YAML (default config/devices_emulated.yaml); hardware: the "
+                 "console's device file (required)");
   app.add_flag("--json", o->json, "print the result as JSON");
   app.add_flag("--quiet", o->quiet, "no progress output");
   app.add_option("--levels", o->levels_a, "wrist-current: commanded levels, A");
@@ -262,6 +463,9 @@ void setup(CLI::App& app) {
   app.add_option("--repeats", o->repeats, "wrist-kt: break-away pairs per condition");
   app.add_option("--postures", o->postures, "wrist-breakaway / arm-gravity: number of postures");
   app.add_option("--evdev", o->evdev, "pedal: raw input device to read the key code from");
+  app.add_option("--rt-priority", o->rt_priority,
+                 "hardware: SCHED_FIFO priority of the step's 200 Hz loop (0: off)")
+      ->check(CLI::Range(0, 99));
   app.callback([o] { run(*o); });
 }
 

@@ -47,6 +47,7 @@ struct Options {
   std::string scenario = "procedure";
   uint64_t seed = 0;
   std::string truth;
+  std::string operator_commands;
   int rt_priority = 0;  // SCHED_FIFO of every emulator thread (0: off)
 };
 
@@ -122,6 +123,7 @@ void run(const Options& o) {
     ro.seed = o.seed;
     ro.duration_s = o.duration_s > 0 ? o.duration_s : 600.0;
     ro.truth_path = o.truth;
+    ro.operator_commands = o.operator_commands;
     rig = std::make_unique<session::RigEmulator>(sc, ro, OPENMASTER_SOURCE_DIR);
     emu = &rig->devices();
     for (std::size_t a = 0; a < 2; ++a) {
@@ -130,7 +132,15 @@ void run(const Options& o) {
                  std::string("the ") + side + " hand's leader config of the emulated rig",
                  core::to_yaml(rig->leader_configs()[a]));
     }
+    write_file(o.dir + "/wrist_truth.yaml", "the emulated rig's true wrist parameters",
+               rig->wrist_truth_yaml());
+    write_file(o.dir + "/arm_truth.yaml",
+               "the Eq. 1 S_g, tau_b over the postures of `calibrate arm-gravity` (8 postures)",
+               rig->arm_truth_yaml(8));
   } else {
+    if (!o.operator_commands.empty()) {
+      throw std::invalid_argument("emulate: --operator-commands needs --rig");
+    }
     devices::ConsoleEmulatorOptions eo;
     eo.dir = o.dir;
     eo.piper.firmware = o.firmware;
@@ -160,7 +170,10 @@ void run(const Options& o) {
     emu->stop();
   }
   print_bus_stats(*emu);
-  if (rig) fmt::print("emulate: rig {} physics steps\n", rig->steps());
+  if (rig) {
+    fmt::print("emulate: rig {} physics steps, longest gap between emulator cycles {:.2f} ms\n",
+               rig->steps(), 1e-6 * static_cast<double>(rig->worst_cycle_gap_ns()));
+  }
   fmt::print("emulate: stopped ({})\n", sig > 0 ? strsignal(sig) : "duration elapsed");
 }
 
@@ -179,6 +192,9 @@ void setup(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--seed", o->seed, "with --rig: seed of the rig and the operator (as console)");
   app.add_option("--truth", o->truth, "with --rig: log the true tool points to this CSV file");
+  app.add_option("--operator-commands", o->operator_commands,
+                 "with --rig: the person acts on the JSON lines appended to this file (hold, "
+                 "release, load, unload, grasp, pedal; docs/hardware.md) instead of a script");
   app.add_option("--rt-priority", o->rt_priority,
                  "SCHED_FIFO priority of every emulator thread (0: off)")
       ->check(CLI::Range(0, 99));

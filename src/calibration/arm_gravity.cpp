@@ -64,9 +64,11 @@ ArmGravityResult calibrate_arm_gravity(Session& s, const ArmGravityOptions& o) {
     }
   }
   s.ask({Action::kReleaseAll, -1, 0.0,
-         s.rig().hardware ? "Keep clear of the arm: it will move slowly through 8 postures "
-                            "(Ctrl-C stops it). Press Enter to start"
-                          : "release the handle"});
+         s.rig().hardware
+             ? fmt::format("Let go of the handle and keep clear of the arm: it will move slowly "
+                           "through {} postures (Ctrl-C stops it). Press Enter to start",
+                           postures.size())
+             : "release the handle"});
   const double dt = s.rig().period_s;
   s.hold_wrist(true);  // the wrist's gravity can exceed its friction in other arm postures
   std::vector<Sample> samples;

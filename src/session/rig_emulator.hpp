@@ -32,6 +32,7 @@
 #include "session/console_session.hpp"
 #include "session/operator_timeline.hpp"
 #include "sim/leader_world.hpp"
+#include "sim/operator_model.hpp"
 
 namespace openmaster::session {
 
@@ -41,6 +42,19 @@ struct RigEmulatorOptions {
   uint64_t seed = 0;         // 0: the config's seeds as they are
   double duration_s = 30.0;  // the operator plan's length, s
   std::string truth_path;    // "" = no truth file
+  // The person on request (calibration on hardware, docs/hardware.md): a file of JSON lines,
+  // read as they are appended, each one action of the simulated person at one hand —
+  //   {"op":"hold","side":"right"}        grip the handle still (firm grip; pedal, lever kept)
+  //   {"op":"release","side":"right"}     hands off the handle (any load taken off too)
+  //   {"op":"load","side":"right","axis":8,"load_g":4,"lever_mm":50}   hang a known load
+  //   {"op":"unload","side":"right"}      take it off
+  //   {"op":"grasp","side":"right","closed":true}   levers fully closed (false: open)
+  //   {"op":"pedal","side":"right","pressed":true}  press (false: release) the hand's pedal
+  // ("side":"both" acts on both hands). When set, the scripted operator is off: the person
+  // starts hands off, levers open, pedals up, and the rig steps as soon as either arm is
+  // enabled (a calibration drives one hand; an arm not switched on lies on its rest, held at its
+  // start posture). Each applied line prints "emulate: operator: …".
+  std::string operator_commands;
 };
 
 // The truth file's header line.
@@ -71,10 +85,33 @@ class RigEmulator {
   // Physics steps so far, and whether the operator has started (both arms enabled).
   [[nodiscard]] int64_t steps() const;
   [[nodiscard]] bool moving() const;
+  // The longest wall-clock gap between two emulator cycles so far (1 ms when on time), ns: a
+  // device that went silent for longer than a driver's watchdog shows here.
+  [[nodiscard]] int64_t worst_cycle_gap_ns() const;
+  // The rig's true wrist parameters per side, as YAML (what the wrist calibration steps should
+  // recover): drive-reported/commanded ratio, K_t, stiction and its friction current, and the
+  // Eq. 2 gravity current (commanded A, motor sign) on a 0.1 rad grid of wrist postures with the
+  // arm at its start posture.
+  [[nodiscard]] std::string wrist_truth_yaml() const;
+  // The Eq. 1 parameters `calibrate arm-gravity` should recover on this rig per side, as YAML:
+  // least squares of true gravity / drive scale on the model gravity over the postures (and
+  // sweeps) the step visits from the arm's start posture with `postures` postures.
+  [[nodiscard]] std::string arm_truth_yaml(int postures) const;
 
  private:
   struct Plants;
+  // What the simulated person does at one hand when operator_commands is set.
+  struct Person {
+    bool grip = false;
+    int load_axis = 1;  // 0 = q7, 1 = q8
+    double load_nm = 0.0;
+    double lever_deg = 0.0;
+    bool pedal = false;
+  };
   void tick(int64_t wall_ns) noexcept;
+  void poll_operator_commands() noexcept;
+  void apply_operator_command(const std::string& line);
+  void act_person(int64_t sim_ns) noexcept;
 
   ConsoleSessionConfig config_;
   RigEmulatorOptions options_;
@@ -89,6 +126,15 @@ class RigEmulator {
   int64_t period_ns_ = 1'000'000;
   bool moving_ = false;
   std::array<bool, 2> pedal_{};
+  std::array<Person, 2> person_{};
+  std::unique_ptr<sim::OperatorModel> grip_;
+  std::array<devices::MitCommand, 2> rest_{};  // an arm not switched on rests here (operator mode)
+                                               // // the gripping hands' impedance (operator mode)
+  int commands_fd_ = -1;
+  std::string commands_carry_;
+  int64_t commands_polls_ = 0;
+  int64_t commands_line_ = 0;
+  int64_t last_wall_ns_ = -1, worst_gap_ns_ = 0;
 };
 
 }  // namespace openmaster::session

@@ -143,15 +143,19 @@ void CalibrationRig::set_pedal(bool pressed) {
   settle();
 }
 
-core::Vec3 CalibrationRig::wrist_axis_W(int axis) const {
-  const auto& chain = world_->true_chain(arm_);
+core::Vec3 wrist_axis_W(const LeaderWorld& world, int arm, int axis) {
+  const auto& chain = world.true_chain(arm);
   model::Workspace ws(chain);
   model::VectorX q(kRigArmDof);
-  const auto qa = world_->q(arm_);
+  const auto qa = world.q(arm);
   for (int i = 0; i < kRigArmDof; ++i) q[i] = qa[static_cast<std::size_t>(i)];
   model::forward_kinematics(chain, ws, q);
   const core::Pose X_BJ = ws.X_BJ[static_cast<std::size_t>(6 + axis)];
-  return world_->X_WB(arm_).rotation() * X_BJ.rotation() * chain.joint(6 + axis).axis;
+  return world.X_WB(arm).rotation() * X_BJ.rotation() * chain.joint(6 + axis).axis;
+}
+
+core::Vec3 CalibrationRig::wrist_axis_W(int axis) const {
+  return sim::wrist_axis_W(*world_, arm_, axis);
 }
 
 void CalibrationRig::clear_wrench() {

@@ -37,6 +37,10 @@ struct HandDevices {
   devices::ClutchPedal* pedal = nullptr;
 };
 
+// Axis of wrist joint `axis` (0 = q7, 1 = q8) of rig arm `arm` in W at the world's current
+// posture (true chain): the direction a known load's torque acts along.
+core::Vec3 wrist_axis_W(const LeaderWorld& world, int arm, int axis);
+
 class CalibrationRig {
  public:
   // Simulated devices (SimConsole). arm: kArmRight or kArmLeft. Throws on a bad config.
