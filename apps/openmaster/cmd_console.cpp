@@ -270,6 +270,7 @@ struct Args {
   std::string expect_firmware = "S-V1.8-8";
   bool allow_firmware_mismatch = false;
   std::string commands;
+  double inject_exception_after_s = 0.0;  // hardware fault injection, s (0: off)
 };
 
 // --devices hardware: the device file, the calibrated leader configs, the start and stop
@@ -312,6 +313,7 @@ void run_hardware(const Args& a, bool duration_given) {
   if (o.rt_priority > 0) o.dds.realtime_priority = o.rt_priority;
   o.ui = a.ui;
   o.commands = a.commands;
+  o.inject_exception_after_s = a.inject_exception_after_s;
   if (o.ui.enabled && o.out.empty()) o.out = app::default_ui_out_dir("console").string();
   if (a.dump_config) {
     fmt::print("{}", core::to_yaml(o.config));
@@ -359,6 +361,10 @@ void setup(CLI::App& app) {
   app.add_option("--commands", args->commands,
                  "hardware: page commands as JSON lines from FILE (engage, release, disable, "
                  "estop)");
+  app.add_option("--inject-exception-after", args->inject_exception_after_s,
+                 "hardware, fault injection: the 200 Hz cycle throws S s after hands on, to "
+                 "rehearse the exception exit path (safe stop, exit 1)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--out", args->out, "record the session to DIR/session.mcap");
   app.add_flag("--realtime", args->realtime, "pace to wall clock (default: as fast as possible)");
   app.add_flag("--dump-config", args->dump_config, "print the effective configuration and exit");

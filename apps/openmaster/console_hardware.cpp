@@ -296,7 +296,13 @@ int run_hardware_console(const HardwareRunOptions& o) {
   StatusView view(::isatty(STDOUT_FILENO) != 0);
   ConsoleView snapshot;
   bool estop = false;
+  const auto inject_ns = static_cast<int64_t>(o.inject_exception_after_s * 1e9);
+  int64_t first_cycle_ns = -1;
   const auto on_cycle = [&](int64_t now) {
+    if (first_cycle_ns < 0) first_cycle_ns = now;
+    if (inject_ns > 0 && now - first_cycle_ns >= inject_ns) {
+      throw std::runtime_error("injected by --inject-exception-after");
+    }
     live::LiveCommand cmd;
     while ((live && live->poll(cmd)) || (commands && commands->poll(cmd))) {
       for (int a = 0; a < 2; ++a) {

@@ -34,6 +34,9 @@ struct HardwareRunOptions {
   int rt_priority = 0;      // SCHED_FIFO of the cycle and the DDS threads (0: off)
   live::LiveUiOptions ui;   // --ui
   std::string commands;     // --commands FILE
+  // Fault injection (--inject-exception-after): the cycle throws this long after hands on, to
+  // rehearse the exception exit path on the bench (0: off), s.
+  double inject_exception_after_s = 0.0;
   std::vector<core::UnsafeOverride> unsafe_overrides;  // let through by the files' lists
 };
 

@@ -288,9 +288,10 @@ TEST_F(ConsoleHardware, SixtySecondsOnTheEmulatedRigTrackLikeTheEmulatedMode) {
 
 #endif  // OPENMASTER_SOAK_TESTS
 
-// The stops through the emulate process: SIGTERM, and an e-stop from the command file (as the
-// page sends it). Each is named on exit and leaves both emulated arms disabled; the e-stop's
-// frame reaches the emulated PiPERs and the wrist motors get their motor-off command.
+// The stops through the emulate process: SIGTERM, an e-stop from the command file (as the page
+// sends it), and an exception thrown from the 200 Hz cycle after activation
+// (--inject-exception-after). Each is named on exit and leaves both emulated arms disabled; the
+// e-stop's frame reaches the emulated PiPERs and the wrist motors get their motor-off command.
 // One stop case against its own emulate process: 0 when the stop was `how`, 1 when a machine
 // stall beside it (>= 15 ms, seen by the bare reference loops) tripped a drive's watchdog first
 // (the console then stopped on the fault — the arms are checked disabled all the same), and a
@@ -305,16 +306,28 @@ int stop_case(const fs::path& dir, const std::string& how, int attempt) {
   const fs::path commands = dir / ("commands-" + tag);
   std::ofstream(commands).flush();
   at::MachineStallWatch machine(kEmulateRt + 1);
-  at::Proc console(
-      {"console", "--devices", "hardware", "--config", (dev / "devices.yaml").string(), "--right",
-       (dev / "leader_right.yaml").string(), "--left", (dev / "leader_left.yaml").string(),
-       "--commands", commands.string(), "--rt-priority", std::to_string(kConsoleRt)},
-      dir / ("console-" + tag + ".log"));
+  std::vector<std::string> args = {"console",
+                                   "--devices",
+                                   "hardware",
+                                   "--config",
+                                   (dev / "devices.yaml").string(),
+                                   "--right",
+                                   (dev / "leader_right.yaml").string(),
+                                   "--left",
+                                   (dev / "leader_left.yaml").string(),
+                                   "--commands",
+                                   commands.string(),
+                                   "--rt-priority",
+                                   std::to_string(kConsoleRt)};
+  if (how == "exception") {
+    args.insert(args.end(), {"--inject-exception-after", "3"});  // past the 1.5 s ramp
+  }
+  at::Proc console(args, dir / ("console-" + tag + ".log"));
   EXPECT_FALSE(console.wait_line("status t_s=", 60.0).empty()) << console.log();
   std::this_thread::sleep_for(std::chrono::seconds(3));  // past the 1.5 s ramp
   if (how == "signal") {
     console.signal(SIGTERM);
-  } else {
+  } else if (how == "e-stop") {
     std::ofstream(commands, std::ios::app) << R"({"cmd":"estop","side":"both"})"
                                            << "\n";
   }
@@ -327,8 +340,13 @@ int stop_case(const fs::path& dir, const std::string& how, int attempt) {
                              clog.find("console: stopped: fault") != std::string::npos &&
                              clog.find("watchdog") != std::string::npos && stall_ms >= 15.0;
   if (!stalled_fault) {
-    EXPECT_EQ(code, 0) << clog;
+    EXPECT_EQ(code, how == "exception" ? 1 : 0) << clog;  // an exception is a failed run
     EXPECT_NE(clog.find("console: stopped: " + how), std::string::npos) << clog;
+    if (how == "exception") {
+      EXPECT_NE(clog.find("exception in the cycle: injected by --inject-exception-after"),
+                std::string::npos)
+          << clog;
+    }
   } else {
     std::printf("%s: a %.1f ms machine stall tripped a drive watchdog first\n", tag.c_str(),
                 stall_ms);
@@ -357,8 +375,8 @@ int stop_case(const fs::path& dir, const std::string& how, int attempt) {
   return stalled_fault ? 1 : 0;
 }
 
-TEST_F(ConsoleHardware, ASignalAndAnEStopEachLeaveTheEmulatedArmsDisabledAndSayWhy) {
-  for (const std::string how : {"signal", "e-stop"}) {
+TEST_F(ConsoleHardware, ASignalAnEStopAndAnExceptionEachLeaveTheEmulatedArmsDisabledAndSayWhy) {
+  for (const std::string how : {"signal", "e-stop", "exception"}) {
     // A case a machine stall cut short runs once more, and that run must be the stop asked for.
     if (stop_case(dir_, how, 1) == 1) {
       EXPECT_EQ(stop_case(dir_, how, 2), 0) << how;
