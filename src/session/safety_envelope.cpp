@@ -6,6 +6,7 @@
 #include <set>
 
 #include "devices/devices_config.hpp"
+#include "follower/endpoint.hpp"
 #include "follower/follower_config.hpp"
 #include "leader/config.hpp"
 #include "session/hardware_console.hpp"
@@ -132,6 +133,32 @@ void add_follower(core::Envelope& e) {
         "follower.md §1.2 (FR3 limits)"}});
 }
 
+// The external endpoints' holds (issue 21): the same 20 ms as the master-state streams.
+void add_endpoints(core::Envelope& e) {
+  const char* const stale_why =
+      "the endpoint's feedback must hold the arm within 20 ms of its last valid sample, as a "
+      "stale master stream does; older feedback closes the loop on a pose the arm may have left";
+  const char* const stale_src = "issue 21 (holds within 20 ms); paper §IV (no gap > 20 ms)";
+  e.add<follower::Ros2JointConfig>(
+      "follower::Ros2JointConfig",
+      {{"feedback_timeout_s", 0.002, 0.02, "s", stale_why, stale_src},
+       {"divergence_max_rad", 0.001, 0.2, "rad",
+        "a joint 0.2 rad (11°) from its command puts the instrument tip centimetres from the "
+        "target before the arm holds: the robot is not following",
+        "issue 21 (divergence hold)"},
+       {"frozen_command_rad", 0.0002, 0.01, "rad",
+        "a frozen arm (a driver still publishing its last joints) must be caught while the "
+        "command has moved at most 0.01 rad",
+        "issue 21 (frozen-arm hold)"}});
+  e.add<follower::CrtkConfig>(
+      "follower::CrtkConfig",
+      {{"feedback_timeout_s", 0.002, 0.02, "s", stale_why, stale_src},
+       {"frozen_command_m", 0.0001, 0.002, "m",
+        "a frozen arm (measured_cp still published, unchanged) must be caught while the target "
+        "has moved at most 2 mm",
+        "issue 21 (frozen-arm hold)"}});
+}
+
 // Host absence discounted by the drivers' watchdogs (host_absence.hpp).
 const char* const kHostGap =
     "a gap between two reads beyond this is the host's own stall, not the device's silence; above "
@@ -179,6 +206,7 @@ core::Envelope build() {
   core::Envelope e;
   add_leader(e);
   add_follower(e);
+  add_endpoints(e);
   add_devices(e);
   e.add<HardwareConsoleConfig>(
       "session::HardwareConsoleConfig",

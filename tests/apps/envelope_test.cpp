@@ -10,6 +10,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <tuple>
 
 #include "record/mcap_reader.hpp"
 #include "support/test_tools.hpp"
@@ -127,6 +128,25 @@ TEST(EnvelopeCommand, FollowerCheckAndCalibrateRefuseToo) {
   r = shell(kExe + " follower --dump-config --config '" + (d / "follower_ok.yaml").string() + "'");
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("UNSAFE OVERRIDE follower.adapter.stale_timeout_s"), std::string::npos);
+
+  // The endpoint blocks: a ros2_joint feedback window of 10 s and a crtk frozen-arm bound of 1 m
+  // are refused; named under unsafe_overrides they load and are reported.
+  for (const auto& [block, key, value] :
+       {std::tuple<std::string, std::string, std::string>{"ros2_joint", "feedback_timeout_s", "10"},
+        {"crtk", "frozen_command_m", "1"}}) {
+    const std::string body = block + ":\n  " + key + ": " + value + "\n";
+    const fs::path bad = write(d / ("endpoint_" + block + ".yaml"), body);
+    r = shell(kExe + " follower --dump-config --config '" + bad.string() + "'");
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find("'" + block + "." + key + "' = " + value + " is outside its safety"),
+              std::string::npos)
+        << r.output;
+    const fs::path ok = write(d / ("endpoint_" + block + "_ok.yaml"),
+                              body + "unsafe_overrides: [" + block + "." + key + "]\n");
+    r = shell(kExe + " follower --dump-config --config '" + ok.string() + "'");
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_NE(r.output.find("UNSAFE OVERRIDE " + block + "." + key), std::string::npos) << r.output;
+  }
 
   // A device file whose wrist clamp is 30 A (config/devices_hardware.yaml otherwise).
   std::ifstream in(kSrc + "/config/devices_hardware.yaml");

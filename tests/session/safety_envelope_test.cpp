@@ -18,6 +18,7 @@
 #include "core/config.hpp"
 #include "core/envelope.hpp"
 #include "devices/devices_config.hpp"
+#include "follower/endpoint.hpp"
 #include "follower/follower_config.hpp"
 #include "leader/config.hpp"
 #include "session/console_session.hpp"
@@ -37,6 +38,18 @@ std::string number(double v) {
   s << v;
   return s.str();
 }
+
+// The endpoint blocks of the follower's file (apps/openmaster/cmd_follower.cpp loads them with
+// the rest of the file and checks the envelope on the whole).
+struct EndpointBlocks {
+  follower::Ros2JointConfig ros2_joint;
+  follower::CrtkConfig crtk;
+  template <class V>
+  void visit(V& v) {
+    v("ros2_joint", ros2_joint);
+    v("crtk", crtk);
+  }
+};
 
 // One way a command loads its config: the base YAML (its effective defaults) and the loader.
 struct Loader {
@@ -80,6 +93,9 @@ const std::vector<Loader>& loaders() {
     }));
     v.push_back(file_loader<session::HardwareConsoleConfig>(
         "hardware_console", [] { return session::HardwareConsoleConfig{}; }));
+    // `openmaster follower --config`: its endpoint blocks (ros2_joint:, crtk:), as the
+    // follower's file carries them
+    v.push_back(file_loader<EndpointBlocks>("follower_endpoints", [] { return EndpointBlocks{}; }));
     // `openmaster calibrate --config` (leader::load_leader_config: side, validate)
     for (const leader::Side side : {leader::Side::kRight, leader::Side::kLeft}) {
       Loader l;
@@ -213,11 +229,12 @@ INSTANTIATE_TEST_SUITE_P(EveryBoundedKey, EnvelopeKey, ::testing::ValuesIn(all_c
 TEST(SafetyEnvelope, EveryCommandConfigHasItsBoundedKeys) {
   // Guards the walk: a config whose bounded structs went missing would pass vacuously.
   std::map<std::string, std::size_t> expected{
-      {"sim", 2 * 23 + 8},  {"console", 2 * 23 + 2 * 18},
-      {"devices", 2 * 18},  {"hardware_console", 2 * 23 + 18 + 4},
-      {"leader_right", 23}, {"leader_left", 23}};
+      {"sim", 2 * 23 + 8},          {"console", 2 * 23 + 2 * 18},
+      {"devices", 2 * 18},          {"hardware_console", 2 * 23 + 18 + 4},
+      {"leader_right", 23},         {"leader_left", 23},
+      {"follower_endpoints", 3 + 2}};
   for (const Loader& l : loaders()) EXPECT_EQ(l.values().size(), expected.at(l.name)) << l.name;
-  EXPECT_EQ(all_cases().size(), 54U + 82U + 36U + 68U + 46U);
+  EXPECT_EQ(all_cases().size(), 54U + 82U + 36U + 68U + 46U + 5U);
 }
 
 TEST(SafetyEnvelope, ShippedConfigFilesAndDefaultsPass) {
