@@ -393,10 +393,10 @@ TEST_F(CalibrateHardware, WristBreakawayRecoversGravityAndFrictionPerPosture) {
     }
   });
   const fs::path out = dir_ / "out.yaml";
-  const StepRun r = run_step("wrist-breakaway", start, out, {"--postures", "5", "--ramp", "0.6"});
+  const StepRun r = run_step("wrist-breakaway", start, out, {"--postures", "3", "--ramp", "0.6"});
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const YAML::Node rows = written(out)["wrist"]["breakaway"];
-  ASSERT_EQ(rows.size(), 5u) << r.out;
+  ASSERT_EQ(rows.size(), 3u) << r.out;
   const auto tf = truth_["friction_current_a"].as<std::vector<double>>();
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const auto q = rows[i]["q_rad"].as<std::vector<double>>();

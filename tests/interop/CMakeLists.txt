@@ -89,7 +89,10 @@ foreach(command_type joint_state float64_multi_array joint_trajectory)
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run_interop_joint_command.sh
                    $<TARGET_FILE:openmaster> $<TARGET_FILE:interop_joint_command_subscriber>
                    ${command_type})
-  set_tests_properties(interop.idl_only_joint_command_${command_type} PROPERTIES TIMEOUT 90)
+  # One session at a time, as the test_apps sessions (tests/apps/CMakeLists.txt): four real-time
+  # processes paced to the wall clock.
+  set_tests_properties(interop.idl_only_joint_command_${command_type} PROPERTIES TIMEOUT 90
+                       RESOURCE_LOCK openmaster_sessions)
 endforeach()
 
 # The CRTK command topics (servo_cp, jaw/servo_jp, state_command) through link/crtk_topics.hpp,
@@ -107,4 +110,5 @@ set_tests_properties(interop.idl_only_crtk_commands PROPERTIES TIMEOUT 60)
 add_test(NAME interop.idl_only_crtk_session_commands
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run_interop_joint_command.sh
                  $<TARGET_FILE:openmaster> $<TARGET_FILE:interop_joint_command_subscriber> crtk)
-set_tests_properties(interop.idl_only_crtk_session_commands PROPERTIES TIMEOUT 90)
+set_tests_properties(interop.idl_only_crtk_session_commands PROPERTIES TIMEOUT 90
+                     RESOURCE_LOCK openmaster_sessions)

@@ -99,12 +99,17 @@ wait_line() {  # file text timeout_s
   done
 }
 
+# The subscriber relays the commands to robot-sim (float64_multi_array, joint_trajectory): it is
+# part of the loop, so it runs real-time like the other processes where the machine allows it
+# (a time-shared relay on a loaded machine lagged the arm into feedback_frozen holds).
+RT=""
+if command -v chrt >/dev/null 2>&1 && chrt -f 20 true 2>/dev/null; then RT="chrt -f 20"; fi
 if [ "$ENDPOINT" = crtk ]; then
-  "$SUB" --type crtk_session --topic "$ROOT/<side>" --min-count 200 --timeout 80 \
+  $RT "$SUB" --type crtk_session --topic "$ROOT/<side>" --min-count 200 --timeout 80 \
     --jaw-open "$JOPEN" --jaw-closed "$JCLOSED" --min-motion 0.001 >"$DIR/subscriber.log" 2>&1 &
 else
-  # shellcheck disable=SC2086  # RELAY is two words or none
-  "$SUB" --type "$TYPE" --topic "$CMD_TOPIC" $RELAY --min-count 200 --timeout 80 \
+  # shellcheck disable=SC2086  # RELAY is two words or none; RT is a command prefix or none
+  $RT "$SUB" --type "$TYPE" --topic "$CMD_TOPIC" $RELAY --min-count 200 --timeout 80 \
     --velocity "$( [ "$VEL" = true ] && echo yes || echo no)" --jaw-open "$JOPEN" \
     --jaw-closed "$JCLOSED" --period-ns "$PERIOD" --min-motion 0.005 >"$DIR/subscriber.log" 2>&1 &
 fi
