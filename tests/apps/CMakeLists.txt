@@ -25,11 +25,5 @@ openmaster_target_defaults(test_apps)
 # keeping their 1 kHz / 200 Hz slots. Two of them side by side on a 2-core machine measure each
 # other (a DDS bench run beside the sides' DDS run shifted the fitted delay by one 5-ms console
 # period). Tests of the other executables still run beside them.
-gtest_discover_tests(test_apps WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TEST_FILTER "-CalibrateHardware.*"
+gtest_discover_tests(test_apps WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                      DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RESOURCE_LOCK openmaster_sessions)
-# The calibration steps on the emulated rig (calibrate_hardware_test.cpp) one at a time among
-# themselves, beside the sessions: no DDS, one real-time emulator and one 200 Hz step loop whose
-# figures (recovered calibration values) do not depend on the slots; a step a CPU stall cut short
-# runs once more.
-gtest_discover_tests(test_apps WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TEST_FILTER "CalibrateHardware.*"
-                     DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RESOURCE_LOCK openmaster_rigs)

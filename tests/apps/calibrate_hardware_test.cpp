@@ -40,9 +40,14 @@ namespace fs = std::filesystem;
 namespace at = openmaster::app_test;
 using Clock = std::chrono::steady_clock;
 
-constexpr int kEmulateRt = 30;  // the devices above the step's loop, as hardware is not preempted
-constexpr int kCalibrateRt = 20;
-constexpr int kWatchRt = 40;  // MachineStallWatch: above both, to see the CPUs themselves stall
+// The step (and its SLCAN reader threads, which inherit its priority) runs above any other
+// test's real-time processes (SCHED_FIFO 10-21; robot-sim's 1 kHz MuJoCo loop can keep a CPU
+// busy under the sanitizers), as the console's loop would on its own host, and the emulated
+// devices above the step, as hardware is not preempted. At 20 beside such a session, the step's
+// reader waited > 50 ms for a CPU with no CPU stalled (an MF4005 watchdog trip).
+constexpr int kEmulateRt = 40;
+constexpr int kCalibrateRt = 35;
+constexpr int kWatchRt = 45;  // MachineStallWatch: above both, to see the CPUs themselves stall
 
 // `openmaster ARGS` with stdin, stdout and stderr on a pty (its controlling terminal).
 class PtyProc {
