@@ -91,11 +91,7 @@ int run_console(const std::vector<std::string>& args, const fs::path& log) {
   return r.exit_code;
 }
 
-// The console (and its DDS threads) above robot-sim and the follower: three hosts' processes
-// share these 2 cores, and at 10 the console waited 19 ms for a CPU behind robot-sim's and the
-// follower's 1 kHz loops (a stale master stream with no machine stall), which a console on its
-// own host never does.
-constexpr int kConsoleRt = 22;
+constexpr int kConsoleRt = 10;
 constexpr int kFollowerRt = 20;
 
 class EndpointSession : public ::testing::Test {
