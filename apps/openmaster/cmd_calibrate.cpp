@@ -6,7 +6,7 @@
 //   openmaster calibrate wrist-current   --config config/leader_right.yaml --devices sim
 //   openmaster calibrate wrist-kt        --config config/leader_right.yaml --out /tmp/r.yaml
 //   openmaster calibrate wrist-breakaway --config config/leader_right.yaml --json
-//   openmaster calibrate arm-gravity | grasp | pedal ...
+//   openmaster calibrate arm-gravity [--guided] | grasp | pedal ...
 // Backends: sim (the simulated console's devices), emulated (the real drivers against the protocol
 // emulators, plant = the same MuJoCo rig; --devices-config, default config/devices_emulated.yaml),
 // hardware (the real drivers of the --side hand built from the console's device file
@@ -22,6 +22,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <iostream>
 #include <memory>
@@ -65,7 +66,8 @@ struct Options {
   double lever_mm = 50.0;
   double ramp_a_per_s = 0.25;
   int repeats = 2;
-  int postures = 0;  // 0: the step's default (13 wrist postures, 8 arm postures)
+  int postures = 0;     // 0: the step's default (13 wrist postures, 8 arm postures)
+  bool guided = false;  // arm-gravity: a person brings the arm to each posture
   std::string evdev;
   int rt_priority = 0;  // hardware: SCHED_FIFO priority of the step's loop (0: off)
 };
@@ -100,6 +102,9 @@ class RigOperator final : public calibration::Operator {
         break;
       case Action::kReleasePedal:
         rig_.set_pedal(false);
+        break;
+      case Action::kGuideArm:
+        rig_.guide_arm(req.target_rad);
         break;
     }
   }
@@ -150,6 +155,7 @@ std::string run_step(calibration::Session& s, const Options& o, leader::LeaderCo
   if (st == "arm-gravity") {
     calibration::ArmGravityOptions ao;
     if (o.postures > 0) ao.postures = o.postures;
+    ao.guided = o.guided;
     auto r = calibration::calibrate_arm_gravity(s, ao);
     r.apply(out_cfg);
     json = r.json();
@@ -209,6 +215,8 @@ class TerminalOperator final : public calibration::Operator {
     if (session == nullptr) throw std::logic_error("calibrate: terminal operator without session");
     fmt::print("\n>> {}\n   [Enter: done; Ctrl-C: abort, nothing is written]\n", req.text);
     std::fflush(stdout);
+    guiding_ = req.action == calibration::Action::kGuideArm;
+    target_ = req.target_rad;
     for (int n = 0;; ++n) {
       pollfd p{STDIN_FILENO, POLLIN, 0};
       if (::poll(&p, 1, 0) > 0) {
@@ -241,6 +249,13 @@ class TerminalOperator final : public calibration::Operator {
       const auto& a = s.arm().q_rad;
       line += fmt::format(" | arm {:+.2f} {:+.2f} {:+.2f} {:+.2f} {:+.2f} {:+.2f} rad", a[0], a[1],
                           a[2], a[3], a[4], a[5]);
+      if (guiding_) {  // how far the person still has to go, on the joint furthest off
+        std::size_t worst = 0;
+        for (std::size_t j = 1; j < 6; ++j) {
+          if (std::abs(a[j] - target_[j]) > std::abs(a[worst] - target_[worst])) worst = j;
+        }
+        line += fmt::format(" | to target: J{} {:+.3f} rad", worst + 1, target_[worst] - a[worst]);
+      }
     }
     devices::GraspSample g;
     if (s.rig().grasp != nullptr && s.rig().grasp->read(g) && g.stamp_ns >= 0) {
@@ -252,6 +267,8 @@ class TerminalOperator final : public calibration::Operator {
     fmt::print("\r{}   ", line);
     std::fflush(stdout);
   }
+  bool guiding_ = false;
+  devices::ArmVector target_{};
 };
 
 // The step's devices of one hand, active for the step's lifetime. On every exit (done, abort,
@@ -462,6 +479,9 @@ void setup(CLI::App& app) {
   app.add_option("--ramp", o->ramp_a_per_s, "break-away current ramp, A/s");
   app.add_option("--repeats", o->repeats, "wrist-kt: break-away pairs per condition");
   app.add_option("--postures", o->postures, "wrist-breakaway / arm-gravity: number of postures");
+  app.add_flag("--guided", o->guided,
+               "arm-gravity: a person brings the arm to each shown posture and holds it still "
+               "(operator-guided postures) instead of the console's PD moving it there");
   app.add_option("--evdev", o->evdev, "pedal: raw input device to read the key code from");
   app.add_option("--rt-priority", o->rt_priority,
                  "hardware: SCHED_FIFO priority of the step's 200 Hz loop (0: off)")

@@ -48,7 +48,8 @@ struct Options {
   uint64_t seed = 0;
   std::string truth;
   std::string operator_commands;
-  int rt_priority = 0;  // SCHED_FIFO of every emulator thread (0: off)
+  int arm_truth_postures = 8;  // the posture count arm_truth.yaml is computed for
+  int rt_priority = 0;         // SCHED_FIFO of every emulator thread (0: off)
 };
 
 void write_file(const std::string& path, const std::string& what, const std::string& text) {
@@ -135,8 +136,10 @@ void run(const Options& o) {
     write_file(o.dir + "/wrist_truth.yaml", "the emulated rig's true wrist parameters",
                rig->wrist_truth_yaml());
     write_file(o.dir + "/arm_truth.yaml",
-               "the Eq. 1 S_g, tau_b over the postures of `calibrate arm-gravity` (8 postures)",
-               rig->arm_truth_yaml(8));
+               fmt::format("the Eq. 1 S_g, tau_b over the postures of `calibrate arm-gravity` "
+                           "({} postures)",
+                           o.arm_truth_postures),
+               rig->arm_truth_yaml(o.arm_truth_postures));
   } else {
     if (!o.operator_commands.empty()) {
       throw std::invalid_argument("emulate: --operator-commands needs --rig");
@@ -194,7 +197,11 @@ void setup(CLI::App& app) {
   app.add_option("--truth", o->truth, "with --rig: log the true tool points to this CSV file");
   app.add_option("--operator-commands", o->operator_commands,
                  "with --rig: the person acts on the JSON lines appended to this file (hold, "
-                 "release, load, unload, grasp, pedal; docs/hardware.md) instead of a script");
+                 "release, load, unload, grasp, pedal, guide; docs/hardware.md) instead of a "
+                 "script");
+  app.add_option("--arm-truth-postures", o->arm_truth_postures,
+                 "with --rig: DIR/arm_truth.yaml is for `calibrate arm-gravity --postures N`")
+      ->check(CLI::Range(3, 64));
   app.add_option("--rt-priority", o->rt_priority,
                  "SCHED_FIFO priority of every emulator thread (0: off)")
       ->check(CLI::Range(0, 99));

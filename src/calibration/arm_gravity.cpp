@@ -34,6 +34,67 @@ double min_jerk(double x) {
   return x * x * x * (10.0 - 15.0 * x + 6.0 * x * x);
 }
 
+std::string joints_text(const devices::ArmVector& q) {
+  return fmt::format("J1..J6 = {:+.3f} {:+.3f} {:+.3f} {:+.3f} {:+.3f} {:+.3f} rad", q[0], q[1],
+                     q[2], q[3], q[4], q[5]);
+}
+
+// Runs the session until the arm has been still (every |q̇_j| < o.still_velocity_rad_s) for
+// o.still_s and, when `target` is given, within o.guided_tolerance_rad of it; at most wait_s.
+// Returns "" when it was, else what was not (the joint and by how much).
+std::string wait_still(Session& s, const ArmGravityOptions& o, const devices::ArmVector* target,
+                       double wait_s) {
+  const double dt = s.rig().period_s;
+  double still_for = 0.0;
+  std::string why;
+  for (double t = 0.0; t < wait_s; t += dt) {
+    why.clear();
+    const auto& fb = s.arm();
+    for (std::size_t j = 0; j < 6 && why.empty(); ++j) {
+      if (target != nullptr && std::abs(fb.q_rad[j] - (*target)[j]) > o.guided_tolerance_rad) {
+        why = fmt::format("J{} is {:+.3f} rad from its target (within ±{:.3g} rad needed)", j + 1,
+                          fb.q_rad[j] - (*target)[j], o.guided_tolerance_rad);
+      } else if (std::abs(fb.qd_rad_s[j]) >= o.still_velocity_rad_s) {
+        why =
+            fmt::format("J{} still moves at {:+.3f} rad/s (below {:.2f} rad/s for {:.1f} s needed)",
+                        j + 1, fb.qd_rad_s[j], o.still_velocity_rad_s, o.still_s);
+      }
+    }
+    still_for = why.empty() ? still_for + dt : 0.0;
+    if (still_for >= o.still_s) return "";
+    s.step();
+  }
+  return why;
+}
+
+// Guided: asks the person to take the arm where it is (it is held until then), then to bring the
+// floating arm to `target` and hold it still there, as often as o.guided_attempts; returns the
+// posture reached (still, within tolerance). Aborts otherwise.
+devices::ArmVector guide_to(Session& s, const ArmGravityOptions& o,
+                            const devices::ArmVector& target, const std::string& what) {
+  s.ask(
+      {Action::kGuideArm, -1, 0.0,
+       fmt::format("{}: take the arm by its links and hold it where it is. Press Enter: it is then "
+                   "light in your hands (gravity compensated and damped, not held)",
+                   what),
+       s.arm().q_rad, true});
+  s.float_arm();
+  s.step();  // the float is commanded before the person moves the arm
+  std::string why;
+  for (int attempt = 1; attempt <= o.guided_attempts; ++attempt) {
+    s.ask({Action::kGuideArm, -1, 0.0,
+           fmt::format("{}: bring the arm to {} (each joint within ±{:.3g} rad) and hold it still "
+                       "there, then press Enter{}",
+                       what, joints_text(target), o.guided_tolerance_rad,
+                       why.empty() ? "" : fmt::format(" (not yet: {})", why)),
+           target, true});
+    why = wait_still(s, o, &target, o.still_wait_s);
+    if (why.empty()) return s.arm().q_rad;
+  }
+  throw Aborted(fmt::format("arm-gravity: {} not reached after {} attempts: {}", what,
+                            o.guided_attempts, why));
+}
+
 }  // namespace
 
 ArmGravityResult calibrate_arm_gravity(Session& s, const ArmGravityOptions& o) {
@@ -63,12 +124,14 @@ ArmGravityResult calibrate_arm_gravity(Session& s, const ArmGravityOptions& o) {
       }
     }
   }
-  s.ask({Action::kReleaseAll, -1, 0.0,
-         s.rig().hardware
-             ? fmt::format("Let go of the handle and keep clear of the arm: it will move slowly "
-                           "through {} postures (Ctrl-C stops it). Press Enter to start",
-                           postures.size())
-             : "release the handle"});
+  if (!o.guided) {
+    s.ask({Action::kReleaseAll, -1, 0.0,
+           s.rig().hardware
+               ? fmt::format("Let go of the handle and keep clear of the arm: it will move slowly "
+                             "through {} postures (Ctrl-C stops it). Press Enter to start",
+                             postures.size())
+               : "release the handle"});
+  }
   const double dt = s.rig().period_s;
   s.hold_wrist(true);  // the wrist's gravity can exceed its friction in other arm postures
   std::vector<Sample> samples;
@@ -103,8 +166,39 @@ ArmGravityResult calibrate_arm_gravity(Session& s, const ArmGravityOptions& o) {
     }
   };
   int k = 0;
-  for (const auto& p : postures) {
+  std::vector<devices::ArmVector> reached;
+  for (const auto& target : postures) {
     ++k;
+    devices::ArmVector p = target;
+    if (o.guided) {
+      p = guide_to(s, o, target, fmt::format("Posture {}/{}", k, postures.size()));
+      for (double d : {-o.sweep_rad, o.sweep_rad}) {
+        devices::ArmVector q = p;
+        for (double& x : q) x += d;
+        if (!s.within_joint_limits(q)) {
+          throw Aborted(
+              fmt::format("arm-gravity: the sweep of ±{:.2f} rad around the posture "
+                          "reached ({}) leaves the joint limits",
+                          o.sweep_rad, joints_text(p)));
+        }
+      }
+      q_cmd = p;
+      s.hold_arm(p);
+      s.run_for(0.2);  // the hold takes over while the person still has the arm
+      s.ask({Action::kReleaseAll, -1, 0.0,
+             fmt::format("Posture {}/{}: the arm is held there. Let go of it and keep clear: it "
+                         "sweeps ±{:.2f} rad around it (Ctrl-C stops it). Press Enter",
+                         k, postures.size(), o.sweep_rad),
+             p, true});
+      const std::string why = wait_still(s, o, nullptr, o.still_wait_s);
+      if (!why.empty()) {
+        throw Aborted(
+            fmt::format("arm-gravity: the arm did not come to rest at posture {} once "
+                        "released: {}",
+                        k, why));
+      }
+    }
+    reached.push_back(p);
     devices::ArmVector start = p;
     for (double& x : start) x -= o.sweep_rad;
     move(start);
@@ -116,9 +210,14 @@ ArmGravityResult calibrate_arm_gravity(Session& s, const ArmGravityOptions& o) {
     s.progress(
         fmt::format("  posture {}/{} swept ({} samples)", k, postures.size(), samples.size()));
   }
-  move(centre);
-  s.hold_arm(centre);
-  s.run_for(0.2);
+  if (o.guided) {
+    move(reached.back());
+    (void)guide_to(s, o, centre, "Last: back to the start posture");
+  } else {
+    move(centre);
+    s.hold_arm(centre);
+    s.run_for(0.2);
+  }
   s.hold_wrist(false);
 
   ArmGravityResult r;

@@ -6,9 +6,16 @@
 //   τ_cmd,j = S_g,j·g_j(q) + τ_b,j + c_j·sign(q̇_j) + b_j·q̇_j
 // so Coulomb friction (c) and viscous drag (b) separate from gravity exactly as the
 // bidirectional break-away does on the wrist. Joints whose model gravity does not vary over the
-// postures (J1 with a vertical axis) keep their S_g and get only τ_b. On hardware, where no
-// position command should move the arm unattended, the same sweep runs only with --commanded;
-// the guided alternative is not implemented (see docs/calibration.md).
+// postures (J1 with a vertical axis) keep their S_g and get only τ_b.
+//
+// Postures come one of two ways. Commanded (the default): the console's PD moves the arm from
+// posture to posture while the person keeps clear. Guided (`guided`): a person takes the arm by
+// its links and brings it near each shown target while the arm floats (Eq. 1 of the loaded config,
+// no position hold); the step takes the posture the arm is held at once it is within
+// guided_tolerance_rad of the target and still (every |q̇_j| < still_velocity_rad_s for still_s),
+// holds it there, asks the person to let go, waits for stillness again and only then runs the
+// posture's sweeps — the arm then moves no more than ±sweep_rad around where the person left it.
+// At the end the person takes the arm back to the start posture.
 
 #include <array>
 #include <string>
@@ -29,6 +36,13 @@ struct ArmGravityOptions {
   devices::ArmVector kp_nm_per_rad{40, 40, 40, 15, 15, 8};
   devices::ArmVector kd_nm_s_per_rad{1.5, 1.5, 1.5, 0.4, 0.4, 0.2};
   double min_gravity_range_nm = 0.05;  // below: S_g not identifiable on that joint, N·m
+  // Guided postures (see above).
+  bool guided = false;
+  double guided_tolerance_rad = 0.2;   // every joint within this of the shown target, rad
+  double still_velocity_rad_s = 0.03;  // every |q̇_j| below this counts as still, rad/s
+  double still_s = 0.5;                // for this long, s
+  double still_wait_s = 5.0;           // after Enter: wait this long for it, then ask again, s
+  int guided_attempts = 3;             // prompts per posture before the step aborts
 };
 
 struct ArmGravityResult {

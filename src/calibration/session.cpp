@@ -33,6 +33,8 @@ const char* action_name(Action a) {
       return "press_pedal";
     case Action::kReleasePedal:
       return "release_pedal";
+    case Action::kGuideArm:
+      return "guide_arm";
   }
   return "?";
 }
@@ -81,6 +83,15 @@ void Session::hold_arm(const devices::ArmVector& q_des) {
 void Session::hold_arm_here() { hold_arm(arm_fb_.q_rad); }
 
 void Session::release_arm() { arm_mode_ = ArmMode::kOff; }
+
+void Session::float_arm() {
+  if (rig_.arm == nullptr) return;
+  v_des_.fill(0.0);
+  kp_.fill(0.0);
+  // The hold's damping, not Eq. 1's B: an arm let go before it is calibrated sinks slowly.
+  kd_ = limits_.hold_kd_nm_s_per_rad;
+  arm_mode_ = ArmMode::kFloat;
+}
 
 void Session::hold_wrist(bool on) {
   wrist_hold_ = on;
@@ -167,6 +178,7 @@ void Session::step() {
   if (rig_.arm != nullptr) {
     devices::MitCommand cmd;
     arm_tau_.fill(0.0);
+    if (arm_mode_ == ArmMode::kFloat) q_des_ = arm_fb_.q_rad;  // no hold: gravity at q
     if (arm_mode_ != ArmMode::kOff) {
       const auto ff = model_gravity(q_des_, true);
       for (std::size_t j = 0; j < 6; ++j) {
@@ -246,8 +258,12 @@ void Session::abort(const std::string& why) {
 }
 
 void Session::ask(const Request& r) {
-  wrist_cmd_ = {0.0, 0.0};
-  wrist_hold_ = false;  // never hold current while a person handles the console
+  // Never hold current while a person handles the console — except the wrist's hold (≤ 1 A)
+  // while a person's hands are on the arm's links, away from the handle.
+  if (!r.keep_wrist_hold) {
+    wrist_cmd_ = {0.0, 0.0};
+    wrist_hold_ = false;
+  }
   if (rig_.op == nullptr) abort(fmt::format("step needs an operator for '{}'", r.text));
   progress(">> " + r.text);
   rig_.op->request(r);

@@ -43,14 +43,19 @@ enum class Action : uint8_t {
   kGraspClosed,   // hold the grasp levers fully closed
   kPressPedal,    // press the clutch pedal and keep it pressed
   kReleasePedal,  // release the pedal
+  kGuideArm,      // take the arm by its links, bring it to Request::target_rad, hold it still
 };
 const char* action_name(Action a);
 
 struct Request {
   Action action = Action::kReleaseAll;
-  int axis = -1;              // wrist axis (0 = q7, 1 = q8) for load actions
-  double load_torque_nm = 0;  // kAttachLoad: m·g·r of the known load, N·m
-  std::string text;           // plain-language instruction
+  int axis = -1;                    // wrist axis (0 = q7, 1 = q8) for load actions
+  double load_torque_nm = 0;        // kAttachLoad: m·g·r of the known load, N·m
+  std::string text;                 // plain-language instruction
+  devices::ArmVector target_rad{};  // kGuideArm: the posture of joints 1–6 to bring the arm to
+  // The wrist keeps its hold (≤ 1 A) meanwhile: the person's hands are on the arm's links, away
+  // from the handle (otherwise every request sets the wrist to zero current).
+  bool keep_wrist_hold = false;
 };
 
 class Operator {
@@ -113,6 +118,9 @@ class Session {
   void hold_arm(const devices::ArmVector& q_des);
   void hold_arm_here();
   void release_arm();
+  // The arm light in a person's hands: the loaded config's gravity term at the measured posture
+  // and the hold's damping (an uncalibrated arm let go sinks slowly), no position hold.
+  void float_arm();
   // Wrist position hold at its current posture (current PD, ≤ 1 A) while the arm moves, or off.
   void hold_wrist(bool on);
   // Arm trajectory point: PD on (q_des, v_des) + feed-forward. Checks q_des against the limits.
@@ -163,7 +171,7 @@ class Session {
   std::array<double, 2> wrist_cmd_{};
   std::array<devices::WristFeedback, 2> wrist_fb_{};
   devices::ArmFeedback arm_fb_{};
-  enum class ArmMode { kOff, kHold, kTrack } arm_mode_ = ArmMode::kOff;
+  enum class ArmMode { kOff, kHold, kTrack, kFloat } arm_mode_ = ArmMode::kOff;
   devices::ArmVector q_des_{}, v_des_{}, kp_{}, kd_{}, arm_tau_{};
   bool wrist_hold_ = false;
   std::array<double, 2> wrist_ref_{};

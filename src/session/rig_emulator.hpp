@@ -50,6 +50,9 @@ struct RigEmulatorOptions {
   //   {"op":"unload","side":"right"}      take it off
   //   {"op":"grasp","side":"right","closed":true}   levers fully closed (false: open)
   //   {"op":"pedal","side":"right","pressed":true}  press (false: release) the hand's pedal
+  //   {"op":"guide","side":"right","q":[j1,…,j6]}   take the arm by its links, bring it to
+  //                                       that posture (rad) and hold it there (until release;
+  //                                       without "q": hold it where it is)
   // ("side":"both" acts on both hands). When set, the scripted operator is off: the person
   // starts hands off, levers open, pedals up, and the rig steps as soon as either arm is
   // enabled (a calibration drives one hand; an arm not switched on lies on its rest, held at its
@@ -107,6 +110,9 @@ class RigEmulator {
     double load_nm = 0.0;
     double lever_deg = 0.0;
     bool pedal = false;
+    bool guiding = false;  // the arm in the person's hands (sim::ArmGuide from → to since t0)
+    devices::ArmVector guide_from{}, guide_to{};
+    int64_t guide_t0_ns = 0;
   };
   void tick(int64_t wall_ns) noexcept;
   void poll_operator_commands() noexcept;

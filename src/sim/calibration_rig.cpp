@@ -1,5 +1,6 @@
 #include "sim/calibration_rig.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -110,8 +111,19 @@ void CalibrationRig::hold_wrist() {
   settle();
 }
 
+void CalibrationRig::guide_arm(const PiperVector& q_rad) {
+  const RigVector q = world_->q(arm_);
+  PiperVector from{};
+  for (std::size_t j = 0; j < 6; ++j) from[j] = q[j];
+  guide_ = std::make_unique<ArmGuide>(from, q_rad, clock_.now_ns());
+  scheduler_->run_for(core::s_to_ns(guide_->duration_s()));
+  settle();
+}
+
 void CalibrationRig::release_all() {
   grip_.reset();
+  guide_.reset();
+  world_->set_arm_hand_torque(arm_, PiperVector{});
   load_nm_ = 0.0;
   clear_wrench();
   settle();
@@ -143,6 +155,27 @@ void CalibrationRig::set_pedal(bool pressed) {
   settle();
 }
 
+ArmGuide::ArmGuide(const PiperVector& from_rad, const PiperVector& to_rad, int64_t t0_ns)
+    : from_(from_rad), to_(to_rad), t0_ns_(t0_ns) {
+  double dmax = 0.0;
+  for (std::size_t j = 0; j < 6; ++j) dmax = std::max(dmax, std::abs(to_[j] - from_[j]));
+  duration_s_ = std::max(1.0, 1.875 * dmax / kPaceRadS);  // minimum jerk: peak 1.875·Δ/T
+}
+
+PiperVector ArmGuide::torque_nm(const PiperVector& q_rad, const PiperVector& qd_rad_s,
+                                int64_t now_ns) const noexcept {
+  const double x = std::clamp(1e-9 * static_cast<double>(now_ns - t0_ns_) / duration_s_, 0.0, 1.0);
+  const double a = x * x * x * (10.0 - 15.0 * x + 6.0 * x * x);
+  const double da = 30.0 * x * x * (1.0 - x) * (1.0 - x) / duration_s_;  // d a / d t, 1/s
+  PiperVector tau{};
+  for (std::size_t j = 0; j < 6; ++j) {
+    const double d = to_[j] - from_[j];
+    tau[j] = kStiffnessNmPerRad[j] * (from_[j] + a * d - q_rad[j]) +
+             kDampingNmSPerRad[j] * (da * d - qd_rad_s[j]);
+  }
+  return tau;
+}
+
 core::Vec3 wrist_axis_W(const LeaderWorld& world, int arm, int axis) {
   const auto& chain = world.true_chain(arm);
   model::Workspace ws(chain);
@@ -164,6 +197,15 @@ void CalibrationRig::clear_wrench() {
 }
 
 void CalibrationRig::hand_tick(int64_t now) {
+  if (guide_) {
+    const RigVector q = world_->q(arm_), qd = world_->qd(arm_);
+    PiperVector qa{}, qda{};
+    for (std::size_t j = 0; j < 6; ++j) {
+      qa[j] = q[j];
+      qda[j] = qd[j];
+    }
+    world_->set_arm_hand_torque(arm_, guide_->torque_nm(qa, qda, now));
+  }
   if (grip_) {
     grip_->update(now);
     // The operator model holds every hand it is configured for; only this one is gripped.

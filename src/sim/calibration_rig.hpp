@@ -41,6 +41,29 @@ struct HandDevices {
 // posture (true chain): the direction a known load's torque acts along.
 core::Vec3 wrist_axis_W(const LeaderWorld& world, int arm, int axis);
 
+// A person moving the arm by its links to a posture and holding it there (the guided postures of
+// `calibrate arm-gravity --guided`): a minimum-jerk path from where the arm was to the target at a
+// person's pace, tracked by a damped joint-space impedance of the hands; the torques they exert on
+// joints 1–6 (LeaderWorld::set_arm_hand_torque), N·m.
+class ArmGuide {
+ public:
+  ArmGuide(const PiperVector& from_rad, const PiperVector& to_rad, int64_t t0_ns);
+  [[nodiscard]] PiperVector torque_nm(const PiperVector& q_rad, const PiperVector& qd_rad_s,
+                                      int64_t now_ns) const noexcept;
+  // Time to reach the target, s.
+  [[nodiscard]] double duration_s() const { return duration_s_; }
+  [[nodiscard]] const PiperVector& target_rad() const { return to_; }
+
+  static constexpr double kPaceRadS = 0.4;  // peak joint speed of the move, rad/s
+  static constexpr PiperVector kStiffnessNmPerRad{30, 30, 30, 8, 8, 4};
+  static constexpr PiperVector kDampingNmSPerRad{3, 3, 3, 0.6, 0.6, 0.25};
+
+ private:
+  PiperVector from_, to_;
+  int64_t t0_ns_;
+  double duration_s_;
+};
+
 class CalibrationRig {
  public:
   // Simulated devices (SimConsole). arm: kArmRight or kArmLeft. Throws on a bad config.
@@ -65,6 +88,9 @@ class CalibrationRig {
   void remove_load();
   void set_grasp_lever_deg(double lever_deg);
   void set_pedal(bool pressed);
+  // Takes the arm by its links, moves it to q_rad (joints 1–6) and keeps holding it there until
+  // release_all(); returns once the move is done and the arm has settled.
+  void guide_arm(const PiperVector& q_rad);
   double settle_s = 0.05;  // s of simulated time after each action
 
   // Axis of wrist joint `axis` (0 = q7, 1 = q8) in W at the current posture (true chain).
@@ -95,6 +121,7 @@ class CalibrationRig {
   LeaderWorld* world_ = nullptr;
   std::unique_ptr<LockstepScheduler> scheduler_;
   std::unique_ptr<OperatorModel> grip_;
+  std::unique_ptr<ArmGuide> guide_;
   HandDevices hand_;
   int load_axis_ = 1;
   double load_nm_ = 0.0;

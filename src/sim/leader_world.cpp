@@ -209,6 +209,7 @@ void LeaderWorld::reset() {
     command_[idx(a)] = devices::MitCommand{};
     drive_out_[idx(a)] = DriveOutput{};
     wrench_[idx(a)] = {};
+    hand_tau_[idx(a)] = {};
     enabled_[idx(a)] = true;
   }
   steps_ = 0;
@@ -291,7 +292,7 @@ void LeaderWorld::step() {
       tau = std::clamp(tau, -t.effort_limit_nm[j], t.effort_limit_nm[j]);
       out.tau_cmd_nm[j] = tau;
       out.tau_applied_nm[j] = drive_scale_[idx(a)][j] * tau;
-      d_->qfrc_applied[da[j]] = out.tau_applied_nm[j];
+      d_->qfrc_applied[da[j]] = out.tau_applied_nm[j] + hand_tau_[idx(a)][j];
     }
     for (std::size_t w = 0; w < kWristAxes; ++w) {
       WristMotorModel& motor = motors_[idx(a)][w];

@@ -177,6 +177,11 @@ class LeaderWorld {
   // Hand wrench on the handle: force f_W (N) at point p_W (m), torque tau_W (N·m), in W.
   void set_handle_wrench(int arm, const core::Vec3& f_W, const core::Vec3& tau_W,
                          const core::Vec3& p_W) noexcept;
+  // A person's hands on the arm's links (moving the arm by hand, as a guided calibration does),
+  // as the generalized forces they exert on joints 1–6, N·m; added to the drives' torques.
+  void set_arm_hand_torque(int arm, const PiperVector& tau_nm) noexcept {
+    hand_tau_[idx(arm)] = tau_nm;
+  }
   void set_grasp_lever_deg(int arm, double lever_deg) noexcept { lever_deg_[idx(arm)] = lever_deg; }
   [[nodiscard]] double grasp_lever_deg(int arm) const { return lever_deg_[idx(arm)]; }
   void set_pedal(int arm, bool pressed) noexcept { pedal_[idx(arm)] = pressed; }
@@ -212,6 +217,7 @@ class LeaderWorld {
   std::array<std::array<WristMotorModel, kWristAxes>, kRigArms> motors_;
   std::array<DriveOutput, kRigArms> drive_out_{};
   std::array<std::array<double, 6>, kRigArms> wrench_{};  // xfrc (force, torque about COM)
+  std::array<PiperVector, kRigArms> hand_tau_{};          // on joints 1–6, N·m
   std::array<double, kRigArms> lever_deg_{};
   std::array<bool, kRigArms> pedal_{};
 };

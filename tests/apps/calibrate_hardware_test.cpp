@@ -132,11 +132,27 @@ std::size_t count_of(const std::string& text, const std::string& needle) {
   return n;
 }
 
-// The emulated person's action for a prompt of the step (empty: nothing to do but confirm).
-std::string action_for(const std::string& prompt) {
+// The emulated person's action at the `side` hand for a prompt of the step (empty: nothing to
+// do but confirm).
+std::string action_for(const std::string& prompt, const std::string& side) {
   auto has = [&](const char* s) { return prompt.find(s) != std::string::npos; };
-  if (has("Hold the handle firmly")) return R"({"op":"hold","side":"right"})";
-  if (has("Let go of the handle")) return R"({"op":"release","side":"right"})";
+  auto op = [&](const std::string& name, const std::string& rest = "") {
+    return "{\"op\":\"" + name + "\",\"side\":\"" + side + "\"" + rest + "}";
+  };
+  if (has("Hold the handle firmly")) return op("hold");
+  if (has("Let go of the handle") || has("Let go of it")) return op("release");
+  if (has("take the arm by its links and hold it where it is")) return op("guide");
+  if (has("bring the arm to J1..J6 = ")) {
+    std::array<double, 6> q{};
+    const std::size_t p = prompt.find("J1..J6 = ");
+    if (std::sscanf(prompt.c_str() + p, "J1..J6 = %lf %lf %lf %lf %lf %lf", &q[0], &q[1], &q[2],
+                    &q[3], &q[4], &q[5]) != 6) {
+      return "";
+    }
+    std::string list;
+    for (double x : q) list += (list.empty() ? "" : ",") + std::to_string(x);
+    return op("guide", ",\"q\":[" + list + "]");
+  }
   if (has("Hang the")) {
     double g = 0, mm = 0;
     int axis = 0;
@@ -145,16 +161,14 @@ std::string action_for(const std::string& prompt) {
                     &axis) != 3) {
       return "";
     }
-    return "{\"op\":\"load\",\"side\":\"right\",\"axis\":" + std::to_string(axis) +
-           ",\"load_g\":" + std::to_string(g) + ",\"lever_mm\":" + std::to_string(mm) + "}";
+    return op("load", ",\"axis\":" + std::to_string(axis) + ",\"load_g\":" + std::to_string(g) +
+                          ",\"lever_mm\":" + std::to_string(mm));
   }
-  if (has("Remove the load")) return R"({"op":"unload","side":"right"})";
-  if (has("fully OPEN") || has("Let the levers open")) {
-    return R"({"op":"grasp","side":"right","closed":false})";
-  }
-  if (has("fully CLOSED")) return R"({"op":"grasp","side":"right","closed":true})";
-  if (has("Press the clutch pedal")) return R"({"op":"pedal","side":"right","pressed":true})";
-  if (has("Release the pedal")) return R"({"op":"pedal","side":"right","pressed":false})";
+  if (has("Remove the load")) return op("unload");
+  if (has("fully OPEN") || has("Let the levers open")) return op("grasp", ",\"closed\":false");
+  if (has("fully CLOSED")) return op("grasp", ",\"closed\":true");
+  if (has("Press the clutch pedal")) return op("pedal", ",\"pressed\":true");
+  if (has("Release the pedal")) return op("pedal", ",\"pressed\":false");
   return "";
 }
 
@@ -210,9 +224,9 @@ class CalibrateHardware : public ::testing::Test {
     std::ofstream(file) << YAML::Dump(n) << "\n";
   }
 
-  // The rig's leader config with `change` applied: the step's starting point.
+  // The rig's leader config of the side_ hand with `change` applied: the step's starting point.
   fs::path start_config(const std::function<void(YAML::Node&)>& change) {
-    YAML::Node n = YAML::LoadFile((dev_ / "leader_right.yaml").string());
+    YAML::Node n = YAML::LoadFile((dev_ / ("leader_" + side_ + ".yaml")).string());
     change(n);
     const fs::path p = dir_ / "start.yaml";
     std::ofstream(p) << YAML::Dump(n) << "\n";
@@ -274,7 +288,7 @@ class CalibrateHardware : public ::testing::Test {
                                      "--devices-config",
                                      (dev_ / "devices.yaml").string(),
                                      "--side",
-                                     "right",
+                                     side_,
                                      "--config",
                                      config.string(),
                                      "--json",
@@ -305,12 +319,14 @@ class CalibrateHardware : public ::testing::Test {
         cal.type(interrupt);
         continue;
       }
-      const std::string action = action_for(prompt);
+      const std::string action = action_for(prompt, side_);
       if (action.empty() && prompt.find("Press Enter to start") == std::string::npos) {
         ADD_FAILURE() << "no emulated action for the prompt: " << prompt;
       }
       if (!action.empty()) act(action);
-      std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the person settles
+      // The person settles; a guided move takes up to ~4 s (sim::ArmGuide's pace).
+      const bool moves = action.find("\"q\":") != std::string::npos;
+      std::this_thread::sleep_for(std::chrono::milliseconds(moves ? 2500 : 300));
       cal.type("\n");
     }
     r.exit_code = cal.wait_exit(30.0);
@@ -318,7 +334,7 @@ class CalibrateHardware : public ::testing::Test {
     return r;
   }
 
-  // The emulated right arm at the end (after emulate stops): "drives enabled k/6".
+  // The emulated side_ arm at the end (after emulate stops): "drives enabled k/6".
   std::string arm_at_end() {
     emu_->signal(SIGTERM);
     EXPECT_EQ(emu_->wait_exit(20.0), 0) << emu_->log();
@@ -326,7 +342,8 @@ class CalibrateHardware : public ::testing::Test {
     emu_.reset();
     const std::size_t g = elog.find("emulate: rig ");
     if (g != std::string::npos) std::printf("%s\n", elog.substr(g, elog.find('\n', g) - g).c_str());
-    const std::size_t p = elog.find("emulate: hand 0 at the end: ");
+    const std::size_t p =
+        elog.find("emulate: hand " + std::string(side_ == "right" ? "0" : "1") + " at the end: ");
     return p == std::string::npos ? elog : elog.substr(p, elog.find('\n', p) - p);
   }
 
@@ -334,6 +351,7 @@ class CalibrateHardware : public ::testing::Test {
   std::unique_ptr<at::Proc> emu_;
   YAML::Node truth_, leader_truth_;
   std::size_t acts_ = 0;
+  std::string side_ = "right";  // the hand the steps calibrate
 };
 
 YAML::Node written(const fs::path& p) { return YAML::LoadFile(p.string()); }
@@ -454,6 +472,70 @@ TEST_F(CalibrateHardware, ArmGravityRecoversScaleAndBiasOnCommandedPostures) {
     EXPECT_NEAR(b[j], b_t[j], 0.03) << "J" << j + 1;
   }
   EXPECT_GE(identified, 2);  // J2 and J3 carry the arm's weight
+  EXPECT_NE(arm_at_end().find("drives enabled 0/6"), std::string::npos);
+}
+
+// The left hand, through the same code on its own devices (arm, wrist, grasp and pedal of the
+// device file's second hand), and arm-gravity on operator-guided postures: for each posture the
+// emulated person takes the arm where it is, brings it to the shown target, holds it still, and
+// lets go once the step holds it; the step sweeps around where the person left it. 8 postures, as
+// the commanded test (the oracle of DIR/arm_truth.yaml is for those targets; the person reaches
+// them within ~0.01 rad). With fewer, this rig's left J3 scale and bias trade off (S_g σ 0.035
+// with 4 postures, 0.005 with 5, 0.002 with 8): 5 postures put τ_b 0.09 N·m off, S_g 1.6 %.
+TEST_F(CalibrateHardware, LeftHandOnOperatorGuidedPosturesThenGraspAndPedal) {
+  side_ = "left";
+  const fs::path start = start_config([](YAML::Node& n) {
+    n["arm"]["gravity_scale"] = std::vector<double>(6, 1.0);
+    n["arm"]["bias_torque_nm"] = std::vector<double>(6, 0.0);
+    n["grasp"]["open_deg"] = 10.0;
+    n["grasp"]["closed_deg"] = 70.0;
+  });
+  const fs::path out = dir_ / "out.yaml";
+  const StepRun r = run_step("arm-gravity", start, out, {"--postures", "8", "--guided"});
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  // Per posture: take the arm, bring it to the target, let go; then take it back to the start.
+  ASSERT_EQ(r.prompts.size(), 3u * 8u + 2u) << r.out;
+  EXPECT_EQ(r.out.find("not yet:"), std::string::npos) << "a target asked for twice";
+  const std::size_t j0 = r.out.find("{\"step\":\"arm-gravity\"");
+  ASSERT_NE(j0, std::string::npos) << r.out;
+  const nlohmann::json res = nlohmann::json::parse(r.out.substr(j0, r.out.find('\n', j0) - j0));
+  const auto S = written(out)["arm"]["gravity_scale"].as<std::vector<double>>();
+  const auto b = written(out)["arm"]["bias_torque_nm"].as<std::vector<double>>();
+  const YAML::Node arm_truth = YAML::LoadFile((dev_ / "arm_truth.yaml").string())["left"];
+  ASSERT_EQ(arm_truth["postures"].as<int>(), 8);
+  const auto S_t = arm_truth["gravity_scale"].as<std::vector<double>>();
+  const auto b_t = arm_truth["bias_torque_nm"].as<std::vector<double>>();
+  int identified = 0;
+  for (std::size_t j = 0; j < 6; ++j) {
+    const bool with_scale = res["S_g_sigma"][j].get<double>() > 0.0;
+    identified += with_scale ? 1 : 0;
+    std::printf("  left J%zu: S_g %.3f (truth %.3f)%s  tau_b %+.4f (truth %+.4f) N·m\n", j + 1,
+                S[j], S_t[j], with_scale ? "" : " kept", b[j], b_t[j]);
+    if (with_scale) {
+      EXPECT_NEAR(S[j], S_t[j], 0.05 * std::abs(S_t[j])) << "J" << j + 1;
+    }
+    EXPECT_NEAR(b[j], b_t[j], 0.03) << "J" << j + 1;
+  }
+  EXPECT_GE(identified, 2);
+
+  // The grasp of the left hand from the calibrated file (arm-gravity kept the grasp as it was).
+  const fs::path out2 = dir_ / "out2.yaml";
+  const StepRun g = run_step("grasp", out, out2, {});
+  ASSERT_EQ(g.exit_code, 0) << g.out;
+  const YAML::Node got = written(out2)["grasp"];
+  const YAML::Node want = YAML::LoadFile((dev_ / "leader_left.yaml").string())["grasp"];
+  const double open = got["open_deg"].as<double>(), closed = got["closed_deg"].as<double>();
+  const double t_open = want["open_deg"].as<double>(), t_closed = want["closed_deg"].as<double>();
+  std::printf("left grasp: sign %+.0f open %.2f closed %.2f deg (truth %+.0f, %.2f, %.2f)\n",
+              got["sign"].as<double>(), open, closed, want["sign"].as<double>(), t_open, t_closed);
+  EXPECT_EQ(got["sign"].as<double>(), want["sign"].as<double>());
+  EXPECT_NEAR(std::remainder(open - t_open, 360.0), 0.0, 0.2);
+  EXPECT_NEAR(closed - open, t_closed - t_open, 0.2);
+  EXPECT_EQ(written(out2)["arm"]["gravity_scale"].as<std::vector<double>>(), S);
+
+  const StepRun pd = run_step("pedal", out2, "", {});
+  ASSERT_EQ(pd.exit_code, 0) << pd.out;
+  EXPECT_NE(pd.out.find(R"("step":"pedal","inverted":false)"), std::string::npos) << pd.out;
   EXPECT_NE(arm_at_end().find("drives enabled 0/6"), std::string::npos);
 }
 

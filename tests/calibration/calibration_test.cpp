@@ -210,6 +210,76 @@ TEST(CalibrateArmGravity, RecoversScaleAndBiasPerJoint) {
   EXPECT_TRUE(r.scale_identified[2]);
 }
 
+// Guided postures: the simulated person brings the floating arm to each target and holds it, the
+// step takes the posture once it is still, holds it, and sweeps around it after the person let
+// go. The fit matches the oracle over the shown targets (the person reaches them within the
+// impedance's error), as the commanded postures do.
+TEST(CalibrateArmGravity, GuidedPosturesRecoverScaleAndBiasAsCommandedOnesDo) {
+  test::SimRig sim(test::SimRig::default_config());
+  Session s(sim.rig(), base_config(), {}, OPENMASTER_SOURCE_DIR);
+  s.hold_arm_here();
+  s.run_for(0.5);
+  ArmGravityOptions o;
+  o.postures = 5;
+  o.guided = true;
+  const devices::ArmVector centre = s.arm().q_rad;
+  const auto r = calibrate_arm_gravity(s, o);
+  std::printf("%s", r.summary().c_str());
+  const auto targets = arm_gravity_postures(centre, o);
+  // Per posture: take the arm where it is, bring it to the target, let go; then the way back.
+  ASSERT_EQ(sim.targets.size(), 2 * (targets.size() + 1));
+  for (std::size_t k = 0; k < targets.size(); ++k) EXPECT_EQ(sim.targets[2 * k + 1], targets[k]);
+  EXPECT_EQ(sim.targets.back(), centre);
+  int guides = 0, releases = 0;
+  for (Action a : sim.requests) {
+    guides += a == Action::kGuideArm ? 1 : 0;
+    releases += a == Action::kReleaseAll ? 1 : 0;
+  }
+  EXPECT_EQ(guides, 2 * (o.postures + 1));
+  EXPECT_EQ(releases, o.postures);  // no "let go, it moves through all postures" prompt
+  // Where the person left the arm at the end: near the start posture.
+  for (std::size_t j = 0; j < 6; ++j) {
+    EXPECT_NEAR(s.arm().q_rad[j], centre[j], o.guided_tolerance_rad) << "J" << j + 1;
+  }
+  devices::ArmVector S{}, b{};
+  oracle_gravity(sim.world(), sim.arm(), targets, o.sweep_rad, S, b);
+  for (std::size_t j = 0; j < 6; ++j) {
+    std::printf("  J%zu: S_g %.3f (truth %.3f)  tau_b %+.3f (truth %+.3f)\n", j + 1, r.S_g[j], S[j],
+                r.tau_b_nm[j], b[j]);
+    if (r.scale_identified[j]) {
+      EXPECT_NEAR(r.S_g[j], S[j], 0.05 * std::abs(S[j])) << "J" << j + 1;
+    }
+    EXPECT_NEAR(r.tau_b_nm[j], r.scale_identified[j] ? b[j] : 0.0, 0.03) << "J" << j + 1;
+  }
+  EXPECT_TRUE(r.scale_identified[1]);
+  EXPECT_TRUE(r.scale_identified[2]);
+}
+
+// A person who does not bring the arm within the tolerance is asked again, then the step aborts
+// naming the joint, and nothing is fitted.
+TEST(CalibrateArmGravity, AGuidedPostureNotReachedAbortsNamingTheJoint) {
+  test::SimRig sim(test::SimRig::default_config());
+  Session s(sim.rig(), base_config(), {}, OPENMASTER_SOURCE_DIR);
+  s.hold_arm_here();
+  s.run_for(0.5);
+  ArmGravityOptions o;
+  o.postures = 3;
+  o.guided = true;
+  o.guided_tolerance_rad = 1e-5;  // no person holds an arm that still
+  o.still_wait_s = 0.5;
+  o.guided_attempts = 2;
+  try {
+    (void)calibrate_arm_gravity(s, o);
+    ADD_FAILURE() << "an unreached posture was accepted";
+  } catch (const Aborted& e) {
+    const std::string what = e.what();
+    std::printf("%s\n", what.c_str());
+    EXPECT_NE(what.find("Posture 1/3 not reached after 2 attempts"), std::string::npos) << what;
+    EXPECT_NE(what.find("from its target"), std::string::npos) << what;
+  }
+  EXPECT_EQ(sim.targets.size(), 3u);  // taken, then asked twice
+}
+
 TEST(CalibrateGrasp, FindsSignSeamAndResolution) {
   auto cfg = test::SimRig::default_config();
   cfg.grasp.zero_deg = {350.0, 120.0};  // right hand opens at 350°: closing crosses the seam

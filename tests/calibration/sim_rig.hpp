@@ -68,6 +68,10 @@ class SimRig final : public Operator {
       case Action::kReleasePedal:
         rig_->set_pedal(false);
         break;
+      case Action::kGuideArm:
+        targets.push_back(req.target_rad);
+        rig_->guide_arm(req.target_rad);
+        break;
     }
   }
 
@@ -80,6 +84,7 @@ class SimRig final : public Operator {
 
   double closed_lever_deg = 19.53;
   std::vector<Action> requests;
+  std::vector<devices::ArmVector> targets;  // of the kGuideArm requests
 
  private:
   std::unique_ptr<sim::CalibrationRig> rig_;
