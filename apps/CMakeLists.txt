@@ -20,3 +20,8 @@ option(OPENMASTER_UNITY_APP "Compile the openmaster CLI's sources several to a u
 if(OPENMASTER_UNITY_APP)
   set_target_properties(openmaster PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
 endif()
+# The sanitized build compiles the commands at -O1: their loops call into the parts (src/, -O2);
+# what is compiled here is set-up, reports and CLI11 (a third less compile time than at -O2).
+if(OPENMASTER_SANITIZE)
+  target_compile_options(openmaster PRIVATE -O1)
+endif()

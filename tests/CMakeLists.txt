@@ -1,4 +1,10 @@
 # Test support: allocation guard and helpers shared by every suite.
+# In the sanitized build the test sources compile at -O1 (the code under test, src/, stays at the
+# build's -O2): they are over half of the tree's compile time (1607 of 2810 CPU-s in a clean build
+# on 2 cores), and -O1 takes a third off it (endpoint_session_test.cpp: 30.6 s at -O2, 20.6 s).
+if(OPENMASTER_SANITIZE)
+  add_compile_options(-O1)
+endif()
 add_library(openmaster_test_support STATIC support/alloc_guard.cpp support/gtest_main.cpp)
 target_include_directories(openmaster_test_support PUBLIC ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(openmaster_test_support PUBLIC GTest::gtest)
@@ -20,5 +26,6 @@ if(TARGET test_live AND TARGET test_apps AND TARGET test_record)
   add_test(NAME harness.missing_tools
            COMMAND ${PROJECT_SOURCE_DIR}/tests/harness/missing_tools.sh $<TARGET_FILE:test_live>
                    $<TARGET_FILE:test_apps> $<TARGET_FILE:test_record> ${PROJECT_SOURCE_DIR})
-  set_tests_properties(harness.missing_tools PROPERTIES TIMEOUT 300 RESOURCE_LOCK openmaster_sessions)
+  # Every test it runs fails at its first check (no session starts): no lock needed.
+  set_tests_properties(harness.missing_tools PROPERTIES TIMEOUT 300)
 endif()

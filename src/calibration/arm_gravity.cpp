@@ -135,6 +135,8 @@ ArmGravityResult calibrate_arm_gravity(Session& s, const ArmGravityOptions& o) {
   const double dt = s.rig().period_s;
   s.hold_wrist(true);  // the wrist's gravity can exceed its friction in other arm postures
   std::vector<Sample> samples;
+  int late_skipped = 0;
+  double skip_until_s = -1.0;
   devices::ArmVector q_cmd = s.arm().q_rad;
   devices::ArmVector zero{};
   auto move = [&](const devices::ArmVector& to) {
@@ -162,7 +164,15 @@ ArmGravityResult calibrate_arm_gravity(Session& s, const ArmGravityOptions& o) {
       const devices::ArmVector q_fb = s.arm().q_rad;
       const auto q_w = s.wrist_q();
       s.step();
-      if (i * dt >= o.settle_s) samples.push_back({q_fb, s.arm_command_nm(), v, q_w});
+      if (static_cast<double>(s.last_step_ns()) > 1.5e9 * dt) {
+        skip_until_s = s.time_s() + o.late_skip_s;
+      }
+      if (i * dt < o.settle_s) continue;
+      if (s.time_s() < skip_until_s) {
+        ++late_skipped;
+        continue;
+      }
+      samples.push_back({q_fb, s.arm_command_nm(), v, q_w});
     }
   };
   int k = 0;
@@ -222,6 +232,7 @@ ArmGravityResult calibrate_arm_gravity(Session& s, const ArmGravityOptions& o) {
 
   ArmGravityResult r;
   r.samples = static_cast<int>(samples.size());
+  r.late_skipped = late_skipped;
   r.postures = static_cast<int>(postures.size());
   std::vector<devices::ArmVector> g(samples.size());
   for (std::size_t i = 0; i < samples.size(); ++i)
@@ -281,7 +292,9 @@ void ArmGravityResult::apply(leader::LeaderConfig& c) const {
 }
 
 std::string ArmGravityResult::summary() const {
-  std::string s = fmt::format("{} postures, {} samples. Eq. (1) per joint:\n", postures, samples);
+  std::string s =
+      fmt::format("{} postures, {} samples ({} skipped after late cycles). Eq. (1) per joint:\n",
+                  postures, samples, late_skipped);
   s += "  joint   S_g             tau_b (N·m)       friction  viscous  rms resid  suggested B\n";
   for (std::size_t j = 0; j < 6; ++j) {
     s += fmt::format(
@@ -301,8 +314,8 @@ std::string ArmGravityResult::json() const {
                        a[5]);
   };
   return fmt::format(
-      R"({{"step":"arm-gravity","postures":{},"samples":{},"S_g":{},"S_g_sigma":{},"tau_b_nm":{},"tau_b_sigma_nm":{},"friction_nm":{},"viscous_nms":{},"suggested_B":{},"rms_residual_nm":{}}})",
-      postures, samples, arr(S_g), arr(S_g_sigma), arr(tau_b_nm), arr(tau_b_sigma_nm),
+      R"({{"step":"arm-gravity","postures":{},"samples":{},"late_skipped":{},"S_g":{},"S_g_sigma":{},"tau_b_nm":{},"tau_b_sigma_nm":{},"friction_nm":{},"viscous_nms":{},"suggested_B":{},"rms_residual_nm":{}}})",
+      postures, samples, late_skipped, arr(S_g), arr(S_g_sigma), arr(tau_b_nm), arr(tau_b_sigma_nm),
       arr(friction_nm), arr(viscous_nms), arr(suggested_B), arr(rms_residual_nm));
 }
 

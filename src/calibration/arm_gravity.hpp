@@ -33,6 +33,9 @@ struct ArmGravityOptions {
   double sweep_speed_rad_s = 0.08;  // passes at ±this and ±twice this, rad/s
   double move_s = 1.0;              // minimum-jerk move between postures, s
   double settle_s = 0.3;            // samples after a velocity change are skipped, s
+  // Samples for this long after a late cycle (a step that took over 1.5 periods: the arm ran on
+  // the previous command meanwhile and left the sweep's velocity profile) are skipped, s.
+  double late_skip_s = 0.15;
   devices::ArmVector kp_nm_per_rad{40, 40, 40, 15, 15, 8};
   devices::ArmVector kd_nm_s_per_rad{1.5, 1.5, 1.5, 0.4, 0.4, 0.2};
   double min_gravity_range_nm = 0.05;  // below: S_g not identifiable on that joint, N·m
@@ -54,6 +57,7 @@ struct ArmGravityResult {
   devices::ArmVector rms_residual_nm{};
   std::array<bool, 6> scale_identified{};
   int samples = 0;
+  int late_skipped = 0;  // samples skipped after late cycles
   int postures = 0;
   void apply(leader::LeaderConfig& c) const;
   [[nodiscard]] std::string summary() const;

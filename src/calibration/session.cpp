@@ -195,6 +195,9 @@ void Session::step() {
   }
   rig_.tick();
   ++ticks_;
+  const int64_t now = rig_.now_ns();
+  last_step_ns_ = last_tick_ns_ < 0 ? 0 : now - last_tick_ns_;
+  last_tick_ns_ = now;
   read_all();
   check();
 }

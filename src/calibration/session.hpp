@@ -158,6 +158,9 @@ class Session {
   [[nodiscard]] const SafetyLimits& limits() const { return limits_; }
   [[nodiscard]] leader::ConsoleModel& model() { return *model_; }
   [[nodiscard]] int64_t ticks() const { return ticks_; }
+  // Wall (or simulated) time the last step() took from the previous one, ns: one period when
+  // the loop kept its slot; more after a late cycle (a stalled host on hardware).
+  [[nodiscard]] int64_t last_step_ns() const { return last_step_ns_; }
 
  private:
   void read_all();
@@ -177,6 +180,7 @@ class Session {
   std::array<double, 2> wrist_ref_{};
   int64_t t0_ns_ = 0;
   int64_t ticks_ = 0;
+  int64_t last_tick_ns_ = -1, last_step_ns_ = 0;
 };
 
 // Writes text to path atomically: a temporary file beside it, fsync, rename. An interrupted

@@ -275,7 +275,7 @@ void RigEmulator::apply_operator_command(const std::string& line) {
       regrip = true;
     } else if (op == "release") {
       pe.grip = false;
-      pe.guiding = false;
+      pe.guide.reset();
       pe.load_nm = 0.0;
       regrip = true;
     } else if (op == "guide") {
@@ -283,13 +283,13 @@ void RigEmulator::apply_operator_command(const std::string& line) {
       std::vector<double> q(now.begin(), now.begin() + 6);  // no "q": hold it where it is
       if (j.contains("q")) q = j.at("q").get<std::vector<double>>();
       if (q.size() != 6) throw std::invalid_argument("guide q needs the 6 arm joints, rad");
+      sim::PiperVector from{}, to{};
       for (std::size_t k = 0; k < 6; ++k) {
         if (!std::isfinite(q[k])) throw std::invalid_argument("guide q must be finite");
-        pe.guide_from[k] = now[k];
-        pe.guide_to[k] = q[k];
+        from[k] = now[k];
+        to[k] = q[k];
       }
-      pe.guiding = true;
-      pe.guide_t0_ns = steps_ * period_ns_;
+      pe.guide.emplace(from, to, steps_ * period_ns_);
     } else if (op == "load") {
       const int axis = j.at("axis").get<int>();
       if (axis != 7 && axis != 8) throw std::invalid_argument("load axis must be 7 or 8");
@@ -341,16 +341,16 @@ void RigEmulator::act_person(int64_t sim_ns) noexcept {
   }
   for (std::size_t a = 0; a < kHands; ++a) {
     const int arm = static_cast<int>(a);
-    const Person& pe = person_[a];
+    Person& pe = person_[a];
     sim::PiperVector hand{};
-    if (pe.guiding) {
+    if (pe.guide) {
       const sim::RigVector q = world_->q(arm), qd = world_->qd(arm);
       sim::PiperVector qa{}, qda{};
       for (std::size_t j = 0; j < 6; ++j) {
         qa[j] = q[j];
         qda[j] = qd[j];
       }
-      hand = sim::ArmGuide(pe.guide_from, pe.guide_to, pe.guide_t0_ns).torque_nm(qa, qda, sim_ns);
+      hand = pe.guide->torque_nm(qa, qda, sim_ns, world_->dt_s());
     }
     world_->set_arm_hand_torque(arm, hand);
     if (person_[a].grip) continue;

@@ -26,11 +26,13 @@
 #include <cstdio>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 
 #include "devices/emulator_console.hpp"
 #include "session/console_session.hpp"
 #include "session/operator_timeline.hpp"
+#include "sim/calibration_rig.hpp"
 #include "sim/leader_world.hpp"
 #include "sim/operator_model.hpp"
 
@@ -110,9 +112,7 @@ class RigEmulator {
     double load_nm = 0.0;
     double lever_deg = 0.0;
     bool pedal = false;
-    bool guiding = false;  // the arm in the person's hands (sim::ArmGuide from → to since t0)
-    devices::ArmVector guide_from{}, guide_to{};
-    int64_t guide_t0_ns = 0;
+    std::optional<sim::ArmGuide> guide;  // the arm in the person's hands
   };
   void tick(int64_t wall_ns) noexcept;
   void poll_operator_commands() noexcept;

@@ -163,14 +163,17 @@ ArmGuide::ArmGuide(const PiperVector& from_rad, const PiperVector& to_rad, int64
 }
 
 PiperVector ArmGuide::torque_nm(const PiperVector& q_rad, const PiperVector& qd_rad_s,
-                                int64_t now_ns) const noexcept {
+                                int64_t now_ns, double dt_s) noexcept {
   const double x = std::clamp(1e-9 * static_cast<double>(now_ns - t0_ns_) / duration_s_, 0.0, 1.0);
   const double a = x * x * x * (10.0 - 15.0 * x + 6.0 * x * x);
   const double da = 30.0 * x * x * (1.0 - x) * (1.0 - x) / duration_s_;  // d a / d t, 1/s
   PiperVector tau{};
   for (std::size_t j = 0; j < 6; ++j) {
     const double d = to_[j] - from_[j];
-    tau[j] = kStiffnessNmPerRad[j] * (from_[j] + a * d - q_rad[j]) +
+    const double e = from_[j] + a * d - q_rad[j];
+    const double bound = 0.1 * kCorrectionS;  // the correction exerts at most K·0.1 rad
+    integral_rad_s_[j] = std::clamp(integral_rad_s_[j] + e * dt_s, -bound, bound);
+    tau[j] = kStiffnessNmPerRad[j] * (e + integral_rad_s_[j] / kCorrectionS) +
              kDampingNmSPerRad[j] * (da * d - qd_rad_s[j]);
   }
   return tau;
@@ -204,7 +207,7 @@ void CalibrationRig::hand_tick(int64_t now) {
       qa[j] = q[j];
       qda[j] = qd[j];
     }
-    world_->set_arm_hand_torque(arm_, guide_->torque_nm(qa, qda, now));
+    world_->set_arm_hand_torque(arm_, guide_->torque_nm(qa, qda, now, world_->dt_s()));
   }
   if (grip_) {
     grip_->update(now);

@@ -43,23 +43,28 @@ core::Vec3 wrist_axis_W(const LeaderWorld& world, int arm, int axis);
 
 // A person moving the arm by its links to a posture and holding it there (the guided postures of
 // `calibrate arm-gravity --guided`): a minimum-jerk path from where the arm was to the target at a
-// person's pace, tracked by a damped joint-space impedance of the hands; the torques they exert on
-// joints 1–6 (LeaderWorld::set_arm_hand_torque), N·m.
+// person's pace, tracked by a damped joint-space impedance of the hands, plus the slow correction
+// of someone who watches the shown error (an integral term, bounded to what 0.1 rad of error
+// would exert), so the arm comes to rest on the target although the console's gravity model is
+// not calibrated yet. The torques they exert on joints 1–6 (LeaderWorld::set_arm_hand_torque),
+// N·m; torque_nm() is called once per physics step of dt_s.
 class ArmGuide {
  public:
   ArmGuide(const PiperVector& from_rad, const PiperVector& to_rad, int64_t t0_ns);
   [[nodiscard]] PiperVector torque_nm(const PiperVector& q_rad, const PiperVector& qd_rad_s,
-                                      int64_t now_ns) const noexcept;
+                                      int64_t now_ns, double dt_s) noexcept;
   // Time to reach the target, s.
   [[nodiscard]] double duration_s() const { return duration_s_; }
   [[nodiscard]] const PiperVector& target_rad() const { return to_; }
 
-  static constexpr double kPaceRadS = 0.4;  // peak joint speed of the move, rad/s
+  static constexpr double kPaceRadS = 0.6;  // peak joint speed of the move, rad/s
   static constexpr PiperVector kStiffnessNmPerRad{30, 30, 30, 8, 8, 4};
   static constexpr PiperVector kDampingNmSPerRad{3, 3, 3, 0.6, 0.6, 0.25};
+  static constexpr double kCorrectionS = 0.5;  // integral time of the correction, s
 
  private:
   PiperVector from_, to_;
+  PiperVector integral_rad_s_{};  // ∫ (reference − q) dt, rad·s
   int64_t t0_ns_;
   double duration_s_;
 };

@@ -14,16 +14,17 @@ target_compile_definitions(test_apps PRIVATE
   # The IDL-only subscriber (tests/interop).
   OPENMASTER_IDL_SUBSCRIBER="$<TARGET_FILE:interop_idl_subscriber>")
 add_dependencies(test_apps openmaster second_master_source interop_idl_subscriber)
-# The 60 s hardware-console soak against `emulate --rig` (console_hardware_test.cpp).
-option(OPENMASTER_SOAK_TESTS "Build the long soak tests into test_apps" OFF)
-if(OPENMASTER_SOAK_TESTS)
-  target_compile_definitions(test_apps PRIVATE OPENMASTER_SOAK_TESTS=1)
-endif()
 openmaster_target_defaults(test_apps)
 # One at a time (RESOURCE_LOCK): these tests run whole sessions, several of them paced to the wall
 # clock with two real-time processes over DDS, and compare figures that depend on the processes
 # keeping their 1 kHz / 200 Hz slots. Two of them side by side on a 2-core machine measure each
 # other (a DDS bench run beside the sides' DDS run shifted the fitted delay by one 5-ms console
-# period). Tests of the other executables still run beside them.
+# period). Tests of the other executables still run beside them. The lockstep suites (`sim` and
+# `analyze` on the simulated clock, config refusals) depend on no timing and run beside them too.
+set(_lockstep_suites "SimCommand.*:AnalyzeCommand.*:SimInject.*:EnvelopeCommand.*")
 gtest_discover_tests(test_apps WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                     TEST_FILTER "${_lockstep_suites}"
+                     DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+gtest_discover_tests(test_apps WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                     TEST_FILTER "-${_lockstep_suites}"
                      DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RESOURCE_LOCK openmaster_sessions)

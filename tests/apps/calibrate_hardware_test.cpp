@@ -324,9 +324,11 @@ class CalibrateHardware : public ::testing::Test {
         ADD_FAILURE() << "no emulated action for the prompt: " << prompt;
       }
       if (!action.empty()) act(action);
-      // The person settles; a guided move takes up to ~4 s (sim::ArmGuide's pace).
+      // The person settles. A guided move takes up to ~3 s (sim::ArmGuide's pace) and its
+      // correction ~1 s more: after Enter the step waits up to 5 s for the arm to be on the
+      // target and still, so Enter may come while the person is still on the way.
       const bool moves = action.find("\"q\":") != std::string::npos;
-      std::this_thread::sleep_for(std::chrono::milliseconds(moves ? 2500 : 300));
+      std::this_thread::sleep_for(std::chrono::milliseconds(moves ? 1000 : 300));
       cal.type("\n");
     }
     r.exit_code = cal.wait_exit(30.0);
@@ -501,6 +503,8 @@ TEST_F(CalibrateHardware, LeftHandOnOperatorGuidedPosturesThenGraspAndPedal) {
   const nlohmann::json res = nlohmann::json::parse(r.out.substr(j0, r.out.find('\n', j0) - j0));
   const auto S = written(out)["arm"]["gravity_scale"].as<std::vector<double>>();
   const auto b = written(out)["arm"]["bias_torque_nm"].as<std::vector<double>>();
+  std::printf("left arm-gravity: %d samples, %d skipped after late cycles\n",
+              res["samples"].get<int>(), res["late_skipped"].get<int>());
   const YAML::Node arm_truth = YAML::LoadFile((dev_ / "arm_truth.yaml").string())["left"];
   ASSERT_EQ(arm_truth["postures"].as<int>(), 8);
   const auto S_t = arm_truth["gravity_scale"].as<std::vector<double>>();

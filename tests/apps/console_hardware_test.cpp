@@ -113,12 +113,11 @@ class ConsoleHardware : public ::testing::Test {
   std::string domain_, ns_;
 };
 
-// The 60 s soak (build with -DOPENMASTER_SOAK_TESTS=ON): not in `make test` yet. On this VM the
-// machine stalls for 10–25 ms several times a minute (the bare reference loops see it); such a
-// stall tripped the PiPER's 25 ms feedback watchdog until the drivers counted the host's running
-// time (host_absence.hpp); since, a 20.7 ms stall was ridden through with 1 sample per hand
-// without its wrist flag, 0.019–0.039 mm RMS against the truth.
-#ifdef OPENMASTER_SOAK_TESTS
+// The 60 s run (issue 20's first "Done when"). On this VM the machine stalls for 10–25 ms several
+// times a minute (the bare reference loops see it); such a stall tripped the PiPER's 25 ms
+// feedback watchdog until the drivers counted the host's running time (host_absence.hpp); since,
+// a 20.7 ms stall was ridden through with 1 sample per hand without its wrist flag, 0.019–0.039 mm
+// RMS against the truth.
 // What one 60 s session on the emulate process measured.
 struct Session {
   std::array<double, 2> rms_mm{-1.0, -1.0};  // tool point against the rig's truth
@@ -286,7 +285,6 @@ TEST_F(ConsoleHardware, SixtySecondsOnTheEmulatedRigTrackLikeTheEmulatedMode) {
   EXPECT_LE(second.not_ok[1], second.stall_samples) << "left, run 2";
 }
 
-#endif  // OPENMASTER_SOAK_TESTS
 
 // The stops through the emulate process: SIGTERM, an e-stop from the command file (as the page
 // sends it), and an exception thrown from the 200 Hz cycle after activation
