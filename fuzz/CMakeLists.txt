@@ -16,8 +16,13 @@ if(OPENMASTER_FUZZ_SECONDS GREATER 0)
   endif()
   foreach(target IN LISTS _fuzz_targets)
     if(OPENMASTER_FUZZ_CLANG)
+      # At nice 19: a fuzz run keeps a CPU busy for its whole time (clang, then libFuzzer), and
+      # the kernel's tty work (the kworkers that move bytes through the emulators' ptys, at
+      # nice 0) shares a CPU with it; at equal nice a pty reply of a test beside it waited over
+      # 50 ms with no real-time loop late (a drive watchdog trip in CalibrateHardware.*).
       add_test(NAME fuzz.${target}
-               COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run.sh --seconds ${OPENMASTER_FUZZ_SECONDS} ${target}
+               COMMAND nice -n 19 ${CMAKE_CURRENT_SOURCE_DIR}/run.sh
+                       --seconds ${OPENMASTER_FUZZ_SECONDS} ${target}
                WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
       set_tests_properties(fuzz.${target} PROPERTIES LABELS fuzz TIMEOUT 600
         ENVIRONMENT "FUZZ_OUT=${CMAKE_CURRENT_BINARY_DIR}/${target};FUZZ_CXX=${_fuzz_cxx}")
