@@ -39,15 +39,7 @@ demo: release
 # Runs every test, then prints how many were skipped or not run (tests/harness/ctest_skips.sh,
 # from ctest's JUnit file): with CI=true (.ci/run) any skip fails the target, even when every test
 # that ran passed. A missing tool (Chromium, node, npm packages, the built page) fails its tests.
-# A fresh build tree starts from the committed test costs (tests/harness/ctest_costs.txt, a
-# CTestCostData.txt from a full run on 2 cores): ctest then starts the longest tests first —
-# above all the chain of session tests that run one at a time — instead of in number order,
-# which left them as a serial tail of several minutes with one core idle. Later runs use the
-# tree's own measured costs.
 test: test-build
-	@mkdir -p $(TEST_DIR)/Testing/Temporary; \
-	  costs=$(TEST_DIR)/Testing/Temporary/CTestCostData.txt; \
-	  [ -f "$$costs" ] || cp tests/harness/ctest_costs.txt "$$costs"
 	@junit=$(abspath $(TEST_DIR))/ctest-junit.xml; rm -f "$$junit"; \
 	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  ctest --test-dir $(TEST_DIR) --output-on-failure -j $(JOBS) --output-junit "$$junit"; \

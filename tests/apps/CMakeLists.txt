@@ -19,12 +19,8 @@ openmaster_target_defaults(test_apps)
 # clock with two real-time processes over DDS, and compare figures that depend on the processes
 # keeping their 1 kHz / 200 Hz slots. Two of them side by side on a 2-core machine measure each
 # other (a DDS bench run beside the sides' DDS run shifted the fitted delay by one 5-ms console
-# period). Tests of the other executables still run beside them. The lockstep suites (`sim` and
-# `analyze` on the simulated clock, config refusals) depend on no timing and run beside them too.
-set(_lockstep_suites "SimCommand.*:AnalyzeCommand.*:SimInject.*:EnvelopeCommand.*")
+# period). Tests of the other executables still run beside them. The lockstep suites (`sim`,
+# `analyze`) stay under the lock too: run beside the sessions (Chromium, MuJoCo at full speed), a
+# hardware console's start lost its emulated PiPER's feedback once (ConsoleHardware.ASignal…).
 gtest_discover_tests(test_apps WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                     TEST_FILTER "${_lockstep_suites}"
-                     DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
-gtest_discover_tests(test_apps WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                     TEST_FILTER "-${_lockstep_suites}"
                      DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RESOURCE_LOCK openmaster_sessions)
