@@ -47,8 +47,12 @@ std::unique_ptr<ConsoleDdsLink> open_console_dds(const link::DdsConfig& cfg,
     dds->follower[a] = std::make_unique<link::FollowerStateSubscriber>(
         *dds->participant, side,
         [d, rec, a, side](const link::FollowerState& fs, const link::ReceiveInfo& info) {
-          const link::WriterInfo w = d->follower[a]->writer(info.writer);
-          d->new_writers[a].note("console", d->follower[a]->topic(), w);
+          link::FollowerStateSubscriber* self = nullptr;
+          while ((self = d->follower_self[a].load(std::memory_order_acquire)) == nullptr) {
+            std::this_thread::yield();  // a sample before open_console_dds published it
+          }
+          const link::WriterInfo w = self->writer(info.writer);
+          d->new_writers[a].note("console", self->topic(), w);
           link::SourceVerdict v = link::SourceVerdict::kAccept;
           {
             const std::lock_guard lock(d->gate_mutex[a]);
@@ -77,6 +81,7 @@ std::unique_ptr<ConsoleDdsLink> open_console_dds(const link::DdsConfig& cfg,
           fmt::print(stderr, "console: {} follower_state dropped: {} ({})\n", link::side_name(side),
                      link::drop_reason_name(drop.reason), drop.field);
         });
+    dds->follower_self[a].store(dds->follower[a].get(), std::memory_order_release);
   }
   fmt::print("  dds: domain {}, {} and {} (+ CRTK view), interface {}, console identity '{}'\n",
              dds->participant->domain_id(), dds->master[0]->topic(), dds->master[1]->topic(),
@@ -128,7 +133,11 @@ FollowerDdsLink::FollowerDdsLink(const link::DdsConfig& cfg, session::FollowerSi
     subs_[a] = std::make_unique<link::MasterStateSubscriber>(
         participant_, s,
         [this, h, a](const link::MasterState& st, const link::ReceiveInfo& info) {
-          new_writers_[a].note("follower", subs_[a]->topic(), subs_[a]->writer(info.writer));
+          link::MasterStateSubscriber* self = nullptr;
+          while ((self = subs_self_[a].load(std::memory_order_acquire)) == nullptr) {
+            std::this_thread::yield();  // a sample before the constructor published it
+          }
+          new_writers_[a].note("follower", self->topic(), self->writer(info.writer));
           // Same host: the writer's wall-clock source timestamp maps onto our monotonic clock.
           const int64_t latency =
               link::ros_time_from_steady_ns(info.receive_ns) - info.source_timestamp_ns;
@@ -141,6 +150,7 @@ FollowerDdsLink::FollowerDdsLink(const link::DdsConfig& cfg, session::FollowerSi
                      link::side_name(s), link::drop_reason_name(drop.reason), drop.field,
                      drop.body_bytes);
         });
+    subs_self_[a].store(subs_[a].get(), std::memory_order_release);
     pubs_[a] = std::make_unique<link::FollowerStatePublisher>(participant_, s);
   }
   fmt::print("  dds: domain {}, {} and {}; publishing {} and {}; follower identity '{}'\n",
@@ -161,7 +171,7 @@ void FollowerDdsLink::stop() noexcept {
       writers_at_stop_[a] = subs_[a]->writers();
     } catch (...) {  // out of memory: the summary then lacks the writers' names
     }
-    subs_[a].reset();
+    destroy_listened(subs_[a]);  // subs_self_[a] valid until its listener is done
   }
   stop_.store(true);
   if (publisher_.joinable()) publisher_.join();

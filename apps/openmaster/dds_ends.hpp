@@ -39,12 +39,25 @@ class NewWriterLog {
   std::size_t n_ = 0;
 };
 
+// Destroys a subscriber whose listener reads it through `p`, with `p` still pointing at it until
+// its destructor (dds_delete, which waits for a listener in flight) has returned.
+template <class T>
+void destroy_listened(std::unique_ptr<T>& p) noexcept {
+  if (!p) return;
+  std::default_delete<T>()(p.get());
+  (void)p.release();
+}
+
 struct ConsoleDdsLink final : session::MasterStateSink {
   std::unique_ptr<link::DdsParticipant> participant;
   std::array<NewWriterLog, 2> new_writers;
   std::array<std::unique_ptr<link::MasterStatePublisher>, 2> master;
   std::array<std::unique_ptr<link::CrtkViewPublisher>, 2> view;
   std::array<std::unique_ptr<link::FollowerStateSubscriber>, 2> follower;
+  // follower[a] as its own listener sees it: published once built (a sample may arrive before
+  // the unique_ptr is assigned), and still valid while the destructor's dds_delete waits for a
+  // listener in flight (unique_ptr::reset() nulls the pointer before the destructor runs).
+  std::array<std::atomic<link::FollowerStateSubscriber*>, 2> follower_self{};
   std::array<std::atomic<int64_t>, 2> follower_last_rx_ns{};
   std::array<std::atomic<int64_t>, 2> follower_max_gap_ns{};
   std::array<std::atomic<uint64_t>, 2> follower_received{};
@@ -67,7 +80,8 @@ struct ConsoleDdsLink final : session::MasterStateSink {
       (void)v->publish_operating_state(state, true, false, link::ros_time_now_ns());
   }
   ~ConsoleDdsLink() override {
-    for (auto& f : follower) f.reset();  // no callback after this
+    // Destroyed in place, follower[a] still pointing at it: no callback after this.
+    for (auto& f : follower) destroy_listened(f);
   }
 };
 
@@ -99,6 +113,7 @@ class FollowerDdsLink {
   link::DdsParticipant participant_;
   session::FollowerSide& side_;
   std::array<std::unique_ptr<link::MasterStateSubscriber>, 2> subs_;
+  std::array<std::atomic<link::MasterStateSubscriber*>, 2> subs_self_{};  // as follower_self
   std::array<std::unique_ptr<link::FollowerStatePublisher>, 2> pubs_;
   std::vector<std::string> allow_names_;
   std::vector<uint64_t> allow_;  // identity hashes (read-only after construction)

@@ -95,6 +95,60 @@ devices::ArmVector guide_to(Session& s, const ArmGravityOptions& o,
                             o.guided_attempts, why));
 }
 
+// The Eq. 1 least squares per joint over the sweeps' samples (see the header), into r.
+void fit_eq1(Session& s, const ArmGravityOptions& o, const std::vector<Sample>& samples,
+             ArmGravityResult& r) {
+  std::vector<devices::ArmVector> g(samples.size());
+  for (std::size_t i = 0; i < samples.size(); ++i)
+    g[i] = s.model_gravity(samples[i].q, samples[i].q_w, false);
+  const auto n = static_cast<Eigen::Index>(samples.size());
+  for (std::size_t j = 0; j < 6; ++j) {
+    double gmin = 1e9, gmax = -1e9;
+    for (const auto& gi : g) {
+      gmin = std::min(gmin, gi[j]);
+      gmax = std::max(gmax, gi[j]);
+    }
+    const bool with_scale = (gmax - gmin) >= o.min_gravity_range_nm;
+    r.scale_identified[j] = with_scale;
+    const int p = with_scale ? 4 : 3;
+    Eigen::MatrixXd X(n, p);
+    Eigen::VectorXd y(n);
+    const double S_fixed = s.config().arm.gravity_scale[j];
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const auto& sm = samples[static_cast<std::size_t>(i)];
+      const double gi = g[static_cast<std::size_t>(i)][j];
+      int c = 0;
+      if (with_scale) X(i, c++) = gi;
+      X(i, c++) = 1.0;
+      X(i, c++) = sm.v[j] > 0 ? 1.0 : -1.0;
+      X(i, c++) = sm.v[j];
+      y[i] = sm.tau[j] - (with_scale ? 0.0 : S_fixed * gi);
+    }
+    const Eigen::MatrixXd XtX = X.transpose() * X;
+    const Eigen::VectorXd beta = XtX.ldlt().solve(X.transpose() * y);
+    const Eigen::VectorXd res = y - X * beta;
+    const double sigma2 = res.squaredNorm() / static_cast<double>(std::max<Eigen::Index>(1, n - p));
+    const Eigen::MatrixXd cov = sigma2 * XtX.inverse();
+    int c = 0;
+    if (with_scale) {
+      r.S_g[j] = beta[c];
+      r.S_g_sigma[j] = std::sqrt(cov(c, c));
+      ++c;
+    } else {
+      r.S_g[j] = S_fixed;
+    }
+    r.tau_b_nm[j] = beta[c];
+    r.tau_b_sigma_nm[j] = std::sqrt(cov(c, c));
+    ++c;
+    r.friction_nm[j] = beta[c++];
+    r.viscous_nms[j] = beta[c++];
+    r.rms_residual_nm[j] = std::sqrt(res.squaredNorm() / static_cast<double>(n));
+    // B is host-side stabilisation, not a property identified by a slow sweep (the viscous
+    // term b mixes drive damping with stick-slip of the sweep): suggest the configured value.
+    r.suggested_B[j] = s.config().arm.damping_nm_s_per_rad[j];
+  }
+}
+
 }  // namespace
 
 ArmGravityResult calibrate_arm_gravity(Session& s, const ArmGravityOptions& o) {
@@ -234,55 +288,7 @@ ArmGravityResult calibrate_arm_gravity(Session& s, const ArmGravityOptions& o) {
   r.samples = static_cast<int>(samples.size());
   r.late_skipped = late_skipped;
   r.postures = static_cast<int>(postures.size());
-  std::vector<devices::ArmVector> g(samples.size());
-  for (std::size_t i = 0; i < samples.size(); ++i)
-    g[i] = s.model_gravity(samples[i].q, samples[i].q_w, false);
-  const auto n = static_cast<Eigen::Index>(samples.size());
-  for (std::size_t j = 0; j < 6; ++j) {
-    double gmin = 1e9, gmax = -1e9;
-    for (const auto& gi : g) {
-      gmin = std::min(gmin, gi[j]);
-      gmax = std::max(gmax, gi[j]);
-    }
-    const bool with_scale = (gmax - gmin) >= o.min_gravity_range_nm;
-    r.scale_identified[j] = with_scale;
-    const int p = with_scale ? 4 : 3;
-    Eigen::MatrixXd X(n, p);
-    Eigen::VectorXd y(n);
-    const double S_fixed = s.config().arm.gravity_scale[j];
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const auto& sm = samples[static_cast<std::size_t>(i)];
-      const double gi = g[static_cast<std::size_t>(i)][j];
-      int c = 0;
-      if (with_scale) X(i, c++) = gi;
-      X(i, c++) = 1.0;
-      X(i, c++) = sm.v[j] > 0 ? 1.0 : -1.0;
-      X(i, c++) = sm.v[j];
-      y[i] = sm.tau[j] - (with_scale ? 0.0 : S_fixed * gi);
-    }
-    const Eigen::MatrixXd XtX = X.transpose() * X;
-    const Eigen::VectorXd beta = XtX.ldlt().solve(X.transpose() * y);
-    const Eigen::VectorXd res = y - X * beta;
-    const double sigma2 = res.squaredNorm() / static_cast<double>(std::max<Eigen::Index>(1, n - p));
-    const Eigen::MatrixXd cov = sigma2 * XtX.inverse();
-    int c = 0;
-    if (with_scale) {
-      r.S_g[j] = beta[c];
-      r.S_g_sigma[j] = std::sqrt(cov(c, c));
-      ++c;
-    } else {
-      r.S_g[j] = S_fixed;
-    }
-    r.tau_b_nm[j] = beta[c];
-    r.tau_b_sigma_nm[j] = std::sqrt(cov(c, c));
-    ++c;
-    r.friction_nm[j] = beta[c++];
-    r.viscous_nms[j] = beta[c++];
-    r.rms_residual_nm[j] = std::sqrt(res.squaredNorm() / static_cast<double>(n));
-    // B is host-side stabilisation, not a property identified by a slow sweep (the viscous
-    // term b mixes drive damping with stick-slip of the sweep): suggest the configured value.
-    r.suggested_B[j] = s.config().arm.damping_nm_s_per_rad[j];
-  }
+  fit_eq1(s, o, samples, r);
   return r;
 }
 
