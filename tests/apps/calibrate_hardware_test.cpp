@@ -172,6 +172,8 @@ std::string action_for(const std::string& prompt, const std::string& side) {
   return "";
 }
 
+YAML::Node written(const fs::path& p) { return YAML::LoadFile(p.string()); }
+
 struct StepRun {
   int exit_code = -1;
   std::vector<std::string> prompts;
@@ -336,6 +338,38 @@ class CalibrateHardware : public ::testing::Test {
     return r;
   }
 
+  // The arm-gravity step's written S_g and tau_b of the side_ hand against emulate's oracle
+  // (DIR/arm_truth.yaml, for 8 postures), within the calibration issue's tolerances; returns how
+  // many joints had their scale identified (-1: the result was not found).
+  int expect_arm_gravity_recovered(const StepRun& r, const fs::path& out) {
+    const std::size_t j0 = r.out.find("{\"step\":\"arm-gravity\"");
+    if (j0 == std::string::npos) {
+      ADD_FAILURE() << "no arm-gravity result in the output:\n" << r.out;
+      return -1;
+    }
+    const nlohmann::json res = nlohmann::json::parse(r.out.substr(j0, r.out.find('\n', j0) - j0));
+    std::printf("%s arm-gravity: %d samples, %d skipped after late cycles\n", side_.c_str(),
+                res["samples"].get<int>(), res["late_skipped"].get<int>());
+    const auto S = written(out)["arm"]["gravity_scale"].as<std::vector<double>>();
+    const auto b = written(out)["arm"]["bias_torque_nm"].as<std::vector<double>>();
+    const YAML::Node arm_truth = YAML::LoadFile((dev_ / "arm_truth.yaml").string())[side_];
+    EXPECT_EQ(arm_truth["postures"].as<int>(), 8);
+    const auto S_t = arm_truth["gravity_scale"].as<std::vector<double>>();
+    const auto b_t = arm_truth["bias_torque_nm"].as<std::vector<double>>();
+    int identified = 0;
+    for (std::size_t j = 0; j < 6; ++j) {
+      const bool with_scale = res["S_g_sigma"][j].get<double>() > 0.0;
+      identified += with_scale ? 1 : 0;
+      std::printf("  %s J%zu: S_g %.3f (truth %.3f)%s  tau_b %+.4f (truth %+.4f) N·m\n",
+                  side_.c_str(), j + 1, S[j], S_t[j], with_scale ? "" : " kept", b[j], b_t[j]);
+      if (with_scale) {
+        EXPECT_NEAR(S[j], S_t[j], 0.05 * std::abs(S_t[j])) << "J" << j + 1;
+      }
+      EXPECT_NEAR(b[j], b_t[j], 0.03) << "J" << j + 1;
+    }
+    return identified;
+  }
+
   // The emulated side_ arm at the end (after emulate stops): "drives enabled k/6".
   std::string arm_at_end() {
     emu_->signal(SIGTERM);
@@ -355,8 +389,6 @@ class CalibrateHardware : public ::testing::Test {
   std::size_t acts_ = 0;
   std::string side_ = "right";  // the hand the steps calibrate
 };
-
-YAML::Node written(const fs::path& p) { return YAML::LoadFile(p.string()); }
 
 // The rig's true gravity current (q7, q8) at a wrist posture: bilinear on emulate's grid.
 std::array<double, 2> gravity_current_at(const YAML::Node& grid, double q7, double q8) {
@@ -453,26 +485,7 @@ TEST_F(CalibrateHardware, ArmGravityRecoversScaleAndBiasOnCommandedPostures) {
   const StepRun r = run_step("arm-gravity", start, out, {"--postures", "8"});
   ASSERT_EQ(r.exit_code, 0) << r.out;
   ASSERT_EQ(r.prompts.size(), 1u) << r.out;
-  const std::size_t j0 = r.out.find("{\"step\":\"arm-gravity\"");
-  ASSERT_NE(j0, std::string::npos) << r.out;
-  const nlohmann::json res = nlohmann::json::parse(r.out.substr(j0, r.out.find('\n', j0) - j0));
-  const auto S = written(out)["arm"]["gravity_scale"].as<std::vector<double>>();
-  const auto b = written(out)["arm"]["bias_torque_nm"].as<std::vector<double>>();
-  const YAML::Node arm_truth = YAML::LoadFile((dev_ / "arm_truth.yaml").string())["right"];
-  ASSERT_EQ(arm_truth["postures"].as<int>(), 8);
-  const auto S_t = arm_truth["gravity_scale"].as<std::vector<double>>();
-  const auto b_t = arm_truth["bias_torque_nm"].as<std::vector<double>>();
-  int identified = 0;
-  for (std::size_t j = 0; j < 6; ++j) {
-    const bool with_scale = res["S_g_sigma"][j].get<double>() > 0.0;
-    identified += with_scale ? 1 : 0;
-    std::printf("  J%zu: S_g %.3f (truth %.3f)%s  tau_b %+.4f (truth %+.4f) N·m\n", j + 1, S[j],
-                S_t[j], with_scale ? "" : " kept", b[j], b_t[j]);
-    if (with_scale) {
-      EXPECT_NEAR(S[j], S_t[j], 0.05 * std::abs(S_t[j])) << "J" << j + 1;
-    }
-    EXPECT_NEAR(b[j], b_t[j], 0.03) << "J" << j + 1;
-  }
+  const int identified = expect_arm_gravity_recovered(r, out);
   EXPECT_GE(identified, 2);  // J2 and J3 carry the arm's weight
   EXPECT_NE(arm_at_end().find("drives enabled 0/6"), std::string::npos);
 }
@@ -498,28 +511,7 @@ TEST_F(CalibrateHardware, LeftHandOnOperatorGuidedPosturesThenGraspAndPedal) {
   // Per posture: take the arm, bring it to the target, let go; then take it back to the start.
   ASSERT_EQ(r.prompts.size(), 3u * 8u + 2u) << r.out;
   EXPECT_EQ(r.out.find("not yet:"), std::string::npos) << "a target asked for twice";
-  const std::size_t j0 = r.out.find("{\"step\":\"arm-gravity\"");
-  ASSERT_NE(j0, std::string::npos) << r.out;
-  const nlohmann::json res = nlohmann::json::parse(r.out.substr(j0, r.out.find('\n', j0) - j0));
-  const auto S = written(out)["arm"]["gravity_scale"].as<std::vector<double>>();
-  const auto b = written(out)["arm"]["bias_torque_nm"].as<std::vector<double>>();
-  std::printf("left arm-gravity: %d samples, %d skipped after late cycles\n",
-              res["samples"].get<int>(), res["late_skipped"].get<int>());
-  const YAML::Node arm_truth = YAML::LoadFile((dev_ / "arm_truth.yaml").string())["left"];
-  ASSERT_EQ(arm_truth["postures"].as<int>(), 8);
-  const auto S_t = arm_truth["gravity_scale"].as<std::vector<double>>();
-  const auto b_t = arm_truth["bias_torque_nm"].as<std::vector<double>>();
-  int identified = 0;
-  for (std::size_t j = 0; j < 6; ++j) {
-    const bool with_scale = res["S_g_sigma"][j].get<double>() > 0.0;
-    identified += with_scale ? 1 : 0;
-    std::printf("  left J%zu: S_g %.3f (truth %.3f)%s  tau_b %+.4f (truth %+.4f) N·m\n", j + 1,
-                S[j], S_t[j], with_scale ? "" : " kept", b[j], b_t[j]);
-    if (with_scale) {
-      EXPECT_NEAR(S[j], S_t[j], 0.05 * std::abs(S_t[j])) << "J" << j + 1;
-    }
-    EXPECT_NEAR(b[j], b_t[j], 0.03) << "J" << j + 1;
-  }
+  const int identified = expect_arm_gravity_recovered(r, out);
   EXPECT_GE(identified, 2);
 
   // The grasp of the left hand from the calibrated file (arm-gravity kept the grasp as it was).
@@ -535,7 +527,8 @@ TEST_F(CalibrateHardware, LeftHandOnOperatorGuidedPosturesThenGraspAndPedal) {
   EXPECT_EQ(got["sign"].as<double>(), want["sign"].as<double>());
   EXPECT_NEAR(std::remainder(open - t_open, 360.0), 0.0, 0.2);
   EXPECT_NEAR(closed - open, t_closed - t_open, 0.2);
-  EXPECT_EQ(written(out2)["arm"]["gravity_scale"].as<std::vector<double>>(), S);
+  EXPECT_EQ(written(out2)["arm"]["gravity_scale"].as<std::vector<double>>(),
+            written(out)["arm"]["gravity_scale"].as<std::vector<double>>());
 
   const StepRun pd = run_step("pedal", out2, "", {});
   ASSERT_EQ(pd.exit_code, 0) << pd.out;
