@@ -285,7 +285,6 @@ TEST_F(ConsoleHardware, SixtySecondsOnTheEmulatedRigTrackLikeTheEmulatedMode) {
   EXPECT_LE(second.not_ok[1], second.stall_samples) << "left, run 2";
 }
 
-
 // The stops through the emulate process: SIGTERM, an e-stop from the command file (as the page
 // sends it), and an exception thrown from the 200 Hz cycle after activation
 // (--inject-exception-after). Each is named on exit and leaves both emulated arms disabled; the
