@@ -174,6 +174,18 @@ std::string action_for(const std::string& prompt, const std::string& side) {
 
 YAML::Node written(const fs::path& p) { return YAML::LoadFile(p.string()); }
 
+// The grasp endpoints written by the step against the rig's truth: the same sign, the open end
+// within 0.2° (modulo the seam), the travel within 0.2°.
+void expect_grasp_recovered(const YAML::Node& got, const YAML::Node& want, const char* what) {
+  const double open = got["open_deg"].as<double>(), closed = got["closed_deg"].as<double>();
+  const double t_open = want["open_deg"].as<double>(), t_closed = want["closed_deg"].as<double>();
+  std::printf("%s: sign %+.0f open %.2f closed %.2f deg (truth %+.0f, %.2f, %.2f)\n", what,
+              got["sign"].as<double>(), open, closed, want["sign"].as<double>(), t_open, t_closed);
+  EXPECT_EQ(got["sign"].as<double>(), want["sign"].as<double>());
+  EXPECT_NEAR(std::remainder(open - t_open, 360.0), 0.0, 0.2);
+  EXPECT_NEAR(closed - open, t_closed - t_open, 0.2);
+}
+
 struct StepRun {
   int exit_code = -1;
   std::vector<std::string> prompts;
@@ -518,15 +530,9 @@ TEST_F(CalibrateHardware, LeftHandOnOperatorGuidedPosturesThenGraspAndPedal) {
   const fs::path out2 = dir_ / "out2.yaml";
   const StepRun g = run_step("grasp", out, out2, {});
   ASSERT_EQ(g.exit_code, 0) << g.out;
-  const YAML::Node got = written(out2)["grasp"];
-  const YAML::Node want = YAML::LoadFile((dev_ / "leader_left.yaml").string())["grasp"];
-  const double open = got["open_deg"].as<double>(), closed = got["closed_deg"].as<double>();
-  const double t_open = want["open_deg"].as<double>(), t_closed = want["closed_deg"].as<double>();
-  std::printf("left grasp: sign %+.0f open %.2f closed %.2f deg (truth %+.0f, %.2f, %.2f)\n",
-              got["sign"].as<double>(), open, closed, want["sign"].as<double>(), t_open, t_closed);
-  EXPECT_EQ(got["sign"].as<double>(), want["sign"].as<double>());
-  EXPECT_NEAR(std::remainder(open - t_open, 360.0), 0.0, 0.2);
-  EXPECT_NEAR(closed - open, t_closed - t_open, 0.2);
+  expect_grasp_recovered(written(out2)["grasp"],
+                         YAML::LoadFile((dev_ / "leader_left.yaml").string())["grasp"],
+                         "left grasp");
   EXPECT_EQ(written(out2)["arm"]["gravity_scale"].as<std::vector<double>>(),
             written(out)["arm"]["gravity_scale"].as<std::vector<double>>());
 
@@ -545,15 +551,7 @@ TEST_F(CalibrateHardware, GraspRecoversTheLeverEndpoints) {
   const StepRun r = run_step("grasp", start, out, {});
   ASSERT_EQ(r.exit_code, 0) << r.out;
   ASSERT_EQ(r.prompts.size(), 3u) << r.out;
-  const YAML::Node got = written(out)["grasp"];
-  const YAML::Node want = leader_truth_["grasp"];
-  const double open = got["open_deg"].as<double>(), closed = got["closed_deg"].as<double>();
-  const double t_open = want["open_deg"].as<double>(), t_closed = want["closed_deg"].as<double>();
-  std::printf("grasp on hardware: sign %+.0f open %.2f closed %.2f deg (truth %+.0f, %.2f, %.2f)\n",
-              got["sign"].as<double>(), open, closed, want["sign"].as<double>(), t_open, t_closed);
-  EXPECT_EQ(got["sign"].as<double>(), want["sign"].as<double>());
-  EXPECT_NEAR(std::remainder(open - t_open, 360.0), 0.0, 0.2);
-  EXPECT_NEAR(closed - open, t_closed - t_open, 0.2);
+  expect_grasp_recovered(written(out)["grasp"], leader_truth_["grasp"], "grasp on hardware");
 }
 
 TEST_F(CalibrateHardware, PedalEdgesGiveThePolarityAndNothingIsWritten) {

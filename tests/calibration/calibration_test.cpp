@@ -184,6 +184,23 @@ void oracle_gravity(sim::LeaderWorld& w, int arm, const std::vector<devices::Arm
   }
 }
 
+// The step's S_g and tau_b against the oracle's S, b over the same postures: S_g within 5 % where
+// the scale was identified, tau_b within 0.03 N·m (the calibration issue's tolerances), and J2
+// and J3, which carry the arm's weight, identified.
+void expect_matches_oracle(const ArmGravityResult& r, const devices::ArmVector& S,
+                           const devices::ArmVector& b) {
+  for (std::size_t j = 0; j < 6; ++j) {
+    std::printf("  J%zu: S_g %.3f (truth %.3f)  tau_b %+.3f (truth %+.3f)\n", j + 1, r.S_g[j], S[j],
+                r.tau_b_nm[j], b[j]);
+    if (r.scale_identified[j]) {
+      EXPECT_NEAR(r.S_g[j], S[j], 0.05 * std::abs(S[j])) << "J" << j + 1;
+    }
+    EXPECT_NEAR(r.tau_b_nm[j], r.scale_identified[j] ? b[j] : 0.0, 0.03) << "J" << j + 1;
+  }
+  EXPECT_TRUE(r.scale_identified[1]);
+  EXPECT_TRUE(r.scale_identified[2]);
+}
+
 TEST(CalibrateArmGravity, RecoversScaleAndBiasPerJoint) {
   test::SimRig sim(test::SimRig::default_config());
   std::vector<std::string> log;
@@ -197,17 +214,8 @@ TEST(CalibrateArmGravity, RecoversScaleAndBiasPerJoint) {
   std::printf("%s", r.summary().c_str());
   devices::ArmVector S{}, b{};
   oracle_gravity(sim.world(), sim.arm(), arm_gravity_postures(centre, o), o.sweep_rad, S, b);
-  for (std::size_t j = 0; j < 6; ++j) {
-    std::printf("  J%zu: S_g %.3f (truth %.3f)  tau_b %+.3f (truth %+.3f)  drive scale %.3f\n",
-                j + 1, r.S_g[j], S[j], r.tau_b_nm[j], b[j], sim.world().drive_scale(0)[j]);
-    if (r.scale_identified[j]) {
-      EXPECT_NEAR(r.S_g[j], S[j], 0.05 * std::abs(S[j])) << "J" << j + 1;
-    }
-    EXPECT_NEAR(r.tau_b_nm[j], r.scale_identified[j] ? b[j] : 0.0, 0.03) << "J" << j + 1;
-  }
+  expect_matches_oracle(r, S, b);
   EXPECT_FALSE(r.scale_identified[0]);  // J1: vertical axis, no gravity
-  EXPECT_TRUE(r.scale_identified[1]);
-  EXPECT_TRUE(r.scale_identified[2]);
 }
 
 // Guided postures: the simulated person brings the floating arm to each target and holds it, the
@@ -243,16 +251,7 @@ TEST(CalibrateArmGravity, GuidedPosturesRecoverScaleAndBiasAsCommandedOnesDo) {
   }
   devices::ArmVector S{}, b{};
   oracle_gravity(sim.world(), sim.arm(), targets, o.sweep_rad, S, b);
-  for (std::size_t j = 0; j < 6; ++j) {
-    std::printf("  J%zu: S_g %.3f (truth %.3f)  tau_b %+.3f (truth %+.3f)\n", j + 1, r.S_g[j], S[j],
-                r.tau_b_nm[j], b[j]);
-    if (r.scale_identified[j]) {
-      EXPECT_NEAR(r.S_g[j], S[j], 0.05 * std::abs(S[j])) << "J" << j + 1;
-    }
-    EXPECT_NEAR(r.tau_b_nm[j], r.scale_identified[j] ? b[j] : 0.0, 0.03) << "J" << j + 1;
-  }
-  EXPECT_TRUE(r.scale_identified[1]);
-  EXPECT_TRUE(r.scale_identified[2]);
+  expect_matches_oracle(r, S, b);
 }
 
 // A person who does not bring the arm within the tolerance is asked again, then the step aborts
@@ -386,14 +385,7 @@ TEST(EmulatedCalibration, ArmGravityThroughThePiperProtocol) {
   std::printf("emulated: %s", r.summary().c_str());
   devices::ArmVector S{}, b{};
   oracle_gravity(sim.world(), sim.arm(), arm_gravity_postures(centre, o), o.sweep_rad, S, b);
-  for (std::size_t j = 0; j < 6; ++j) {
-    if (r.scale_identified[j]) {
-      EXPECT_NEAR(r.S_g[j], S[j], 0.05 * std::abs(S[j])) << "J" << j + 1;
-    }
-    EXPECT_NEAR(r.tau_b_nm[j], r.scale_identified[j] ? b[j] : 0.0, 0.03) << "J" << j + 1;
-  }
-  EXPECT_TRUE(r.scale_identified[1]);
-  EXPECT_TRUE(r.scale_identified[2]);
+  expect_matches_oracle(r, S, b);
 }
 
 TEST(EmulatedCalibration, GraspOverTheSerialLinkAndPedalOverEvdev) {
