@@ -342,17 +342,11 @@ void RigEmulator::act_person(int64_t sim_ns) noexcept {
   for (std::size_t a = 0; a < kHands; ++a) {
     const int arm = static_cast<int>(a);
     Person& pe = person_[a];
-    sim::PiperVector hand{};
     if (pe.guide) {
-      const sim::RigVector q = world_->q(arm), qd = world_->qd(arm);
-      sim::PiperVector qa{}, qda{};
-      for (std::size_t j = 0; j < 6; ++j) {
-        qa[j] = q[j];
-        qda[j] = qd[j];
-      }
-      hand = pe.guide->torque_nm(qa, qda, sim_ns, world_->dt_s());
+      pe.guide->act(*world_, arm, sim_ns);
+    } else {
+      world_->set_arm_hand_torque(arm, sim::PiperVector{});
     }
-    world_->set_arm_hand_torque(arm, hand);
     if (person_[a].grip) continue;
     const core::Vec3 tau =
         person_[a].load_nm != 0.0

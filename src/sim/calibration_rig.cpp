@@ -179,6 +179,16 @@ PiperVector ArmGuide::torque_nm(const PiperVector& q_rad, const PiperVector& qd_
   return tau;
 }
 
+void ArmGuide::act(LeaderWorld& world, int arm, int64_t now_ns) noexcept {
+  const RigVector q = world.q(arm), qd = world.qd(arm);
+  PiperVector qa{}, qda{};
+  for (std::size_t j = 0; j < 6; ++j) {
+    qa[j] = q[j];
+    qda[j] = qd[j];
+  }
+  world.set_arm_hand_torque(arm, torque_nm(qa, qda, now_ns, world.dt_s()));
+}
+
 core::Vec3 wrist_axis_W(const LeaderWorld& world, int arm, int axis) {
   const auto& chain = world.true_chain(arm);
   model::Workspace ws(chain);
@@ -200,15 +210,7 @@ void CalibrationRig::clear_wrench() {
 }
 
 void CalibrationRig::hand_tick(int64_t now) {
-  if (guide_) {
-    const RigVector q = world_->q(arm_), qd = world_->qd(arm_);
-    PiperVector qa{}, qda{};
-    for (std::size_t j = 0; j < 6; ++j) {
-      qa[j] = q[j];
-      qda[j] = qd[j];
-    }
-    world_->set_arm_hand_torque(arm_, guide_->torque_nm(qa, qda, now, world_->dt_s()));
-  }
+  if (guide_) guide_->act(*world_, arm_, now);
   if (grip_) {
     grip_->update(now);
     // The operator model holds every hand it is configured for; only this one is gripped.

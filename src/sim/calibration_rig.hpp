@@ -53,6 +53,9 @@ class ArmGuide {
   ArmGuide(const PiperVector& from_rad, const PiperVector& to_rad, int64_t t0_ns);
   [[nodiscard]] PiperVector torque_nm(const PiperVector& q_rad, const PiperVector& qd_rad_s,
                                       int64_t now_ns, double dt_s) noexcept;
+  // One physics step's hands on `arm` of `world`: its joints 1–6 read, torque_nm applied
+  // (LeaderWorld::set_arm_hand_torque).
+  void act(LeaderWorld& world, int arm, int64_t now_ns) noexcept;
   // Time to reach the target, s.
   [[nodiscard]] double duration_s() const { return duration_s_; }
   [[nodiscard]] const PiperVector& target_rad() const { return to_; }
