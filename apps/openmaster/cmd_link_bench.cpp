@@ -1,5 +1,5 @@
 // `openmaster link-bench`: the paper's communication test over the DDS link, in two processes on
-// this machine (loopback; the command starts itself again as the echo peer).
+// this machine (loopback by default; the command starts itself again as the echo peer).
 //
 // ping (this process)                               echo (child: link-bench --role echo)
 //   MasterState, 96 B, --rate Hz, --duration s  -->  rt/<ns>/<side>/master_state
@@ -19,12 +19,21 @@
 // hold). Size-changing corruptions cannot travel as the fixed-size DDS type and are counted as
 // not sent.
 // Then, if /usr/bin/ddsperf exists, `ddsperf pong` + `ddsperf ping <rate>Hz size <payload>` run
-// in the same invocation under the same loopback-only configuration, as the reference RTT.
+// in the same invocation under the same configuration (pong with the echo's), as the reference
+// RTT.
+// By default both ends stay on loopback (link::DdsConfig's defaults). Over a real link:
+// --config FILE takes the `dds` section of a YAML file (network_interface, peers, multicast,
+// security; config/dds.yaml), --echo-config FILE the echo peer's (default: the same), and
+// --echo-netns NAME starts the echo peer and ddsperf's pong in network namespace NAME
+// (/run/netns/NAME, `ip netns add`), so that one invocation measures across a veth pair
+// (scripts/netns-link, docs/deployment.md).
 // ddsperf's ping reports (t_now − t_sent) / 2 per pong, i.e. half the round trip; the bench
 // doubles its figures so that the comparison is round trip against round trip.
 
+#include <fcntl.h>
 #include <fmt/core.h>
 #include <fmt/os.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -45,6 +54,7 @@
 #include <vector>
 
 #include "core/clock.hpp"
+#include "core/config.hpp"
 #include "core/rate_loop.hpp"
 #include "core/realtime.hpp"
 #include "core/spsc_ring.hpp"
@@ -83,8 +93,21 @@ struct Options {
   // drift and the phase sweeps; this detuning sweeps it here (1000 ppm: a full 5 ms sweep every
   // 5 s, six sweeps in the paper's 30 s).
   double scheduled_detune_ppm = 1000.0;
-  std::string inject;   // FaultStage spec ("" or "none": no faults)
-  int rt_priority = 0;  // SCHED_FIFO priority of the DDS threads and the scheduled receiver
+  std::string inject;       // FaultStage spec ("" or "none": no faults)
+  int rt_priority = 0;      // SCHED_FIFO priority of the DDS threads and the scheduled receiver
+  std::string config_path;  // --config: the `dds` section of this process's participants
+  std::string echo_config_path;  // --echo-config: the echo peer's (default: config_path)
+  std::string echo_netns;        // --echo-netns: network namespace of the echo peer and pong
+  link::DdsConfig dds;           // from config_path (defaults: loopback only)
+};
+
+// What --config FILE may set: the `dds` section (as in `console`/`follower` --config).
+struct LinkBenchConfig {
+  link::DdsConfig dds;
+  template <class V>
+  void visit(V& v) {
+    v("dds", dds);
+  }
 };
 
 struct Percentiles {
@@ -143,9 +166,10 @@ openmaster::follower::EndpointAdapter make_adapter(Side side, int64_t now) {
   return a;
 }
 
+// The file's `dds` section with the bench's own settings over it (--domain only when given).
 link::DdsConfig dds_config(const Options& o, const std::string& ns) {
-  link::DdsConfig c;
-  c.domain_id = o.domain_id;
+  link::DdsConfig c = o.dds;
+  if (o.domain_id != -1) c.domain_id = o.domain_id;
   c.topic_namespace = ns;
   c.history_depth = o.history_depth;
   c.realtime_priority = o.rt_priority;
@@ -309,10 +333,33 @@ struct DdsperfResult {
   int64_t count = 0;
 };
 
-pid_t spawn(const std::vector<std::string>& args, const std::string& uri, const char* out_path) {
+// /run/netns/NAME (made by `ip netns add NAME`), checked before anything is started.
+std::string netns_path(const std::string& name) {
+  const std::string path = "/run/netns/" + name;
+  if (access(path.c_str(), R_OK) != 0) {
+    throw std::invalid_argument("link-bench --echo-netns: no network namespace '" + name + "' (" +
+                                path + " not readable; create it with `ip netns add`)");
+  }
+  return path;
+}
+
+// Starts `args` with CYCLONEDDS_URI = uri, in network namespace `netns` unless "" (then the
+// child enters it before exec; exit code 126 and a message on stderr when it cannot).
+pid_t spawn(const std::vector<std::string>& args, const std::string& uri, const char* out_path,
+            const std::string& netns = "") {
+  const std::string ns_path = netns.empty() ? std::string() : netns_path(netns);
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error("link-bench: fork failed");
   if (pid == 0) {
+    if (!ns_path.empty()) {
+      const int fd = open(ns_path.c_str(), O_RDONLY | O_CLOEXEC);
+      if (fd < 0 || setns(fd, CLONE_NEWNET) != 0) {
+        constexpr char kMsg[] = "link-bench: cannot enter the echo's network namespace\n";
+        (void)!write(STDERR_FILENO, kMsg, sizeof(kMsg) - 1);
+        _exit(126);
+      }
+      close(fd);
+    }
     setenv("CYCLONEDDS_URI", uri.c_str(), 1);
     if (out_path != nullptr) {
       if (std::freopen(out_path, "w", stdout) == nullptr) _exit(127);
@@ -338,7 +385,9 @@ bool wait_child(pid_t pid, double timeout_s, int& status) {
   return false;
 }
 
-DdsperfResult run_ddsperf(const Options& o, const link::DdsConfig& cfg, int domain) {
+// pong with the echo's configuration (and in its namespace), ping with this process's.
+DdsperfResult run_ddsperf(const Options& o, const link::DdsConfig& cfg,
+                          const link::DdsConfig& echo_cfg, int domain) {
   DdsperfResult r;
   const char* exe = "/usr/bin/ddsperf";
   if (access(exe, X_OK) != 0) {
@@ -346,11 +395,12 @@ DdsperfResult run_ddsperf(const Options& o, const link::DdsConfig& cfg, int doma
     return r;
   }
   const std::string uri = link::dds_config_xml(cfg);
+  const std::string echo_uri = link::dds_config_xml(echo_cfg);
   const int secs = std::max(2, static_cast<int>(std::lround(o.ddsperf_duration_s)));
   const std::string dom = std::to_string(domain);
   const std::string out = "/tmp/openmaster-link-bench-ddsperf-" + std::to_string(getpid()) + ".txt";
-  const pid_t pong =
-      spawn({exe, "-i", dom, "-D", std::to_string(secs + 3), "pong"}, uri, "/dev/null");
+  const pid_t pong = spawn({exe, "-i", dom, "-D", std::to_string(secs + 3), "pong"}, echo_uri,
+                           "/dev/null", o.echo_netns);
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   const std::string rate = fmt::format("{}Hz", static_cast<int>(std::lround(o.rate_hz)));
   const pid_t ping = spawn({exe, "-i", dom, "-D", std::to_string(secs), "ping", rate, "size",
@@ -425,6 +475,7 @@ struct PingRun {
   std::map<std::string, double> rep;  // the echo peer's report
   DdsperfResult perf;
   std::string load_before;
+  std::string route_ping, route_echo;  // route(): interface -> peers of either end
 };
 
 // --json: the run's figures as one JSON object (to a file, or stdout for "-").
@@ -447,12 +498,14 @@ void write_ping_json(const Options& oo, const PingRun& p, const Percentiles& rtt
       "  \"sent\": {}, \"delivered\": {}, \"lost\": {}, \"duplicated\": {}, \"reordered\": {},\n"
       "  \"round_trips\": {}, \"write_failures\": {}, \"malformed\": {},\n"
       "  \"load_average\": {{\"before\": \"{}\", \"after\": \"{}\"}}, \"cpus\": {}, "
-      "\"rt_priority\": {},\n",
+      "\"rt_priority\": {},\n"
+      "  \"route\": {{\"ping\": \"{}\", \"echo\": \"{}\", \"echo_netns\": \"{}\"}},\n",
       oo.rate_hz, oo.duration_s, oo.payload_bytes, domain, sent, delivered, lost,
       static_cast<int64_t>(get("duplicates")) + dup,
       static_cast<int64_t>(get("reordered")) + reordered, echoed, write_failures,
       static_cast<int64_t>(get("dropped")), load_before, load_after,
-      std::thread::hardware_concurrency(), oo.rt_priority);
+      std::thread::hardware_concurrency(), oo.rt_priority, p.route_ping, p.route_echo,
+      oo.echo_netns);
   j += "  \"malformed_by_reason\": {";
   for (std::size_t i = 0, k = 0; i < link::kDropReasonCount; ++i) {
     const auto c = static_cast<int64_t>(get(fmt::format("drop_{}", i).c_str()));
@@ -586,38 +639,62 @@ int64_t report_ping(const Options& oo, const PingRun& p) {
   return lost;
 }
 
-// The echo peer: this executable again, with the ping's settings; it writes its figures to
-// `report` when done.
+// The echo peer: this executable again, with the ping's settings (its own --config and network
+// namespace when given); it writes its figures to `report` when done.
 pid_t spawn_echo(const Options& oo, const std::string& self_exe, int domain,
                  const std::string& report, const std::string& uri) {
-  return spawn({self_exe,
-                "link-bench",
-                "--role",
-                "echo",
-                "--rate",
-                fmt::format("{}", oo.rate_hz),
-                "--duration",
-                fmt::format("{}", oo.duration_s),
-                "--side",
-                oo.side,
-                "--domain",
-                std::to_string(domain),
-                "--namespace",
-                oo.topic_namespace,
-                "--depth",
-                std::to_string(oo.history_depth),
-                "--scheduled-rate",
-                fmt::format("{}", oo.scheduled_rate_hz),
-                "--scheduled-detune-ppm",
-                fmt::format("{}", oo.scheduled_detune_ppm),
-                "--rt-priority",
-                std::to_string(oo.rt_priority),
-                "--report",
-                report},
-               uri, nullptr);
+  std::vector<std::string> args{self_exe,
+                                "link-bench",
+                                "--role",
+                                "echo",
+                                "--rate",
+                                fmt::format("{}", oo.rate_hz),
+                                "--duration",
+                                fmt::format("{}", oo.duration_s),
+                                "--side",
+                                oo.side,
+                                "--domain",
+                                std::to_string(domain),
+                                "--namespace",
+                                oo.topic_namespace,
+                                "--depth",
+                                std::to_string(oo.history_depth),
+                                "--scheduled-rate",
+                                fmt::format("{}", oo.scheduled_rate_hz),
+                                "--scheduled-detune-ppm",
+                                fmt::format("{}", oo.scheduled_detune_ppm),
+                                "--rt-priority",
+                                std::to_string(oo.rt_priority),
+                                "--report",
+                                report};
+  const std::string& config = oo.echo_config_path.empty() ? oo.config_path : oo.echo_config_path;
+  if (!config.empty()) {
+    args.emplace_back("--config");
+    args.push_back(config);
+  }
+  return spawn(args, uri, nullptr, oo.echo_netns);
 }
 
-int run_ping(const Options& o, const std::string& self_exe) {
+// The echo peer's `dds` section: --echo-config, else the ping's own.
+link::DdsConfig echo_dds_config(const Options& oo) {
+  Options e = oo;
+  if (!oo.echo_config_path.empty()) {
+    LinkBenchConfig c;
+    openmaster::core::apply_file(c, oo.echo_config_path);
+    e.dds = c.dds;
+  }
+  return dds_config(e, oo.topic_namespace);
+}
+
+// "lo → localhost" or "veth0 → 10.0.0.2, …": where a configuration sends its traffic.
+std::string route(const link::DdsConfig& c) {
+  std::string peers;
+  for (const auto& p : c.peers) peers += (peers.empty() ? "" : ", ") + p;
+  return fmt::format("{} -> {}", c.network_interface.empty() ? "(any)" : c.network_interface,
+                     peers.empty() ? "(no peers)" : peers);
+}
+
+void check_ping_options(const Options& o) {
   if (o.payload_bytes != static_cast<int>(link::kMasterStateWireSize)) {
     throw std::invalid_argument(fmt::format(
         "--payload: the link carries MasterState, {} bytes; got {} (other sizes are not "
@@ -627,6 +704,10 @@ int run_ping(const Options& o, const std::string& self_exe) {
   if (o.rate_hz <= 0 || o.rate_hz > 10000 || o.duration_s <= 0) {
     throw std::invalid_argument("--rate must be in (0, 10000] Hz and --duration > 0 s");
   }
+}
+
+int run_ping(const Options& o, const std::string& self_exe) {
+  check_ping_options(o);
   const Side side = parse_side(o.side);
   const int64_t n = samples_for(o);
   const bool inject = !o.inject.empty() && o.inject != "none";
@@ -642,6 +723,9 @@ int run_ping(const Options& o, const std::string& self_exe) {
   link::DdsParticipant rx(dds_config(oo, oo.topic_namespace + "_echo"));
   const int domain = tx.domain_id();
   const std::string uri = link::dds_config_xml(dds_config(oo, oo.topic_namespace));
+  const link::DdsConfig echo_cfg = echo_dds_config(oo);
+  const std::string route_ping = route(dds_config(oo, oo.topic_namespace));
+  const std::string route_echo = route(echo_cfg);
 
   // The echo peer: this executable again.
   const pid_t echo_pid = spawn_echo(oo, self_exe, domain, report, uri);
@@ -677,10 +761,11 @@ int run_ping(const Options& o, const std::string& self_exe) {
 
   const std::string load_before = load_average();
   fmt::print(
-      "link-bench: {} samples of {} B at {} Hz ({} s) on {} (domain {}, loopback), load "
-      "average {}, {} CPUs{}\n",
-      n, link::kMasterStateWireSize, oo.rate_hz, oo.duration_s, pub.topic(), domain, load_before,
-      std::thread::hardware_concurrency(),
+      "link-bench: {} samples of {} B at {} Hz ({} s) on {} (domain {}; ping {}, echo {}{}), "
+      "load average {}, {} CPUs{}\n",
+      n, link::kMasterStateWireSize, oo.rate_hz, oo.duration_s, pub.topic(), domain, route_ping,
+      route_echo, oo.echo_netns.empty() ? "" : " in network namespace " + oo.echo_netns,
+      load_before, std::thread::hardware_concurrency(),
       oo.rt_priority > 0 ? fmt::format(", DDS threads SCHED_FIFO {}", oo.rt_priority) : "");
   std::fflush(stdout);
   openmaster::core::RateLoop loop(clock, static_cast<int64_t>(std::llround(1e9 / oo.rate_hz)));
@@ -737,7 +822,7 @@ int run_ping(const Options& o, const std::string& self_exe) {
 
   DdsperfResult perf;
   if (oo.ddsperf) {
-    perf = run_ddsperf(oo, dds_config(oo, oo.topic_namespace), domain);
+    perf = run_ddsperf(oo, dds_config(oo, oo.topic_namespace), echo_cfg, domain);
   } else {
     perf.note = "skipped (--no-ddsperf)";
   }
@@ -757,6 +842,8 @@ int run_ping(const Options& o, const std::string& self_exe) {
   run.rep = rep;
   run.perf = perf;
   run.load_before = load_before;
+  run.route_ping = route_ping;
+  run.route_echo = route_echo;
   const int64_t lost = report_ping(oo, run);
   // With injected faults, loss and malformed samples are the point: only write failures fail.
   if (stage) return write_failures == 0 ? 0 : 1;
@@ -795,11 +882,26 @@ const openmaster::cli::Registration kRegistration{
                      "SCHED_FIFO priority of CycloneDDS's receive/delivery/event threads (both "
                      "processes and the ddsperf reference) and of the scheduled receiver; 0: off")
           ->capture_default_str();
+      sub.add_option("--config", o->config_path,
+                     "YAML whose `dds` section (network_interface, peers, …; config/dds.yaml) "
+                     "this process uses; --domain/--namespace/--depth/--rt-priority override it "
+                     "(default: loopback only)");
+      sub.add_option("--echo-config", o->echo_config_path,
+                     "(ping) the echo peer's and ddsperf pong's `dds` YAML (default: --config)");
+      sub.add_option("--echo-netns", o->echo_netns,
+                     "(ping) start the echo peer and ddsperf pong in this network namespace "
+                     "(/run/netns/NAME, `ip netns add`; needs CAP_SYS_ADMIN)");
       sub.add_option("--inject", o->inject,
                      "fault stage spec on the ping's wire bytes, e.g. "
                      "loss=0.01,dup=0.01,corrupt=0.01,stop=10s+100ms (link/fault_stage.hpp)");
       sub.callback([o] {
         int code = 0;
+        if (!o->config_path.empty()) {
+          LinkBenchConfig c;
+          openmaster::core::apply_file(c, o->config_path);
+          o->dds = c.dds;
+        }
+        if (!o->echo_netns.empty()) (void)netns_path(o->echo_netns);
         if (o->role == "echo") {
           if (o->report_path.empty() || o->topic_namespace.empty()) {
             throw std::invalid_argument("--role echo needs --report and --namespace");
