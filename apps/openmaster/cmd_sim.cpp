@@ -70,10 +70,19 @@ nlohmann::json summary_json(const SimArgs& args, const session::SimSessionOption
   doc["wall_s"] = r.wall_s;
   doc["missed_deadlines"] = r.missed_deadlines;
   for (std::size_t k = 0; k < 2; ++k) {
-    doc["loops"][k == 0 ? "console_200hz" : "follower_1khz"] = {
-        {"missed_deadlines", r.missed_by_loop[k]},
-        {"overruns", r.overruns_by_loop[k]},
-        {"max_late_ms", r.max_late_ms_by_loop[k]}};
+    nlohmann::json& loop = doc["loops"][k == 0 ? "console_200hz" : "follower_1khz"];
+    loop = {{"missed_deadlines", r.missed_by_loop[k]},
+            {"overruns", r.overruns_by_loop[k]},
+            {"max_late_ms", r.max_late_ms_by_loop[k]}};
+    // Paced: wake-up lateness relative to the run's earliest wake (session/slot_monitor.hpp).
+    const session::LatenessFigures& w = r.lateness_by_loop[k];
+    if (w.samples > 0) {
+      loop["wake_late_ms"] = {{"p50", static_cast<double>(w.p50_ns) * 1e-6},
+                              {"p99", static_cast<double>(w.p99_ns) * 1e-6},
+                              {"max", static_cast<double>(w.max_ns) * 1e-6},
+                              {"samples", w.samples},
+                              {"out_of_range", w.out_of_range}};
+    }
   }
   doc["recording"] = {{"file", r.recording.string()},
                       {"messages", r.recorded},

@@ -206,6 +206,7 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
     r.missed_by_loop[k] = f.missed;
     r.overruns_by_loop[k] = f.overruns;
     r.max_late_ms_by_loop[k] = static_cast<double>(f.max_late_ns) * 1e-6;
+    r.lateness_by_loop[k] = slots[k].lateness();
     r.missed_deadlines += f.missed;
   }
   r.recorded = stats.written;

@@ -22,6 +22,7 @@
 #include "session/console_side.hpp"
 #include "session/operator_timeline.hpp"
 #include "session/page_control.hpp"
+#include "session/slot_monitor.hpp"
 #include "sim/follower_world.hpp"
 #include "sim/operator_model.hpp"
 #include "sim/sim_devices.hpp"
@@ -104,6 +105,9 @@ struct SimSessionResult {
   std::array<int64_t, 2> missed_by_loop{};
   std::array<int64_t, 2> overruns_by_loop{};
   std::array<double, 2> max_late_ms_by_loop{};
+  // Paced sessions: the distribution of each loop's wake-up lateness (p50/p99/max relative to the
+  // run's earliest wake, SlotMonitor::lateness()).
+  std::array<LatenessFigures, 2> lateness_by_loop{};
   uint64_t recorded = 0;
   uint64_t record_dropped = 0;
   uint64_t link_published = 0;

@@ -250,6 +250,39 @@ TEST(SlotMonitor, CountsOffSlotCyclesAndPacedLatenessEpisodes) {
   EXPECT_EQ(paced.figures().max_late_ns, 2'000'000);
 }
 
+// The lateness distribution is taken against the run's earliest wake: a reference cycle that
+// woke 300 µs late does not shift it. 100 cycles: 88 woke 10 µs after the best one, 10 woke
+// 210 µs after it, one 2.51 ms after it; nothing is allocated per cycle.
+TEST(SlotMonitor, LatenessPercentilesAreAboveTheEarliestWakeAndAllocateNothing) {
+  ManualClock wall;
+  wall.t = 1'000'000'000;
+  SlotMonitor m(5'000'000, &wall, 1.0, 0);
+  m.cycle(0);  // the first tick
+  const int64_t wall0 = wall.t + 300'000;
+  wall.t = wall0;
+  m.cycle(5'000'000);  // the reference, 300 µs late
+  {
+    openmaster::test::AllocGuard guard;
+    for (int k = 0; k < 100; ++k) {
+      const int64_t t = 10'000'000 + 5'000'000 * int64_t{k};
+      int64_t late = 10'000;  // −300 µs + 10 µs above the best, relative to the reference
+      if (k == 50) late = 0;  // the best wake of the run
+      if (k >= 60 && k < 70) late = 210'000;
+      if (k == 80) late = 2'510'000;
+      wall.t = wall0 + (t - 5'000'000) - 300'000 + late;
+      m.cycle(t);
+    }
+    EXPECT_EQ(guard.allocations(), 0);
+  }
+  const LatenessFigures w = m.lateness();
+  EXPECT_EQ(w.samples, 100);
+  EXPECT_EQ(w.p50_ns, 10'000);
+  EXPECT_EQ(w.p99_ns, 210'000);
+  EXPECT_EQ(w.max_ns, 2'510'000);
+  EXPECT_EQ(w.out_of_range, 0);
+  EXPECT_EQ(SlotMonitor(5'000'000, nullptr, 1.0, 0).lateness().samples, 0) << "not paced";
+}
+
 TEST(OperatorTimeline, BenchPlanSwitchesSegmentsAtTheirBoundaries) {
   sim::OperatorConfig base;
   const auto plan = plan_operator_segments(Scenario::kBench, 8.0, 3, base, 40.0);
