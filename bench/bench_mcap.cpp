@@ -1,6 +1,7 @@
 // MCAP recording throughput: a 200 Hz session over many channels (JointState / PoseStamped /
 // MasterState mix), written with the synchronous McapWriter (zstd and uncompressed), pushed
-// through a Recorder lane, and read back. Counters: messages/s and payload MB/s.
+// through a Recorder lane, and read back (on one thread, and with the chunks decompressed on a
+// second). Counters: messages/s and payload MB/s.
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
@@ -183,8 +184,12 @@ void BM_LanePushPopJointState(benchmark::State& state) {
 }
 BENCHMARK(BM_LanePushPopJointState);
 
+// Reading back, with the chunks decompressed and checked on the calling thread (prefetch 0) or on
+// a second thread ahead of the walk (prefetch 2, the default); the rate is per wall second.
 void BM_ReadSession(benchmark::State& state) {
   const int channels = 48;
+  McapReadOptions options;
+  options.prefetch_chunks = static_cast<std::size_t>(state.range(0));
   const auto& ticks = payloads(channels);
   const auto path = bench_path("read");
   {
@@ -202,10 +207,12 @@ void BM_ReadSession(benchmark::State& state) {
   for (auto _ : state) {
     McapReader r;
     if (!r.open(path).ok()) state.SkipWithError("open failed");
-    const auto report = r.read_messages([&](const McapMessageView& m) {
-      ++messages;
-      bytes += m.data.size();
-    });
+    const auto report = r.read_messages(
+        [&](const McapMessageView& m) {
+          ++messages;
+          bytes += m.data.size();
+        },
+        options);
     if (!report.status.ok()) state.SkipWithError(report.status.message.c_str());
   }
   state.counters["messages_per_s"] =
@@ -214,7 +221,12 @@ void BM_ReadSession(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(bytes) / 1e6, benchmark::Counter::kIsRate);
   std::filesystem::remove(path);
 }
-BENCHMARK(BM_ReadSession)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ReadSession)
+    ->Arg(0)
+    ->Arg(2)
+    ->ArgName("prefetch")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

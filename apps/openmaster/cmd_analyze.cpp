@@ -37,51 +37,84 @@ void progress(std::size_t done, std::size_t total, const std::string& what) {
   if (done == total) fmt::print(stderr, "\n");
 }
 
+// Analyses a recording one hand at a time (analysis::SessionStream: only one hand's series in
+// memory); with `sections`, renders each hand's report section while its series are at hand.
+analysis::SessionAnalysis analyze_streamed(analysis::SessionStream& stream,
+                                           std::vector<std::string>* sections,
+                                           const analysis::ReferenceComparison* reference) {
+  analysis::SessionAnalysis result;
+  result.notes = stream.session().notes;
+  result.true_follower_lag_s = stream.session().true_follower_lag_s;
+  for (std::size_t h = 0; h < stream.session().hands.size(); ++h) {
+    const analysis::HandData hand = stream.take_hand(h);
+    result.hands.push_back(analysis::analyze_hand(hand));
+    if (sections != nullptr) {
+      sections->push_back(analysis::render_hand_html(result.hands.back(), hand, reference));
+    }
+  }
+  return result;
+}
+
+// The reference recordings under `dir`, analysed; empty (and a message) when there are none.
+std::vector<analysis::SessionAnalysis> analyze_references(const std::string& dir) {
+  std::vector<fs::path> files;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (e.is_regular_file() && e.path().extension() == ".mcap") files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  std::vector<analysis::SessionAnalysis> refs;
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    progress(i, files.size(), files[i].filename().string());
+    try {
+      analysis::SessionStream stream(files[i]);
+      refs.push_back(analyze_streamed(stream, nullptr, nullptr));
+    } catch (const analysis::SessionReadError& e) {
+      fmt::print(stderr, "\nopenmaster analyze: reference skipped: {}\n", e.what());
+    }
+  }
+  progress(files.size(), files.size(), "done");
+  if (refs.empty()) {
+    fmt::print(stderr, "openmaster analyze: --reference {}: no readable .mcap recordings\n", dir);
+  }
+  return refs;
+}
+
 int run(const AnalyzeArgs& args) {
   if (!fs::exists(args.session)) {
     fmt::print(stderr, "openmaster analyze: {}: no such file\n", args.session);
     return 2;
   }
-  analysis::SessionFileInfo info;
-  analysis::SessionData data;
-  try {
-    data = analysis::read_session(args.session, &info);
-  } catch (const analysis::SessionReadError& e) {
-    fmt::print(stderr, "openmaster analyze: {}\n", e.what());
-    return 2;
-  }
-  const analysis::SessionAnalysis result = analysis::analyze_session(data);
-
-  analysis::ReferenceComparison comparison;
-  bool have_reference = false;
-  if (!args.reference.empty()) {
-    std::vector<fs::path> files;
+  // The references first: a hand's report section draws their speed distributions.
+  std::vector<analysis::SessionAnalysis> refs;
+  const bool have_reference = !args.reference.empty();
+  if (have_reference) {
     if (!fs::is_directory(args.reference)) {
       fmt::print(stderr, "openmaster analyze: --reference {}: not a directory\n", args.reference);
       return 2;
     }
-    for (const auto& e : fs::recursive_directory_iterator(args.reference)) {
-      if (e.is_regular_file() && e.path().extension() == ".mcap") files.push_back(e.path());
-    }
-    std::sort(files.begin(), files.end());
-    std::vector<analysis::SessionAnalysis> refs;
-    for (std::size_t i = 0; i < files.size(); ++i) {
-      progress(i, files.size(), files[i].filename().string());
-      try {
-        refs.push_back(analysis::analyze_session(analysis::read_session(files[i])));
-      } catch (const analysis::SessionReadError& e) {
-        fmt::print(stderr, "\nopenmaster analyze: reference skipped: {}\n", e.what());
-      }
-    }
-    progress(files.size(), files.size(), "done");
-    if (refs.empty()) {
-      fmt::print(stderr, "openmaster analyze: --reference {}: no readable .mcap recordings\n",
-                 args.reference);
-      return 2;
-    }
-    comparison = analysis::compare_to_reference(result, refs);
-    have_reference = true;
+    refs = analyze_references(args.reference);
+    if (refs.empty()) return 2;
   }
+  // What a section takes from the comparison (the references' speeds) does not depend on this
+  // session, and a section draws it only for a hand with master-state data.
+  analysis::SessionAnalysis with_master;
+  with_master.hands.emplace_back().has_master = true;
+  const analysis::ReferenceComparison speeds =
+      have_reference ? analysis::compare_to_reference(with_master, refs)
+                     : analysis::ReferenceComparison{};
+
+  analysis::SessionFileInfo info;
+  analysis::SessionAnalysis result;
+  std::vector<std::string> sections;
+  try {
+    analysis::SessionStream stream(args.session, &info);
+    result = analyze_streamed(stream, &sections, have_reference ? &speeds : nullptr);
+  } catch (const analysis::SessionReadError& e) {
+    fmt::print(stderr, "openmaster analyze: {}\n", e.what());
+    return 2;
+  }
+  analysis::ReferenceComparison comparison;
+  if (have_reference) comparison = analysis::compare_to_reference(result, refs);
 
   const fs::path out =
       args.out.empty() ? fs::path(args.session).parent_path() / "analysis" : fs::path(args.out);
@@ -91,8 +124,8 @@ int run(const AnalyzeArgs& args) {
                    {"channels", info.channels}, {"truncated", info.truncated},
                    {"scenario", info.scenario}, {"seed", info.seed}};
   std::ofstream(out / "summary.json") << doc.dump(2) << "\n";
-  std::ofstream(out / "report.html") << analysis::render_html(
-      result, data, "OpenMaster session " + fs::path(args.session).filename().string(),
+  std::ofstream(out / "report.html") << analysis::assemble_html(
+      result, sections, "OpenMaster session " + fs::path(args.session).filename().string(),
       have_reference ? &comparison : nullptr);
   if (!args.quiet) {
     fmt::print("{}", analysis::render_table(result));

@@ -62,6 +62,21 @@ Eigen::Vector3d position_at(const Trajectory& tr, int64_t t_ns) {
   return tr.p_m[k] + f * (tr.p_m[k + 1] - tr.p_m[k]);
 }
 
+// r[k] = max(v[1..k]) (r[0] = INT64_MIN): the first k >= 1 with v[k] >= x is the first with
+// r[k] >= x, found by binary search in the non-decreasing r whatever the order of v.
+std::vector<int64_t> running_max_from_second(const std::vector<int64_t>& v) {
+  std::vector<int64_t> r(v.size(), INT64_MIN);
+  for (std::size_t k = 1; k < v.size(); ++k) r[k] = std::max(r[k - 1], v[k]);
+  return r;
+}
+
+// The first k >= 1 with v[k] >= x, from running_max_from_second(v); v.size() when none.
+std::size_t first_at_or_after(const std::vector<int64_t>& running_max, int64_t x) {
+  if (running_max.size() < 2) return running_max.size();
+  return static_cast<std::size_t>(std::lower_bound(running_max.begin() + 1, running_max.end(), x) -
+                                  running_max.begin());
+}
+
 double median_of(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -75,6 +90,8 @@ std::vector<ReleaseEvent> clutch_releases(const HandData& hand, const ClutchOpti
   const MasterSeries& m = hand.master;
   if (m.size() < 2) return events;
   const bool follower = hand.has_follower();
+  const std::vector<int64_t> source_reached =
+      follower ? running_max_from_second(hand.target.source_stamp_ns) : std::vector<int64_t>{};
   for (const Interval& iv : released_intervals(m, options.min_interval_s)) {
     ReleaseEvent e;
     e.t_release_ns = m.t_ns[iv.off];
@@ -111,12 +128,8 @@ std::vector<ReleaseEvent> clutch_releases(const HandData& hand, const ClutchOpti
           (position_at(f.tip_F, after) - position_at(f.tip_F, e.t_engage_ns)).norm();
       // Target discontinuity: the first target computed from an engaged sample vs the one before.
       const TargetSeries& tg = hand.target;
-      for (std::size_t k = 1; k < tg.t_ns.size(); ++k) {
-        if (tg.source_stamp_ns[k] >= e.t_engage_ns) {
-          e.reengage_jump_m = (tg.tip_F.p_m[k] - tg.tip_F.p_m[k - 1]).norm();
-          break;
-        }
-      }
+      const std::size_t k = first_at_or_after(source_reached, e.t_engage_ns);
+      if (k < tg.t_ns.size()) e.reengage_jump_m = (tg.tip_F.p_m[k] - tg.tip_F.p_m[k - 1]).norm();
     }
     // Pedal → engagement latency: the latest pedal edge within 1 s before the engagement.
     const PedalSeries& p = hand.pedal;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <future>
 #include <numeric>
 
 #include "analysis/svg.hpp"
@@ -13,15 +14,6 @@ namespace openmaster::analysis {
 namespace {
 
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
-
-Trajectory roll_trajectory(const std::vector<int64_t>& t, const std::vector<double>& roll) {
-  Trajectory tr;
-  const std::size_t n = std::min(t.size(), roll.size());
-  tr.t_ns.reserve(n);
-  tr.p_m.reserve(n);
-  for (std::size_t i = 0; i < n; ++i) tr.push(t[i], Eigen::Vector3d(roll[i], 0, 0));
-  return tr;
-}
 
 // Commanded target restricted to samples that actually command motion (not holding).
 Trajectory engaged_targets(const TargetSeries& tg) {
@@ -60,59 +52,63 @@ const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", 
 
 }  // namespace
 
+HandAnalysis analyze_hand(const HandData& hand, const AnalysisOptions& options) {
+  HandAnalysis a;
+  a.side = hand.side;
+  a.has_master = hand.has_master();
+  a.has_follower = hand.has_follower();
+  a.has_wrist = hand.has_wrist();
+  a.has_received = hand.has_received();
+  if (a.has_received) {
+    a.received_timing = stream_timing(hand.received.received_ns, &hand.received.seq);
+  }
+  if (a.has_follower) {
+    // The roll's delay search on the second core beside the tip's (each result as alone).
+    auto roll = std::async(std::launch::async, [&]() -> TrackingResult {
+      if (hand.target.roll_rad.empty() || hand.follower.roll_rad.empty()) return {};
+      TrackingOptions ro = options.tracking;
+      ro.min_speed_m_s = options.roll_rate_min_rad_s;
+      return analyze_angle_tracking({hand.target.t_ns, hand.target.roll_rad},
+                                    {hand.follower.tip_F.t_ns, hand.follower.roll_rad}, ro);
+    });
+    const Trajectory commanded = engaged_targets(hand.target);
+    a.tracking = analyze_tracking(commanded, hand.follower.tip_F, options.tracking);
+    for (const Segment& seg : hand.segments) {
+      TrackingOptions o = options.tracking;
+      o.t_begin_ns = seg.t_begin_ns;
+      o.t_end_ns = seg.t_end_ns;
+      SegmentTracking st;
+      st.label = seg.label;
+      st.result.delay_s = a.tracking.delay_s;
+      st.result.raw = error_stats(aligned_errors(commanded, hand.follower.tip_F, 0.0, o));
+      st.result.aligned =
+          error_stats(aligned_errors(commanded, hand.follower.tip_F, a.tracking.delay_s, o));
+      a.segments.push_back(st);
+    }
+    a.roll = roll.get();
+    std::vector<double> rcm = hand.follower.rcm_deviation_m;
+    std::sort(rcm.begin(), rcm.end());
+    a.rcm_deviation_p99_m = percentile_sorted(rcm, 0.99);
+    a.rcm_deviation_m = error_stats(std::move(rcm));
+    a.target_timing = stream_timing(hand.target.t_ns, nullptr);
+    a.follower_timing = stream_timing(hand.follower.tip_F.t_ns, nullptr);
+  }
+  if (a.has_master) {
+    a.master_timing = stream_timing(hand.master.t_ns, &hand.master.seq);
+    a.releases = clutch_releases(hand, options.clutch);
+    a.operator_side = operator_metrics(hand, options.operator_side);
+    a.dead_time_s = dead_times_s(hand);
+    a.dead_time = error_stats(a.dead_time_s);
+  }
+  if (a.has_wrist) a.wrist = wrist_summary(hand.wrist);
+  return a;
+}
+
 SessionAnalysis analyze_session(const SessionData& data, const AnalysisOptions& options) {
   SessionAnalysis out;
   out.notes = data.notes;
   out.true_follower_lag_s = data.true_follower_lag_s;
-  for (const HandData& hand : data.hands) {
-    HandAnalysis a;
-    a.side = hand.side;
-    a.has_master = hand.has_master();
-    a.has_follower = hand.has_follower();
-    a.has_wrist = hand.has_wrist();
-    a.has_received = hand.has_received();
-    if (a.has_received) {
-      a.received_timing = stream_timing(hand.received.received_ns, &hand.received.seq);
-    }
-    if (a.has_follower) {
-      const Trajectory commanded = engaged_targets(hand.target);
-      a.tracking = analyze_tracking(commanded, hand.follower.tip_F, options.tracking);
-      for (const Segment& seg : hand.segments) {
-        TrackingOptions o = options.tracking;
-        o.t_begin_ns = seg.t_begin_ns;
-        o.t_end_ns = seg.t_end_ns;
-        SegmentTracking st;
-        st.label = seg.label;
-        st.result.delay_s = a.tracking.delay_s;
-        st.result.raw = error_stats(aligned_errors(commanded, hand.follower.tip_F, 0.0, o));
-        st.result.aligned =
-            error_stats(aligned_errors(commanded, hand.follower.tip_F, a.tracking.delay_s, o));
-        a.segments.push_back(st);
-      }
-      if (!hand.target.roll_rad.empty() && !hand.follower.roll_rad.empty()) {
-        TrackingOptions ro = options.tracking;
-        ro.min_speed_m_s = options.roll_rate_min_rad_s;
-        a.roll =
-            analyze_tracking(roll_trajectory(hand.target.t_ns, hand.target.roll_rad),
-                             roll_trajectory(hand.follower.tip_F.t_ns, hand.follower.roll_rad), ro);
-      }
-      std::vector<double> rcm = hand.follower.rcm_deviation_m;
-      a.rcm_deviation_m = error_stats(rcm);
-      std::sort(rcm.begin(), rcm.end());
-      a.rcm_deviation_p99_m = percentile_sorted(rcm, 0.99);
-      a.target_timing = stream_timing(hand.target.t_ns, nullptr);
-      a.follower_timing = stream_timing(hand.follower.tip_F.t_ns, nullptr);
-    }
-    if (a.has_master) {
-      a.master_timing = stream_timing(hand.master.t_ns, &hand.master.seq);
-      a.releases = clutch_releases(hand, options.clutch);
-      a.operator_side = operator_metrics(hand, options.operator_side);
-      a.dead_time_s = dead_times_s(hand);
-      a.dead_time = error_stats(a.dead_time_s);
-    }
-    if (a.has_wrist) a.wrist = wrist_summary(hand.wrist);
-    out.hands.push_back(std::move(a));
-  }
+  for (const HandData& hand : data.hands) out.hands.push_back(analyze_hand(hand, options));
   return out;
 }
 
@@ -331,138 +327,152 @@ std::string render_table(const SessionAnalysis& analysis) {
   return out;
 }
 
+std::string render_hand_html(const HandAnalysis& a, const HandData& d,
+                             const ReferenceComparison* reference) {
+  std::string body;
+  auto section = [&](const std::string& heading) {
+    body += "<h2>" + html_escape(heading) + "</h2>\n";
+  };
+  section(a.side + " hand");
+  if (a.has_follower) {
+    // Error over time, raw vs aligned.
+    const Trajectory commanded = engaged_targets(d.target);
+    SvgPlot err("Tip error over time (" + a.side + ")", "time (s)", "error (mm)");
+    TrackingOptions o;
+    o.min_speed_m_s = -1.0;  // every sample, for the trace
+    std::vector<int64_t> t_raw, t_aligned;
+    auto raw_e = aligned_errors(commanded, d.follower.tip_F, 0.0, o, &t_raw);
+    auto ali_e = aligned_errors(commanded, d.follower.tip_F, a.tracking.delay_s, o, &t_aligned);
+    const double t0 =
+        d.follower.tip_F.t_ns.empty() ? 0.0 : static_cast<double>(d.follower.tip_F.t_ns.front());
+    auto seconds = [&](const std::vector<int64_t>& ts) {
+      std::vector<double> out;
+      out.reserve(ts.size());
+      for (int64_t v : ts) out.push_back((static_cast<double>(v) - t0) * 1e-9);
+      return out;
+    };
+    auto millimetres = [](std::vector<double> v) {
+      for (double& x : v) x *= 1e3;
+      return v;
+    };
+    err.line(seconds(t_raw), millimetres(std::move(raw_e)), kColors[1], "raw");
+    err.line(seconds(t_aligned), millimetres(std::move(ali_e)), kColors[0],
+             fmt::format("aligned ({:.0f} ms)", a.tracking.delay_s * 1e3));
+    body += err.render();
+    // Residual statistics per segment.
+    SvgPlot res("Delay-aligned residuals per motion (" + a.side + ")", "motion", "error (mm)");
+    std::vector<std::string> cats;
+    std::vector<double> mean, p95;
+    for (const auto& s : a.segments) {
+      cats.push_back(s.label);
+      mean.push_back(s.result.aligned.mean * 1e3);
+      p95.push_back(s.result.aligned.p95 * 1e3);
+    }
+    if (cats.empty()) {
+      cats.push_back("session");
+      mean.push_back(a.tracking.aligned.mean * 1e3);
+      p95.push_back(a.tracking.aligned.p95 * 1e3);
+    }
+    res.bars(cats, mean, kColors[0], "mean");
+    res.bars(cats, p95, kColors[3], "p95");
+    body += res.render();
+  } else {
+    body += "<p class=\"note\">No follower channels: tracking sections skipped.</p>\n";
+  }
+  if (a.has_master) {
+    SvgPlot clutch("Clutch re-anchoring (" + a.side + ")", "hand repositioning (mm)",
+                   "instrument motion (mm)");
+    std::vector<double> x, during, after;
+    for (const auto& e : a.releases) {
+      if (e.excluded) continue;
+      x.push_back(e.hand_repositioning_m * 1e3);
+      during.push_back(e.instrument_motion_release_m * 1e3);
+      after.push_back(e.instrument_motion_after_m * 1e3);
+    }
+    clutch.points(x, during, kColors[0], "during release");
+    clutch.points(x, after, kColors[3], "after re-engagement");
+    body += clutch.render();
+    // Dead-time histogram.
+    SvgPlot hist("Master-state publication → target update (" + a.side + ")", "dead time (ms)",
+                 "count");
+    if (!a.dead_time_s.empty()) {
+      const double mx =
+          std::max(1e-3, *std::max_element(a.dead_time_s.begin(), a.dead_time_s.end()));
+      const int bins = 40;
+      std::vector<double> counts(bins, 0.0), centers(bins);
+      for (double v : a.dead_time_s) {
+        const int b = std::min(bins - 1, static_cast<int>(v / mx * bins));
+        counts[static_cast<std::size_t>(std::max(0, b))] += 1;
+      }
+      std::vector<double> xs, ys;
+      for (int b = 0; b < bins; ++b) {
+        const double lo = mx * b / bins * 1e3, hi = mx * (b + 1) / bins * 1e3;
+        xs.insert(xs.end(), {lo, lo, hi, hi});
+        ys.insert(ys.end(), {0.0, counts[static_cast<std::size_t>(b)],
+                             counts[static_cast<std::size_t>(b)], 0.0});
+      }
+      hist.line(xs, ys, kColors[2], "samples");
+    }
+    body += hist.render();
+    // CDFs of hand and tip speed.
+    SvgPlot cdf("Hand and commanded tip speed CDF (" + a.side + ")", "speed (mm/s)", "fraction");
+    cdf.y_range(0, 1);
+    auto add_cdf = [&](std::vector<double> v, const char* color, const std::string& label) {
+      if (v.empty()) return;
+      std::sort(v.begin(), v.end());
+      std::vector<double> xs, ys;
+      const std::size_t step = std::max<std::size_t>(1, v.size() / 400);
+      for (std::size_t i = 0; i < v.size(); i += step) {
+        xs.push_back(v[i] * 1e3);
+        ys.push_back(static_cast<double>(i + 1) / static_cast<double>(v.size()));
+      }
+      cdf.line(xs, ys, color, label);
+    };
+    if (reference != nullptr) {
+      for (const auto& r : reference->reference_hand_speed) add_cdf(r, "#cccccc", "");
+    }
+    add_cdf(a.operator_side.hand_speed_m_s, kColors[0], "hand");
+    add_cdf(a.operator_side.tip_speed_m_s, kColors[4], "commanded tip");
+    body += cdf.render();
+  }
+  if (a.has_wrist) {
+    SvgPlot temp("Wrist motor temperature (" + a.side + ")", "time (s)", "temperature (°C)");
+    std::vector<double> t, t0v, t1v;
+    const double start = static_cast<double>(d.wrist.t_ns.front());
+    for (std::size_t i = 0; i < d.wrist.t_ns.size(); ++i) {
+      t.push_back((static_cast<double>(d.wrist.t_ns[i]) - start) * 1e-9);
+      t0v.push_back(d.wrist.temperature_c[i].x());
+      t1v.push_back(d.wrist.temperature_c[i].y());
+    }
+    temp.line(t, t0v, kColors[0], "q7 axis");
+    temp.line(t, t1v, kColors[3], "q8 axis");
+    temp.hline(48.0, "#d62728", "48 °C protection");
+    body += temp.render();
+    SvgPlot duty("Wrist current-flow duty and copper loss (" + a.side + ")", "", "value");
+    duty.bars({"duty (%)", "copper loss (W×10)"}, {a.wrist.duty * 100, a.wrist.copper_loss_w * 10},
+              kColors[2], "session");
+    body += duty.render();
+  }
+  return body;
+}
+
 std::string render_html(const SessionAnalysis& analysis, const SessionData& data,
                         const std::string& title, const ReferenceComparison* reference) {
+  std::vector<std::string> hands;
+  for (std::size_t h = 0; h < analysis.hands.size() && h < data.hands.size(); ++h) {
+    hands.push_back(render_hand_html(analysis.hands[h], data.hands[h], reference));
+  }
+  return assemble_html(analysis, hands, title, reference);
+}
+
+std::string assemble_html(const SessionAnalysis& analysis, const std::vector<std::string>& hands,
+                          const std::string& title, const ReferenceComparison* reference) {
   std::string body;
   auto section = [&](const std::string& heading) {
     body += "<h2>" + html_escape(heading) + "</h2>\n";
   };
   for (const auto& n : analysis.notes) body += "<p class=\"note\">" + html_escape(n) + "</p>\n";
-  for (std::size_t h = 0; h < analysis.hands.size() && h < data.hands.size(); ++h) {
-    const HandAnalysis& a = analysis.hands[h];
-    const HandData& d = data.hands[h];
-    section(a.side + " hand");
-    if (a.has_follower) {
-      // Error over time, raw vs aligned.
-      const Trajectory commanded = engaged_targets(d.target);
-      SvgPlot err("Tip error over time (" + a.side + ")", "time (s)", "error (mm)");
-      TrackingOptions o;
-      o.min_speed_m_s = -1.0;  // every sample, for the trace
-      std::vector<int64_t> t_raw, t_aligned;
-      const auto raw_e = aligned_errors(commanded, d.follower.tip_F, 0.0, o, &t_raw);
-      const auto ali_e =
-          aligned_errors(commanded, d.follower.tip_F, a.tracking.delay_s, o, &t_aligned);
-      const double t0 =
-          d.follower.tip_F.t_ns.empty() ? 0.0 : static_cast<double>(d.follower.tip_F.t_ns.front());
-      auto seconds = [&](const std::vector<int64_t>& ts) {
-        std::vector<double> out;
-        out.reserve(ts.size());
-        for (int64_t v : ts) out.push_back((static_cast<double>(v) - t0) * 1e-9);
-        return out;
-      };
-      auto millimetres = [](std::vector<double> v) {
-        for (double& x : v) x *= 1e3;
-        return v;
-      };
-      err.line(seconds(t_raw), millimetres(raw_e), kColors[1], "raw");
-      err.line(seconds(t_aligned), millimetres(ali_e), kColors[0],
-               fmt::format("aligned ({:.0f} ms)", a.tracking.delay_s * 1e3));
-      body += err.render();
-      // Residual statistics per segment.
-      SvgPlot res("Delay-aligned residuals per motion (" + a.side + ")", "motion", "error (mm)");
-      std::vector<std::string> cats;
-      std::vector<double> mean, p95;
-      for (const auto& s : a.segments) {
-        cats.push_back(s.label);
-        mean.push_back(s.result.aligned.mean * 1e3);
-        p95.push_back(s.result.aligned.p95 * 1e3);
-      }
-      if (cats.empty()) {
-        cats.push_back("session");
-        mean.push_back(a.tracking.aligned.mean * 1e3);
-        p95.push_back(a.tracking.aligned.p95 * 1e3);
-      }
-      res.bars(cats, mean, kColors[0], "mean");
-      res.bars(cats, p95, kColors[3], "p95");
-      body += res.render();
-    } else {
-      body += "<p class=\"note\">No follower channels: tracking sections skipped.</p>\n";
-    }
-    if (a.has_master) {
-      SvgPlot clutch("Clutch re-anchoring (" + a.side + ")", "hand repositioning (mm)",
-                     "instrument motion (mm)");
-      std::vector<double> x, during, after;
-      for (const auto& e : a.releases) {
-        if (e.excluded) continue;
-        x.push_back(e.hand_repositioning_m * 1e3);
-        during.push_back(e.instrument_motion_release_m * 1e3);
-        after.push_back(e.instrument_motion_after_m * 1e3);
-      }
-      clutch.points(x, during, kColors[0], "during release");
-      clutch.points(x, after, kColors[3], "after re-engagement");
-      body += clutch.render();
-      // Dead-time histogram.
-      SvgPlot hist("Master-state publication → target update (" + a.side + ")", "dead time (ms)",
-                   "count");
-      if (!a.dead_time_s.empty()) {
-        const double mx =
-            std::max(1e-3, *std::max_element(a.dead_time_s.begin(), a.dead_time_s.end()));
-        const int bins = 40;
-        std::vector<double> counts(bins, 0.0), centers(bins);
-        for (double v : a.dead_time_s) {
-          const int b = std::min(bins - 1, static_cast<int>(v / mx * bins));
-          counts[static_cast<std::size_t>(std::max(0, b))] += 1;
-        }
-        std::vector<double> xs, ys;
-        for (int b = 0; b < bins; ++b) {
-          const double lo = mx * b / bins * 1e3, hi = mx * (b + 1) / bins * 1e3;
-          xs.insert(xs.end(), {lo, lo, hi, hi});
-          ys.insert(ys.end(), {0.0, counts[static_cast<std::size_t>(b)],
-                               counts[static_cast<std::size_t>(b)], 0.0});
-        }
-        hist.line(xs, ys, kColors[2], "samples");
-      }
-      body += hist.render();
-      // CDFs of hand and tip speed.
-      SvgPlot cdf("Hand and commanded tip speed CDF (" + a.side + ")", "speed (mm/s)", "fraction");
-      cdf.y_range(0, 1);
-      auto add_cdf = [&](std::vector<double> v, const char* color, const std::string& label) {
-        if (v.empty()) return;
-        std::sort(v.begin(), v.end());
-        std::vector<double> xs, ys;
-        const std::size_t step = std::max<std::size_t>(1, v.size() / 400);
-        for (std::size_t i = 0; i < v.size(); i += step) {
-          xs.push_back(v[i] * 1e3);
-          ys.push_back(static_cast<double>(i + 1) / static_cast<double>(v.size()));
-        }
-        cdf.line(xs, ys, color, label);
-      };
-      if (reference != nullptr) {
-        for (const auto& r : reference->reference_hand_speed) add_cdf(r, "#cccccc", "");
-      }
-      add_cdf(a.operator_side.hand_speed_m_s, kColors[0], "hand");
-      add_cdf(a.operator_side.tip_speed_m_s, kColors[4], "commanded tip");
-      body += cdf.render();
-    }
-    if (a.has_wrist) {
-      SvgPlot temp("Wrist motor temperature (" + a.side + ")", "time (s)", "temperature (°C)");
-      std::vector<double> t, t0v, t1v;
-      const double start = static_cast<double>(d.wrist.t_ns.front());
-      for (std::size_t i = 0; i < d.wrist.t_ns.size(); ++i) {
-        t.push_back((static_cast<double>(d.wrist.t_ns[i]) - start) * 1e-9);
-        t0v.push_back(d.wrist.temperature_c[i].x());
-        t1v.push_back(d.wrist.temperature_c[i].y());
-      }
-      temp.line(t, t0v, kColors[0], "q7 axis");
-      temp.line(t, t1v, kColors[3], "q8 axis");
-      temp.hline(48.0, "#d62728", "48 °C protection");
-      body += temp.render();
-      SvgPlot duty("Wrist current-flow duty and copper loss (" + a.side + ")", "", "value");
-      duty.bars({"duty (%)", "copper loss (W×10)"},
-                {a.wrist.duty * 100, a.wrist.copper_loss_w * 10}, kColors[2], "session");
-      body += duty.render();
-    }
-  }
+  for (const std::string& h : hands) body += h;
   if (reference != nullptr && !reference->metrics.empty()) {
     section("Operator-side metrics against the reference");
     SvgPlot z("Normalised metrics ((x − median)/IQR, n = " + std::to_string(reference->recordings) +

@@ -53,6 +53,9 @@ struct SessionAnalysis {
 };
 
 SessionAnalysis analyze_session(const SessionData& data, const AnalysisOptions& options = {});
+// One hand of analyze_session() (the hands are analysed independently; the roll's delay search
+// runs on a second thread beside the tip's).
+HandAnalysis analyze_hand(const HandData& hand, const AnalysisOptions& options = {});
 
 // Operator-side metrics against a reference set (versius.md §3.7).
 struct MetricComparison {
@@ -76,5 +79,11 @@ nlohmann::json to_json(const SessionAnalysis& analysis,
 std::string render_table(const SessionAnalysis& analysis);
 std::string render_html(const SessionAnalysis& analysis, const SessionData& data,
                         const std::string& title, const ReferenceComparison* reference = nullptr);
+// render_html() in parts, for a caller that holds one hand's series at a time: each hand's
+// section (it uses only reference->reference_hand_speed), then the page around them.
+std::string render_hand_html(const HandAnalysis& analysis, const HandData& data,
+                             const ReferenceComparison* reference = nullptr);
+std::string assemble_html(const SessionAnalysis& analysis, const std::vector<std::string>& hands,
+                          const std::string& title, const ReferenceComparison* reference = nullptr);
 
 }  // namespace openmaster::analysis

@@ -59,9 +59,9 @@ SvgPlot::SvgPlot(std::string title, std::string x_label, std::string y_label, in
       width_(width),
       height_(height) {}
 
-void SvgPlot::line(const std::vector<double>& x, const std::vector<double>& y,
-                   const std::string& color, const std::string& label) {
-  series_.push_back({x, y, color, label, false});
+void SvgPlot::line(std::vector<double> x, std::vector<double> y, const std::string& color,
+                   const std::string& label) {
+  series_.push_back({std::move(x), std::move(y), color, label, false});
 }
 void SvgPlot::points(const std::vector<double>& x, const std::vector<double>& y,
                      const std::string& color, const std::string& label) {
@@ -147,8 +147,13 @@ std::string SvgPlot::render() const {
   svg += fmt::format(
       "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#888\"/>\n", kLeft,
       kTop, pw, ph);
+  // At most kMaxTicks ticks an axis: far from zero a step below the values' resolution would not
+  // advance (a nice step gives about six).
+  constexpr int kMaxTicks = 1000;
   const double ys = tick_step(y_hi - y_lo, 5);
-  for (double v = std::ceil(y_lo / ys) * ys; v <= y_hi + 1e-12; v += ys) {
+  int ticks = 0;
+  for (double v = std::ceil(y_lo / ys) * ys; v <= y_hi + 1e-12 && ticks < kMaxTicks;
+       v += ys, ++ticks) {
     svg += fmt::format(
         "<line x1=\"{:.1f}\" x2=\"{:.1f}\" y1=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"#eee\"/>"
         "<text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"end\">{}</text>\n",
@@ -157,7 +162,9 @@ std::string SvgPlot::render() const {
   }
   if (!categorical) {
     const double xs = tick_step(x_hi - x_lo, 6);
-    for (double v = std::ceil(x_lo / xs) * xs; v <= x_hi + 1e-12; v += xs) {
+    ticks = 0;
+    for (double v = std::ceil(x_lo / xs) * xs; v <= x_hi + 1e-12 && ticks < kMaxTicks;
+         v += xs, ++ticks) {
       svg += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"middle\">{}</text>\n", X(v),
                          kTop + ph + 14, format_tick(v, xs));
     }

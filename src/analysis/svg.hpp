@@ -12,7 +12,7 @@ class SvgPlot {
   SvgPlot(std::string title, std::string x_label, std::string y_label, int width = 640,
           int height = 300);
 
-  void line(const std::vector<double>& x, const std::vector<double>& y, const std::string& color,
+  void line(std::vector<double> x, std::vector<double> y, const std::string& color,
             const std::string& label);
   void points(const std::vector<double>& x, const std::vector<double>& y, const std::string& color,
               const std::string& label);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <span>
 
 namespace openmaster::analysis {
 
@@ -30,87 +31,148 @@ ErrorStats error_stats(std::vector<double> values) {
 
 namespace {
 
-// Position and speed of a trajectory at time t (linear interpolation; speed of the segment).
-// Returns false outside the sampled range.
-bool sample_at(const Trajectory& tr, double t_ns, Eigen::Vector3d& p, double& speed,
-               std::size_t& hint) {
-  const auto& t = tr.t_ns;
-  if (t.size() < 2 || t_ns < static_cast<double>(t.front()) ||
-      t_ns > static_cast<double>(t.back())) {
-    return false;
+// A sampled trajectory of points P (Eigen::Vector3d, or double for an angle) as spans.
+template <typename P>
+struct Track {
+  std::span<const int64_t> t;
+  std::span<const P> p;
+  [[nodiscard]] std::size_t size() const { return t.size(); }
+};
+
+// The aligned-error evaluation of a commanded/measured pair for one set of options: which
+// measured samples count at a delay and their errors. It gives what the per-sample
+// interpolation (position and segment speed of the commanded trajectory at t − delay, linear)
+// gave, value for value: the segment speeds are computed once, with the same expression, and a
+// segment at or below the speed threshold is skipped before its position is interpolated. On
+// time-sorted series the commanded segment of the first query and the measured samples of a
+// window are found by binary search instead of a walk from the start (the same indices).
+// Distance of two points, as Eigen computes it for a 3-vector; for an angle it is what the
+// 3-vector (angle, 0, 0) gave (sqrt of the square: the zero components add exactly nothing).
+double distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return (a - b).norm(); }
+double distance(double a, double b) { return std::sqrt((a - b) * (a - b)); }
+
+template <typename P>
+class Evaluator {
+ public:
+  Evaluator(Track<P> commanded, Track<P> measured, const TrackingOptions& options)
+      : c_(commanded), m_(measured), o_(options) {
+    c_sorted_ = std::is_sorted(c_.t.begin(), c_.t.end());
+    m_sorted_ = std::is_sorted(m_.t.begin(), m_.t.end());
+    if (c_.size() < 2) return;
+    moving_.resize(c_.size() - 1);
+    for (std::size_t k = 0; k + 1 < c_.size(); ++k) {
+      const double dt = static_cast<double>(c_.t[k + 1]) - static_cast<double>(c_.t[k]);
+      const double speed = dt > 0 ? distance(c_.p[k + 1], c_.p[k]) / (dt * 1e-9) : 0.0;
+      moving_[k] = (speed <= o_.min_speed_m_s) ? 0 : 1;
+    }
   }
-  // Advance the hint (queries come in increasing time order).
-  if (hint >= t.size() - 1 || static_cast<double>(t[hint]) > t_ns) hint = 0;
-  while (hint + 1 < t.size() - 1 && static_cast<double>(t[hint + 1]) <= t_ns) ++hint;
-  if (static_cast<double>(t[hint + 1]) < t_ns) {
-    const auto it = std::upper_bound(t.begin(), t.end(), static_cast<int64_t>(t_ns));
-    hint = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, it - t.begin() - 1));
-    hint = std::min(hint, t.size() - 2);
+
+  // Calls fn(i, error) for every measured sample i (every stride-th) that counts at delay_s,
+  // in increasing i.
+  template <typename Fn>
+  void for_each(double delay_s, std::size_t stride, Fn&& fn) const {
+    const std::size_t n = c_.size();
+    if (n < 2) return;
+    const double delay_ns = delay_s * 1e9;
+    const double front = static_cast<double>(c_.t.front());
+    const double back = static_cast<double>(c_.t.back());
+    std::size_t i = 0;
+    if (m_sorted_ && o_.t_begin_ns != INT64_MIN) {
+      const auto first = static_cast<std::size_t>(
+          std::lower_bound(m_.t.begin(), m_.t.end(), o_.t_begin_ns) - m_.t.begin());
+      i = (first + stride - 1) / stride * stride;
+    }
+    std::size_t hint = 0;
+    bool placed = false;
+    for (; i < m_.size(); i += stride) {
+      const int64_t t = m_.t[i];
+      if (t < o_.t_begin_ns || t > o_.t_end_ns) {
+        if (m_sorted_ && t > o_.t_end_ns) break;
+        continue;
+      }
+      const double q = static_cast<double>(t) - delay_ns;
+      if (q < front || q > back) continue;
+      if (!placed && c_sorted_) hint = segment_of(q);
+      placed = true;
+      if (static_cast<double>(c_.t[hint]) > q) hint = 0;
+      while (hint + 1 < n - 1 && static_cast<double>(c_.t[hint + 1]) <= q) ++hint;
+      if (static_cast<double>(c_.t[hint + 1]) < q) {
+        const auto it = std::upper_bound(c_.t.begin(), c_.t.end(), static_cast<int64_t>(q));
+        hint = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, it - c_.t.begin() - 1));
+        hint = std::min(hint, n - 2);
+      }
+      if (moving_[hint] == 0) continue;
+      const double t0 = static_cast<double>(c_.t[hint]);
+      const double dt = static_cast<double>(c_.t[hint + 1]) - t0;
+      const double f = dt > 0 ? (q - t0) / dt : 0.0;
+      const P& a = c_.p[hint];
+      const P& b = c_.p[hint + 1];
+      const P p = a + f * (b - a);
+      fn(i, distance(m_.p[i], p));
+    }
   }
-  const double t0 = static_cast<double>(t[hint]);
-  const double t1 = static_cast<double>(t[hint + 1]);
-  const double dt = t1 - t0;
-  const double f = dt > 0 ? (t_ns - t0) / dt : 0.0;
-  const Eigen::Vector3d& a = tr.p_m[hint];
-  const Eigen::Vector3d& b = tr.p_m[hint + 1];
-  p = a + f * (b - a);
-  speed = dt > 0 ? (b - a).norm() / (dt * 1e-9) : 0.0;
-  return true;
+
+  // Mean aligned error at delay_s over every stride-th measured sample; +inf when none counts.
+  [[nodiscard]] double mean(double delay_s, std::size_t stride = 1) const {
+    double sum = 0.0;
+    std::size_t count = 0;
+    for_each(delay_s, stride, [&](std::size_t, double e) {
+      sum += e;
+      ++count;
+    });
+    return count == 0 ? std::numeric_limits<double>::infinity() : sum / static_cast<double>(count);
+  }
+
+  [[nodiscard]] std::vector<double> errors(double delay_s, std::vector<int64_t>* times) const {
+    std::vector<double> out;
+    for_each(delay_s, 1, [&](std::size_t i, double e) {
+      out.push_back(e);
+      if (times != nullptr) times->push_back(m_.t[i]);
+    });
+    return out;
+  }
+
+ private:
+  // The segment the walk from the first sample reaches for q (sorted commanded times): the last
+  // k <= n − 2 with t[k] <= q.
+  [[nodiscard]] std::size_t segment_of(double q) const {
+    std::size_t lo = 0, hi = c_.size() - 2;  // t[lo] <= q holds (q >= front)
+    while (lo < hi) {
+      const std::size_t mid = lo + (hi - lo + 1) / 2;
+      if (static_cast<double>(c_.t[mid]) <= q) {
+        lo = mid;
+      } else {
+        hi = mid - 1;
+      }
+    }
+    return lo;
+  }
+
+  Track<P> c_, m_;
+  const TrackingOptions& o_;
+  std::vector<uint8_t> moving_;
+  bool c_sorted_ = false;
+  bool m_sorted_ = false;
+};
+
+Track<Eigen::Vector3d> track(const Trajectory& tr) { return {tr.t_ns, tr.p_m}; }
+
+Track<double> track(const AngleSeries& s) {
+  const std::size_t n = std::min(s.t_ns.size(), s.rad.size());
+  return {s.t_ns.first(n), s.rad.first(n)};
 }
 
-// Mean of aligned_errors() without storing the errors (same samples, same summation order, so
-// the same value); +inf when no sample counts. The delay search evaluates it ~130 times.
-// `stride` > 1 evaluates every stride-th measured sample only (the coarse delay grid).
-double mean_aligned_error(const Trajectory& commanded, const Trajectory& measured, double delay_s,
-                          const TrackingOptions& options, std::size_t stride = 1) {
-  double sum = 0.0;
-  std::size_t count = 0;
-  std::size_t hint = 0;
-  const double delay_ns = delay_s * 1e9;
-  for (std::size_t i = 0; i < measured.size(); i += stride) {
-    const int64_t t = measured.t_ns[i];
-    if (t < options.t_begin_ns || t > options.t_end_ns) continue;
-    Eigen::Vector3d p;
-    double speed = 0.0;
-    if (!sample_at(commanded, static_cast<double>(t) - delay_ns, p, speed, hint)) continue;
-    if (speed <= options.min_speed_m_s) continue;
-    sum += (measured.p_m[i] - p).norm();
-    ++count;
-  }
-  return count == 0 ? std::numeric_limits<double>::infinity() : sum / static_cast<double>(count);
-}
-
-}  // namespace
-
-std::vector<double> aligned_errors(const Trajectory& commanded, const Trajectory& measured,
-                                   double delay_s, const TrackingOptions& options,
-                                   std::vector<int64_t>* times) {
-  std::vector<double> errors;
-  errors.reserve(measured.size());
-  std::size_t hint = 0;
-  const double delay_ns = delay_s * 1e9;
-  for (std::size_t i = 0; i < measured.size(); ++i) {
-    const int64_t t = measured.t_ns[i];
-    if (t < options.t_begin_ns || t > options.t_end_ns) continue;
-    Eigen::Vector3d p;
-    double speed = 0.0;
-    if (!sample_at(commanded, static_cast<double>(t) - delay_ns, p, speed, hint)) continue;
-    if (speed <= options.min_speed_m_s) continue;
-    errors.push_back((measured.p_m[i] - p).norm());
-    if (times != nullptr) times->push_back(t);
-  }
-  return errors;
-}
-
-TrackingResult analyze_tracking(const Trajectory& commanded, const Trajectory& measured,
-                                const TrackingOptions& options) {
+// The delay minimising the mean aligned error: a coarse grid on every coarse_stride-th measured
+// sample, then golden-section refinement on all samples.
+template <typename P>
+TrackingResult search_delay(const Evaluator<P>& ev, const TrackingOptions& options) {
   TrackingResult result;
   // Raw errors use the same sample mask as the aligned ones at zero delay.
-  result.raw = error_stats(aligned_errors(commanded, measured, 0.0, options));
+  result.raw = error_stats(ev.errors(0.0, nullptr));
 
   // The sample set depends on the delay (speed mask, overlap); to compare delays fairly, the
   // objective is the mean over the samples valid at that delay.
-  auto objective = [&](double d) { return mean_aligned_error(commanded, measured, d, options); };
+  auto objective = [&](double d) { return ev.mean(d); };
   // The coarse grid on a subsample (the objective is a mean over thousands of samples: every
   // fifth of a 1 kHz stream ranks the grid points the same), then all samples from here on.
   const auto stride = static_cast<std::size_t>(std::max(1, options.coarse_stride));
@@ -118,7 +180,7 @@ TrackingResult analyze_tracking(const Trajectory& commanded, const Trajectory& m
   double best_coarse = std::numeric_limits<double>::infinity();
   for (double d = options.min_delay_s; d <= options.max_delay_s + 1e-12;
        d += options.coarse_step_s) {
-    const double v = mean_aligned_error(commanded, measured, d, options, stride);
+    const double v = ev.mean(d, stride);
     if (v < best_coarse) {
       best_coarse = v;
       best_d = d;
@@ -150,8 +212,26 @@ TrackingResult analyze_tracking(const Trajectory& commanded, const Trajectory& m
   }
   const double refined = 0.5 * (lo + hi);
   result.delay_s = objective(refined) <= best_v ? refined : best_d;
-  result.aligned = error_stats(aligned_errors(commanded, measured, result.delay_s, options));
+  result.aligned = error_stats(ev.errors(result.delay_s, nullptr));
   return result;
+}
+
+}  // namespace
+
+std::vector<double> aligned_errors(const Trajectory& commanded, const Trajectory& measured,
+                                   double delay_s, const TrackingOptions& options,
+                                   std::vector<int64_t>* times) {
+  return Evaluator(track(commanded), track(measured), options).errors(delay_s, times);
+}
+
+TrackingResult analyze_tracking(const Trajectory& commanded, const Trajectory& measured,
+                                const TrackingOptions& options) {
+  return search_delay(Evaluator(track(commanded), track(measured), options), options);
+}
+
+TrackingResult analyze_angle_tracking(const AngleSeries& commanded, const AngleSeries& measured,
+                                      const TrackingOptions& options) {
+  return search_delay(Evaluator(track(commanded), track(measured), options), options);
 }
 
 }  // namespace openmaster::analysis

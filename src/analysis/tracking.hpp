@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 namespace openmaster::analysis {
@@ -22,6 +23,13 @@ struct Trajectory {
     t_ns.reserve(n);
     p_m.reserve(n);
   }
+};
+
+// A sampled angle (e.g. the instrument roll), rad, as views of its series; t_ns increasing. Only
+// the first min(t_ns.size(), rad.size()) samples are used.
+struct AngleSeries {
+  std::span<const int64_t> t_ns;
+  std::span<const double> rad;
 };
 
 struct ErrorStats {
@@ -63,5 +71,9 @@ std::vector<double> aligned_errors(const Trajectory& commanded, const Trajectory
 // Finds the delay minimising the mean aligned error, at sub-sample resolution.
 TrackingResult analyze_tracking(const Trajectory& commanded, const Trajectory& measured,
                                 const TrackingOptions& options = {});
+// The same for an angle (errors |measured − commanded|, rad; the speed threshold in rad/s): the
+// result of tracking the 3-vectors (angle, 0, 0), value for value, without building them.
+TrackingResult analyze_angle_tracking(const AngleSeries& commanded, const AngleSeries& measured,
+                                      const TrackingOptions& options = {});
 
 }  // namespace openmaster::analysis

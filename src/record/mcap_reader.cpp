@@ -8,8 +8,12 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <condition_variable>
 #include <cstring>
+#include <memory>
+#include <mutex>
 #include <set>
+#include <thread>
 
 #include "record/crc32.hpp"
 #include "record/mcap_io.hpp"
@@ -157,6 +161,162 @@ std::size_t for_each_record(std::span<const uint8_t> bytes, Fn&& fn) {
   return pos;
 }
 
+// One Chunk record of the data section, decompressed and checked: its records when `good`, else
+// the first problem (the message without the file name) at the chunk's offset.
+struct ChunkOutcome {
+  uint64_t pos = 0;  // file offset of the Chunk record
+  bool good = false;
+  McapError error = McapError::kOk;
+  std::string message;
+  std::span<const uint8_t> plain;  // into `buffer` (zstd) or into the file (uncompressed)
+  std::vector<uint8_t> buffer;
+  uint32_t crc_after = 0;  // data-section CRC up to and including this record
+};
+
+// Parses, decompresses and checks the chunk record `content` at file offset `pos` into `out`
+// (reusing its buffer). A pure function of the bytes: the walk may run it on any thread.
+void prepare_chunk(std::span<const uint8_t> content, uint64_t pos, ChunkOutcome& out) {
+  out.pos = pos;
+  out.good = false;
+  out.error = McapError::kOk;
+  out.message.clear();
+  out.plain = {};
+  const auto fail = [&](McapError e, std::string message) {
+    out.error = e;
+    out.message = std::move(message);
+  };
+  const std::string at = std::to_string(pos);
+  In in(content);
+  in.u64();  // message_start_time
+  in.u64();  // message_end_time
+  const uint64_t usize = in.u64();
+  const uint32_t ucrc = in.u32();
+  const std::string compression = in.str();
+  const auto records = in.take(in.u64());
+  if (!in.ok()) return fail(McapError::kMalformed, "bad Chunk record at offset " + at);
+  if (compression.empty()) {
+    out.plain = records;
+  } else if (compression == "zstd" && !zstd_size_plausible(records, usize)) {
+    return fail(McapError::kMalformed,
+                "chunk at offset " + at + " declares " + std::to_string(usize) +
+                    " uncompressed bytes, which its zstd frame contradicts or which exceed the " +
+                    std::to_string(kMaxChunkBytes) + "-byte chunk limit");
+  } else if (compression == "zstd") {
+    out.buffer.resize(static_cast<std::size_t>(usize));
+    const std::size_t n =
+        ZSTD_decompress(out.buffer.data(), out.buffer.size(), records.data(), records.size());
+    if (ZSTD_isError(n) != 0U || n != usize) {
+      return fail(McapError::kMalformed,
+                  "chunk at offset " + at + " does not decompress to its size");
+    }
+    out.plain = out.buffer;
+  } else {
+    return fail(McapError::kUnsupported,
+                "chunk at offset " + at + " uses unsupported compression '" + compression + "'");
+  }
+  if (out.plain.size() != usize) {
+    return fail(McapError::kMalformed, "chunk at offset " + at + " size mismatch");
+  }
+  if (ucrc != 0 && crc32(out.plain) != ucrc) {
+    return fail(McapError::kCrcMismatch, "chunk CRC mismatch at offset " + at);
+  }
+  out.good = true;
+}
+
+// Walks the data section on a thread of its own, up to `depth` chunks ahead of the consumer:
+// every record's bytes into the data-section CRC, every Chunk record through prepare_chunk().
+// It stops where the consumer's walk stops (a record cut short, Data End, Footer), so the two
+// meet the same chunks in the same order; next() hands them over in that order.
+class ChunkPrefetcher {
+ public:
+  ChunkPrefetcher(std::span<const uint8_t> file, uint64_t data_start, std::size_t depth)
+      : file_(file), data_start_(data_start), depth_(depth) {
+    thread_ = std::thread([this] { walk(); });
+  }
+  ~ChunkPrefetcher() {
+    {
+      const std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    changed_.notify_all();
+    thread_.join();
+  }
+  ChunkPrefetcher(const ChunkPrefetcher&) = delete;
+  ChunkPrefetcher& operator=(const ChunkPrefetcher&) = delete;
+
+  // The next chunk of the walk (the previous one goes back to the pool); nullptr when the walk
+  // has no more (only if the consumer's walk disagreed with this one).
+  ChunkOutcome* next() {
+    std::unique_lock lock(mutex_);
+    if (current_) free_.push_back(std::move(current_));
+    changed_.notify_all();
+    changed_.wait(lock, [&] { return !ready_.empty() || done_; });
+    if (ready_.empty()) return nullptr;
+    current_ = std::move(ready_.front());
+    ready_.erase(ready_.begin());
+    return current_.get();
+  }
+
+ private:
+  void walk() {
+    uint64_t pos = data_start_;
+    uint32_t crc = crc32(file_.first(static_cast<std::size_t>(data_start_)));
+    const uint64_t size = file_.size();
+    while (size - pos >= kRecordPrefixSize) {
+      In prefix(file_.subspan(static_cast<std::size_t>(pos), kRecordPrefixSize));
+      const uint8_t code = prefix.u8();
+      const uint64_t len = prefix.u64();
+      if (len > size - pos - kRecordPrefixSize || code == op::kDataEnd || code == op::kFooter) {
+        break;
+      }
+      crc = crc32_update(crc, file_.subspan(static_cast<std::size_t>(pos),
+                                            static_cast<std::size_t>(kRecordPrefixSize + len)));
+      if (code == op::kChunk) {
+        std::unique_ptr<ChunkOutcome> out = take_free();
+        if (!out) break;  // stopped
+        prepare_chunk(file_.subspan(static_cast<std::size_t>(pos + kRecordPrefixSize),
+                                    static_cast<std::size_t>(len)),
+                      pos, *out);
+        out->crc_after = crc;
+        {
+          const std::lock_guard lock(mutex_);
+          ready_.push_back(std::move(out));
+        }
+        changed_.notify_all();
+      }
+      pos += kRecordPrefixSize + len;
+    }
+    {
+      const std::lock_guard lock(mutex_);
+      done_ = true;
+    }
+    changed_.notify_all();
+  }
+
+  // An outcome to fill, once fewer than `depth` wait for the consumer; nullptr when stopped.
+  std::unique_ptr<ChunkOutcome> take_free() {
+    std::unique_lock lock(mutex_);
+    changed_.wait(lock, [&] { return stop_ || ready_.size() < depth_; });
+    if (stop_) return nullptr;
+    if (free_.empty()) return std::make_unique<ChunkOutcome>();
+    std::unique_ptr<ChunkOutcome> out = std::move(free_.back());
+    free_.pop_back();
+    return out;
+  }
+
+  std::span<const uint8_t> file_;
+  uint64_t data_start_;
+  std::size_t depth_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::vector<std::unique_ptr<ChunkOutcome>> ready_;  // in file order
+  std::vector<std::unique_ptr<ChunkOutcome>> free_;
+  std::unique_ptr<ChunkOutcome> current_;  // held by the consumer
+  bool stop_ = false;
+  bool done_ = false;
+  std::thread thread_;
+};
+
 }  // namespace
 
 const char* mcap_error_name(McapError e) {
@@ -275,7 +435,7 @@ McapStatus McapReader::open(const std::filesystem::path& path) {
   summary_status_ = read_summary();
   if (!has_summary_) {
     Collected c;
-    open_scan_ = scan(nullptr, &c);
+    open_scan_ = scan(nullptr, &c, McapReadOptions{});
     schemas_ = std::move(c.schemas);
     channels_ = std::move(c.channels);
     statistics_ = c.statistics;
@@ -428,13 +588,14 @@ McapStatus McapReader::read_summary() {
     statistics_ = *stats;
   } else {
     Collected c;
-    scan(nullptr, &c);
+    scan(nullptr, &c, McapReadOptions{});
     statistics_ = c.statistics;
   }
   return {};
 }
 
-McapScanReport McapReader::scan(const MessageCallback* on_message, Collected* collected) const {
+McapScanReport McapReader::scan(const MessageCallback* on_message, Collected* collected,
+                                const McapReadOptions& options) const {
   McapScanReport report;
   const std::span<const uint8_t> file(map_, static_cast<std::size_t>(size_));
   const std::string where = path_.string();
@@ -446,7 +607,9 @@ McapScanReport McapReader::scan(const MessageCallback* on_message, Collected* co
   for (const auto& [id, c] : channels_) known_channels.insert(id);
   McapStatistics stats;
   std::set<uint16_t> seen_schemas;
-  std::vector<uint8_t> decompressed;
+  ChunkOutcome inline_chunk;
+  std::optional<ChunkPrefetcher> prefetcher;
+  if (options.prefetch_chunks > 0) prefetcher.emplace(file, data_start_, options.prefetch_chunks);
 
   auto deliver = [&](const McapMessageView& m) {
     if (!known_channels.contains(m.channel_id)) return false;
@@ -510,7 +673,7 @@ McapScanReport McapReader::scan(const MessageCallback* on_message, Collected* co
 
   uint64_t pos = data_start_;
   uint32_t crc = crc32(file.subspan(0, static_cast<std::size_t>(data_start_)));
-  constexpr uint64_t kReleaseStep = uint64_t{64} << 20;
+  constexpr uint64_t kReleaseStep = uint64_t{8} << 20;
   const auto page = static_cast<uint64_t>(::sysconf(_SC_PAGESIZE));
   uint64_t released = 0;
   report.valid_end = pos;
@@ -559,51 +722,15 @@ McapScanReport McapReader::scan(const MessageCallback* on_message, Collected* co
       break;
     }
     if (code == op::kChunk) {
-      In in(content);
-      in.u64();  // message_start_time
-      in.u64();  // message_end_time
-      const uint64_t usize = in.u64();
-      const uint32_t ucrc = in.u32();
-      const std::string compression = in.str();
-      const auto records = in.take(in.u64());
-      std::span<const uint8_t> plain;
-      bool good = in.ok();
-      if (!good) {
-        note(McapError::kMalformed, pos, "bad Chunk record at offset " + std::to_string(pos));
-      } else if (compression.empty()) {
-        plain = records;
-      } else if (compression == "zstd" && !zstd_size_plausible(records, usize)) {
-        good = false;
-        note(McapError::kMalformed, pos,
-             "chunk at offset " + std::to_string(pos) + " declares " + std::to_string(usize) +
-                 " uncompressed bytes, which its zstd frame contradicts or which exceed the " +
-                 std::to_string(kMaxChunkBytes) + "-byte chunk limit");
-      } else if (compression == "zstd") {
-        decompressed.resize(static_cast<std::size_t>(usize));
-        const std::size_t n = ZSTD_decompress(decompressed.data(), decompressed.size(),
-                                              records.data(), records.size());
-        if (ZSTD_isError(n) != 0U || n != usize) {
-          good = false;
-          note(McapError::kMalformed, pos,
-               "chunk at offset " + std::to_string(pos) + " does not decompress to its size");
-        } else {
-          plain = decompressed;
-        }
-      } else {
-        good = false;
-        note(McapError::kUnsupported, pos,
-             "chunk at offset " + std::to_string(pos) + " uses unsupported compression '" +
-                 compression + "'");
+      ChunkOutcome* chunk = prefetcher ? prefetcher->next() : nullptr;
+      if (chunk == nullptr || chunk->pos != pos) {  // on this thread
+        chunk = &inline_chunk;
+        prepare_chunk(content, pos, inline_chunk);
+        inline_chunk.crc_after = crc32_update(crc, whole);
       }
-      if (good && plain.size() != usize) {
-        good = false;
-        note(McapError::kMalformed, pos,
-             "chunk at offset " + std::to_string(pos) + " size mismatch");
-      }
-      if (good && ucrc != 0 && crc32(plain) != ucrc) {
-        good = false;
-        note(McapError::kCrcMismatch, pos, "chunk CRC mismatch at offset " + std::to_string(pos));
-      }
+      if (!chunk->good) note(chunk->error, pos, chunk->message);
+      bool good = chunk->good;
+      const std::span<const uint8_t> plain = chunk->plain;
       if (good) {
         const std::size_t end = for_each_record(plain, [&](uint8_t c, auto rc, std::size_t at) {
           if (c != op::kSchema && c != op::kChannel && c != op::kMessage && c < 0x80) {
@@ -625,6 +752,7 @@ McapScanReport McapReader::scan(const MessageCallback* on_message, Collected* co
       } else {
         ++report.bad_chunks;
       }
+      crc = chunk->crc_after;
     } else if (code == op::kMetadata) {
       McapMetadata md;
       if (parse_metadata(content, md)) {
@@ -635,11 +763,11 @@ McapScanReport McapReader::scan(const MessageCallback* on_message, Collected* co
     } else {
       handle(code, content, pos, 0);
     }
-    crc = crc32_update(crc, whole);
+    if (code != op::kChunk) crc = crc32_update(crc, whole);
     pos += kRecordPrefixSize + len;
     report.valid_end = pos;
     // The scan reads the file once, front to back: give back the mapped pages behind it every
-    // 64 MiB, so a long recording does not stay resident (a later read faults them in again).
+    // 8 MiB, so a long recording does not stay resident (a later read faults them in again).
     if (pos - released >= kReleaseStep) {
       const uint64_t upto = pos / page * page;
       (void)::madvise(const_cast<uint8_t*>(map_) + released,
@@ -658,13 +786,14 @@ McapScanReport McapReader::scan(const MessageCallback* on_message, Collected* co
   return report;
 }
 
-McapScanReport McapReader::read_messages(const MessageCallback& on_message) const {
+McapScanReport McapReader::read_messages(const MessageCallback& on_message,
+                                         const McapReadOptions& options) const {
   if (map_ == nullptr) {
     McapScanReport r;
     r.status = make_status(McapError::kIoError, 0, "mcap reader: no file open");
     return r;
   }
-  return scan(&on_message, nullptr);
+  return scan(&on_message, nullptr, options);
 }
 
 }  // namespace openmaster::record

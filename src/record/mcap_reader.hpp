@@ -8,7 +8,9 @@
 // its CRC, and calls back for every message in file order. It stops at the first record that is
 // cut short (truncated file) and reports where; a chunk whose CRC does not match is skipped and
 // reported; the data-section CRC is checked when Data End is reached. It never throws on bad
-// file content: problems are values (McapStatus).
+// file content: problems are values (McapStatus). Chunks are decompressed and checked on a second
+// thread a few chunks ahead of the walk (McapReadOptions); the callback still runs on the calling
+// thread, in file order, with the same report as a walk on one thread.
 
 #include <cstdint>
 #include <filesystem>
@@ -61,6 +63,12 @@ struct McapScanReport {
   bool data_crc_checked = false;  // DataEnd held a non-zero CRC and it matched
 };
 
+struct McapReadOptions {
+  // Chunks decompressed and CRC-checked ahead of the walk on a second thread (each holds one
+  // decompressed chunk); 0 does everything on the calling thread.
+  std::size_t prefetch_chunks = 2;
+};
+
 class McapReader {
  public:
   McapReader() = default;
@@ -97,7 +105,8 @@ class McapReader {
   [[nodiscard]] uint64_t file_size() const noexcept { return size_; }
 
   using MessageCallback = std::function<void(const McapMessageView&)>;
-  McapScanReport read_messages(const MessageCallback& on_message) const;
+  McapScanReport read_messages(const MessageCallback& on_message,
+                               const McapReadOptions& options = {}) const;
 
  private:
   struct Collected {
@@ -107,7 +116,8 @@ class McapReader {
     std::vector<McapMetadata> metadata;
   };
   McapStatus read_summary();
-  McapScanReport scan(const MessageCallback* on_message, Collected* collected) const;
+  McapScanReport scan(const MessageCallback* on_message, Collected* collected,
+                      const McapReadOptions& options) const;
   void close();
 
   const uint8_t* map_ = nullptr;
