@@ -391,8 +391,10 @@ TEST_F(NetnsSession, BenchAcrossTheVethPairTracksWithinTenPercentOfLoopback) {
     EXPECT_EQ(n["timing"]["master_state"]["lost"], 0) << side << " (two namespaces)";
     // Tracking: the same motion (same seed) through the same controllers; only the link
     // differs (a veth pair instead of loopback, both in-kernel): the fitted delay and the tip
-    // error within 10 % of loopback (measured: 0.1–1.5 %; the delay fit's resolution on a 10 s
-    // run is a few ms of its ~214 ms).
+    // error within 10 % of loopback. Measured in 6 runs without a hold: delay 0.1–2.3 % (the
+    // fit's resolution on a 10 s run is a few ms of its ~218 ms), tip error mean 0.1–7.4 %, as
+    // far apart as two loopback sessions of different runs (raw mean 1.72–2.03 mm): the margin
+    // is the real-time follower's run-to-run spread, not the link.
     EXPECT_LE(std::abs(n["delay_ms"].get<double>() - l["delay_ms"].get<double>()),
               0.10 * l["delay_ms"].get<double>())
         << side << " delay_ms: two namespaces " << n["delay_ms"] << ", loopback " << l["delay_ms"];
