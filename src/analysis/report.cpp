@@ -63,6 +63,12 @@ HandAnalysis analyze_hand(const HandData& hand, const AnalysisOptions& options) 
     a.received_timing = stream_timing(hand.received.received_ns, &hand.received.seq);
   }
   if (a.has_follower) {
+    {  // First: its sorted copy is gone before the delay searches make theirs.
+      std::vector<double> rcm = hand.follower.rcm_deviation_m;
+      std::sort(rcm.begin(), rcm.end());
+      a.rcm_deviation_p99_m = percentile_sorted(rcm, 0.99);
+      a.rcm_deviation_m = error_stats(std::move(rcm));
+    }
     // The roll's delay search on the second core beside the tip's (each result as alone).
     auto roll = std::async(std::launch::async, [&]() -> TrackingResult {
       if (hand.target.roll_rad.empty() || hand.follower.roll_rad.empty()) return {};
@@ -86,10 +92,6 @@ HandAnalysis analyze_hand(const HandData& hand, const AnalysisOptions& options) 
       a.segments.push_back(st);
     }
     a.roll = roll.get();
-    std::vector<double> rcm = hand.follower.rcm_deviation_m;
-    std::sort(rcm.begin(), rcm.end());
-    a.rcm_deviation_p99_m = percentile_sorted(rcm, 0.99);
-    a.rcm_deviation_m = error_stats(std::move(rcm));
     a.target_timing = stream_timing(hand.target.t_ns, nullptr);
     a.follower_timing = stream_timing(hand.follower.tip_F.t_ns, nullptr);
   }
@@ -335,29 +337,29 @@ std::string render_hand_html(const HandAnalysis& a, const HandData& d,
   };
   section(a.side + " hand");
   if (a.has_follower) {
-    // Error over time, raw vs aligned.
-    const Trajectory commanded = engaged_targets(d.target);
+    // Error over time, raw vs aligned (each trace's errors, then their times in s, then into the
+    // plot, before the next: the errors of a long session are many).
     SvgPlot err("Tip error over time (" + a.side + ")", "time (s)", "error (mm)");
-    TrackingOptions o;
-    o.min_speed_m_s = -1.0;  // every sample, for the trace
-    std::vector<int64_t> t_raw, t_aligned;
-    auto raw_e = aligned_errors(commanded, d.follower.tip_F, 0.0, o, &t_raw);
-    auto ali_e = aligned_errors(commanded, d.follower.tip_F, a.tracking.delay_s, o, &t_aligned);
     const double t0 =
         d.follower.tip_F.t_ns.empty() ? 0.0 : static_cast<double>(d.follower.tip_F.t_ns.front());
-    auto seconds = [&](const std::vector<int64_t>& ts) {
-      std::vector<double> out;
-      out.reserve(ts.size());
-      for (int64_t v : ts) out.push_back((static_cast<double>(v) - t0) * 1e-9);
-      return out;
-    };
-    auto millimetres = [](std::vector<double> v) {
-      for (double& x : v) x *= 1e3;
-      return v;
-    };
-    err.line(seconds(t_raw), millimetres(std::move(raw_e)), kColors[1], "raw");
-    err.line(seconds(t_aligned), millimetres(std::move(ali_e)), kColors[0],
-             fmt::format("aligned ({:.0f} ms)", a.tracking.delay_s * 1e3));
+    {
+      const Trajectory commanded = engaged_targets(d.target);
+      TrackingOptions o;
+      o.min_speed_m_s = -1.0;  // every sample, for the trace
+      const auto trace = [&](double delay_s, const char* color, const std::string& label) {
+        std::vector<int64_t> ts;
+        std::vector<double> e = aligned_errors(commanded, d.follower.tip_F, delay_s, o, &ts);
+        for (double& x : e) x *= 1e3;
+        std::vector<double> seconds;
+        seconds.reserve(ts.size());
+        for (int64_t v : ts) seconds.push_back((static_cast<double>(v) - t0) * 1e-9);
+        ts = {};
+        err.line(std::move(seconds), std::move(e), color, label);
+      };
+      trace(0.0, kColors[1], "raw");
+      trace(a.tracking.delay_s, kColors[0],
+            fmt::format("aligned ({:.0f} ms)", a.tracking.delay_s * 1e3));
+    }
     body += err.render();
     // Residual statistics per segment.
     SvgPlot res("Delay-aligned residuals per motion (" + a.side + ")", "motion", "error (mm)");

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <future>
 #include <limits>
 #include <numeric>
 #include <span>
@@ -176,14 +177,27 @@ TrackingResult search_delay(const Evaluator<P>& ev, const TrackingOptions& optio
   // The coarse grid on a subsample (the objective is a mean over thousands of samples: every
   // fifth of a 1 kHz stream ranks the grid points the same), then all samples from here on.
   const auto stride = static_cast<std::size_t>(std::max(1, options.coarse_stride));
-  double best_d = options.min_delay_s;
-  double best_coarse = std::numeric_limits<double>::infinity();
+  std::vector<double> grid;
   for (double d = options.min_delay_s; d <= options.max_delay_s + 1e-12;
        d += options.coarse_step_s) {
-    const double v = ev.mean(d, stride);
-    if (v < best_coarse) {
-      best_coarse = v;
-      best_d = d;
+    grid.push_back(d);
+  }
+  // The grid's means, the second half on another thread (each value as computed alone), then
+  // the first smallest in grid order.
+  std::vector<double> value(grid.size());
+  const std::size_t half = grid.size() / 2;
+  auto evaluate = [&](std::size_t from, std::size_t to) {
+    for (std::size_t k = from; k < to; ++k) value[k] = ev.mean(grid[k], stride);
+  };
+  auto second = std::async(std::launch::async, evaluate, half, grid.size());
+  evaluate(0, half);
+  second.get();
+  double best_d = options.min_delay_s;
+  double best_coarse = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < grid.size(); ++k) {
+    if (value[k] < best_coarse) {
+      best_coarse = value[k];
+      best_d = grid[k];
     }
   }
   const double best_v = stride == 1 ? best_coarse : objective(best_d);
