@@ -10,9 +10,35 @@
 
 namespace {
 
+// The physics options compared (follower.md §5.4): 0 = the scene's defaults (Euler, tolerance
+// 1e-6); 1 = the implicit integrator with tolerance 1e-10 (the defaults until the performance
+// work of docs/performance.md), then Euler at 1e-10, 1e-8 and 1e-6.
+openmaster::sim::PhysicsConfig physics_variant(int64_t v) {
+  openmaster::sim::PhysicsConfig p;
+  if (v == 1) {
+    p.integrator = "implicit";
+    p.tolerance = 1e-10;
+  } else if (v == 2) {
+    p.integrator = "euler";
+    p.tolerance = 1e-10;
+  } else if (v == 3) {
+    p.integrator = "euler";
+    p.tolerance = 1e-8;
+  } else if (v == 4) {
+    p.integrator = "euler";
+    p.tolerance = 1e-6;
+  } else if (v == 5) {
+    p.solver = "CG";
+  } else if (v == 6) {
+    p.solver = "PGS";
+  }
+  return p;
+}
+
 void BM_FollowerWorldStep(benchmark::State& state) {
   openmaster::sim::FollowerWorldConfig cfg;
   cfg.trocar.enabled = state.range(0) != 0;
+  cfg.physics = physics_variant(state.range(1));
   openmaster::sim::FollowerWorld world(cfg);
   int64_t k = 0;
   const auto start = std::chrono::steady_clock::now();
@@ -36,7 +62,11 @@ void BM_FollowerWorldStep(benchmark::State& state) {
       wall > 0.0 ? (static_cast<double>(k) * 1e-3) / wall : 0.0;
   state.counters["sim_steps"] = static_cast<double>(k);
 }
-BENCHMARK(BM_FollowerWorldStep)->Arg(1)->Arg(0)->ArgName("trocar")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FollowerWorldStep)
+    ->ArgsProduct({{1}, {0, 1, 2, 3, 4, 5, 6}})
+    ->Args({0, 0})
+    ->ArgNames({"trocar", "physics"})
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

@@ -8,7 +8,8 @@
 // instrument tip, P = trocar port. Every ground-truth query below answers in F of the named arm.
 // Arm index 0 = right, 1 = left (same numbering as link::Side).
 //
-// Servo: each joint has a PD position servo (MuJoCo affine actuator, integrated implicitly),
+// Servo: each joint has a PD position servo (MuJoCo affine actuator; PhysicsConfig says how it is
+// integrated),
 //   tau = clamp(kp·(q_cmd − q) + kv·(qd_cmd − qd), ±tau_max) + c(q, qd),
 // where c = gravity + Coriolis/centrifugal of the arm and instrument (MuJoCo qfrc_bias), added
 // outside the clamp. Commands are held (zero-order) between write() calls.
@@ -131,8 +132,29 @@ struct SceneConfig {
   }
 };
 
+// MuJoCo's integrator and constraint solver for the follower scene (follower.md §5.4;
+// docs/performance.md "follower physics"). Euler integrates joint damping implicitly and the
+// servo's kv explicitly (stable: kv·dt / (armature + link inertia) < 1.1 at 1 ms); implicit also
+// takes the servo's and Coriolis' velocity derivatives, at 2.4× the cost of a step in 2.2.2
+// (which lacks implicitfast). Tracking and RCM figures of the bench session agree within 1 %.
+struct PhysicsConfig {
+  std::string integrator = "euler";  // euler | implicit
+  std::string solver = "Newton";     // Newton | CG | PGS
+  int iterations = 50;               // solver iteration limit
+  double tolerance = 1e-6;           // solver early exit (relative cost improvement); 1e-10 gave
+                                     // the same figures to 5 digits at 1.5× the cost
+  template <class V>
+  void visit(V& v) {
+    v("integrator", integrator);
+    v("solver", solver);
+    v("iterations", iterations);
+    v("tolerance", tolerance);
+  }
+};
+
 struct FollowerWorldConfig {
   double timestep_s = 0.001;  // physics step, s (1 ms or 0.5 ms)
+  PhysicsConfig physics;
   std::array<FollowerArmConfig, 2> arms = default_arms();
   InstrumentConfig instrument;
   TrocarConfig trocar;
@@ -142,6 +164,7 @@ struct FollowerWorldConfig {
   template <class V>
   void visit(V& v) {
     v("timestep_s", timestep_s);
+    v("physics", physics);
     v("arms", arms);
     v("instrument", instrument);
     v("trocar", trocar);

@@ -256,6 +256,54 @@ TEST(FollowerWorld, ConfigFromYamlChangesShaftLengthAndRejectsUnknownKeys) {
   EXPECT_THROW(FollowerWorld{far}, std::runtime_error);
 }
 
+// The integrator and solver are configuration: Euler at tolerance 1e-6 (the default) follows a
+// joint motion like the implicit integrator at 1e-10 to within micrometres at the tip and keeps
+// the trocar as tight; unknown names are refused naming the key.
+TEST(FollowerWorld, PhysicsOptionsAgreeAndBadOnesAreRefused) {
+  const auto run = [](const PhysicsConfig& physics, double& rcm_max_m) {
+    FollowerWorldConfig cfg;
+    cfg.physics = physics;
+    FollowerWorld world(cfg);
+    rcm_max_m = 0.0;
+    for (int k = 0; k < 1500; ++k) {
+      for (int a = 0; a < FollowerWorld::kArms; ++a) {
+        Fr3Vector q = world.start_q(a);
+        q[6] += 0.4 * std::sin(2e-3 * k);  // roll about the shaft: RCM-consistent
+        Fr3Vector qd = Fr3Vector::Zero();
+        qd[6] = 0.8 * std::cos(2e-3 * k);
+        EXPECT_TRUE(world.robot(a).write(q, qd));
+      }
+      EXPECT_TRUE(world.step(0.001));
+      rcm_max_m = std::max(rcm_max_m, world.rcm_deviation_m(0));
+    }
+    return world.truth(0);
+  };
+  double rcm_euler = 0.0;
+  double rcm_implicit = 0.0;
+  const FollowerTruth euler = run(PhysicsConfig{}, rcm_euler);
+  PhysicsConfig old;
+  old.integrator = "implicit";
+  old.tolerance = 1e-10;
+  const FollowerTruth implicit = run(old, rcm_implicit);
+  EXPECT_EQ(PhysicsConfig{}.integrator, "euler");
+  EXPECT_LT((euler.p_FI - implicit.p_FI).norm(), 5e-6);
+  EXPECT_LT((euler.X_FE.translation() - implicit.X_FE.translation()).norm(), 5e-6);
+  EXPECT_LT(rcm_euler, 1e-4);
+  EXPECT_NEAR(rcm_euler, rcm_implicit, 0.05 * rcm_implicit + 1e-7);
+
+  for (const char* yaml : {"physics: {integrator: rk4}\n", "physics: {solver: newton}\n",
+                           "physics: {iterations: 0}\n", "physics: {tolerance: -1}\n"}) {
+    FollowerWorldConfig bad;
+    core::apply_yaml(bad, yaml, "bad.yaml");
+    try {
+      FollowerWorld world(bad);
+      ADD_FAILURE() << yaml << " was accepted";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("physics."), std::string::npos) << e.what();
+    }
+  }
+}
+
 // --- Servo
 // ----------------------------------------------------------------------------------------
 
