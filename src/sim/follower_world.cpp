@@ -85,6 +85,14 @@ struct FollowerWorld::Impl {
   int64_t steps = 0;
   int64_t timestep_ns = 0;
   mutable bool kinematics_fresh = false;
+  // mj_step1 (position and velocity stages) has run on the current state: substep() runs it at
+  // the end of each step, for the next one and for the queries in between (mj_step1 + mj_step2
+  // = mj_step, the kinematics computed once per step instead of twice).
+  bool stage1_fresh = false;
+  // Per arm, of the last step (or reset): the port's force on the instrument (S) and the sum of
+  // contact normal forces on the shaft, read before mj_step1 rebuilds the constraint rows.
+  std::array<Vec3, kArms> last_port_force_S{};
+  std::array<double, kArms> last_contact_force_n{};
   int bad_qacc_warnings = 0;
 
   ~Impl() {
@@ -166,6 +174,7 @@ struct FollowerWorld::Impl {
       d->qvel[id.dadr[static_cast<std::size_t>(j)]] = 0.0;
     }
     kinematics_fresh = false;
+    stage1_fresh = false;
   }
 
   // Puts the trocar sleeve where the instrument is: ball = port-frame orientation of the
@@ -191,6 +200,7 @@ struct FollowerWorld::Impl {
     for (int k = 0; k < 3; ++k) d->qvel[id.ball_dadr + k] = 0.0;
     d->qvel[id.slide_dadr] = 0.0;
     kinematics_fresh = false;
+    stage1_fresh = false;
   }
 
   // Start posture: flange on the port axis, s0 behind the pivot, shaft along the axis. Damped
@@ -285,12 +295,14 @@ struct FollowerWorld::Impl {
     }
     mj_forward(m, d);
     kinematics_fresh = true;
+    stage1_fresh = false;
+    capture_last_step_forces();
     steps = 0;
     bad_qacc_warnings = d->warning[mjWARN_BADQACC].number;
   }
 
   void substep() {
-    mj_step1(m, d);
+    if (!stage1_fresh) mj_step1(m, d);
     for (int a = 0; a < kArms; ++a) {
       const auto& id = ids[static_cast<std::size_t>(a)];
       const auto& st = arms[static_cast<std::size_t>(a)];
@@ -305,7 +317,10 @@ struct FollowerWorld::Impl {
     }
     mj_step2(m, d);
     ++steps;
-    kinematics_fresh = false;
+    capture_last_step_forces();
+    mj_step1(m, d);
+    stage1_fresh = true;
+    kinematics_fresh = true;
     if (d->warning[mjWARN_BADQACC].number != bad_qacc_warnings) {
       bad_qacc_warnings = d->warning[mjWARN_BADQACC].number;
       for (auto& st : arms) st.fault = true;
@@ -375,29 +390,37 @@ struct FollowerWorld::Impl {
     t.insertion_depth_m = (t.p_FI - t.p_FP).dot(t.shaft_axis_F);
     // Weld rows: residual = body1 (sleeve) − body2 (instrument), so the force on the instrument
     // is the negative of the first three (translational, S-frame) constraint forces.
-    Vec3 f_S = Vec3::Zero();
-    if (m->eq_active[id.weld] != 0) {
+    const Vec3 f_S =
+        m->eq_active[id.weld] != 0 ? last_port_force_S[static_cast<std::size_t>(a)] : Vec3::Zero();
+    t.port_force_F = R_FS * f_S;
+    t.port_lateral_force_n =
+        (t.port_force_F - t.shaft_axis_F.dot(t.port_force_F) * t.shaft_axis_F).norm();
+    t.contact_force_n = last_contact_force_n[static_cast<std::size_t>(a)];
+    return t;
+  }
+
+  void capture_last_step_forces() noexcept {
+    for (int a = 0; a < kArms; ++a) {
+      const auto& id = ids[static_cast<std::size_t>(a)];
+      Vec3 f_S = Vec3::Zero();
       for (int i = 0; i < d->nefc; ++i) {
         if (d->efc_type[i] == mjCNSTR_EQUALITY && d->efc_id[i] == id.weld) {
           for (int k = 0; k < 3; ++k) f_S[k] = -d->efc_force[i + k];
           break;
         }
       }
-    }
-    t.port_force_F = R_FS * f_S;
-    t.port_lateral_force_n =
-        (t.port_force_F - t.shaft_axis_F.dot(t.port_force_F) * t.shaft_axis_F).norm();
-    double fn = 0.0;
-    for (int i = 0; i < d->ncon; ++i) {
-      const mjContact& c = d->contact[i];
-      if (c.geom1 == id.shaft_geom || c.geom2 == id.shaft_geom) {
-        mjtNum f6[6];
-        mj_contactForce(m, d, i, f6);
-        fn += f6[0];
+      last_port_force_S[static_cast<std::size_t>(a)] = f_S;
+      double fn = 0.0;
+      for (int i = 0; i < d->ncon; ++i) {
+        const mjContact& c = d->contact[i];
+        if (c.geom1 == id.shaft_geom || c.geom2 == id.shaft_geom) {
+          mjtNum f6[6];
+          mj_contactForce(m, d, i, f6);
+          fn += f6[0];
+        }
       }
+      last_contact_force_n[static_cast<std::size_t>(a)] = fn;
     }
-    t.contact_force_n = fn;
-    return t;
   }
 };
 
@@ -482,6 +505,7 @@ void FollowerWorld::set_trocar_active(int arm, bool active) {
   const auto a = arm_index(arm);
   if (active) impl_->reseat_trocar(arm);
   impl_->m->eq_active[impl_->ids[a].weld] = active ? 1 : 0;
+  impl_->stage1_fresh = false;  // the weld's rows come and go in mj_step1
 }
 
 int FollowerWorld::position_size() const { return impl_->m->nq; }
@@ -504,6 +528,7 @@ std::string FollowerWorld::scene_xml(bool with_start_keyframe) const {
     std::memcpy(qpos.data(), tmp->qpos, sizeof(mjtNum) * qpos.size());
     impl_->d = saved;
     impl_->kinematics_fresh = false;
+    impl_->stage1_fresh = false;
     mj_deleteData(tmp);
   }
   std::string key = "<keyframe>\n<key name=\"start\" qpos=\"";

@@ -214,6 +214,7 @@ void LeaderWorld::reset() {
   }
   steps_ = 0;
   mj_forward(m_, d_);
+  position_stage_fresh_ = false;
 }
 
 double LeaderWorld::time_s() const { return d_->time; }
@@ -236,6 +237,7 @@ void LeaderWorld::set_state(int arm, const RigVector& q, const RigVector& qd) {
     d_->qvel[dadr_[idx(arm)][i]] = qd[i];
   }
   mj_forward(m_, d_);
+  position_stage_fresh_ = false;
 }
 
 Pose LeaderWorld::X_WT(int arm) const {
@@ -277,6 +279,7 @@ void LeaderWorld::set_handle_wrench(int arm, const core::Vec3& f_W, const core::
 }
 
 void LeaderWorld::step() {
+  if (!position_stage_fresh_) position_stage();
   const auto& t = config_.truth;
   for (int a = 0; a < kRigArms; ++a) {
     const auto& qa = qadr_[idx(a)];
@@ -298,23 +301,33 @@ void LeaderWorld::step() {
       WristMotorModel& motor = motors_[idx(a)][w];
       const int dof = da[6 + w];
       d_->qfrc_applied[dof] = t.wrist_motor_sign[w] * motor.torque_nm();
-      const double qd = d_->qvel[dof];
-      m_->dof_frictionloss[dof] = std::abs(qd) < t.wrist_stick_velocity_rad_s
-                                      ? t.wrist_stiction_nm[w]
-                                      : t.wrist_coulomb_nm[w];
       motor.step(dt_s_);
     }
     const int b = handle_body_[idx(a)];
     for (std::size_t k = 0; k < 6; ++k)
       d_->xfrc_applied[6 * b + static_cast<int>(k)] = wrench_[idx(a)][k];
   }
-  mj_step(m_, d_);
-  // Kinematics (and COM velocities) of the new state, so that readers at t + dt see a
-  // consistent tool pose and velocity.
-  mj_kinematics(m_, d_);
-  mj_comPos(m_, d_);
-  mj_comVel(m_, d_);
+  mj_step2(m_, d_);
+  // The new state's position and velocity stages at once: readers at t + dt see a consistent
+  // tool pose and velocity, and the next step starts from them (mj_step1 + mj_step2 = mj_step,
+  // with the kinematics computed once per step instead of twice).
+  position_stage();
   ++steps_;
+}
+
+void LeaderWorld::position_stage() {
+  // The wrist's friction for the coming step: stiction below the stick speed, else Coulomb.
+  const auto& t = config_.truth;
+  for (int a = 0; a < kRigArms; ++a) {
+    for (std::size_t w = 0; w < kWristAxes; ++w) {
+      const int dof = dadr_[idx(a)][6 + w];
+      m_->dof_frictionloss[dof] = std::abs(d_->qvel[dof]) < t.wrist_stick_velocity_rad_s
+                                      ? t.wrist_stiction_nm[w]
+                                      : t.wrist_coulomb_nm[w];
+    }
+  }
+  mj_step1(m_, d_);
+  position_stage_fresh_ = true;
 }
 
 RigVector LeaderWorld::true_gravity(int arm) const {

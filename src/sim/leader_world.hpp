@@ -199,6 +199,10 @@ class LeaderWorld {
  private:
   static std::size_t idx(int arm) { return static_cast<std::size_t>(arm); }
   static std::size_t idx2(int axis) { return static_cast<std::size_t>(axis); }
+  // MuJoCo's position and velocity stages (mj_step1) of the current state, with the wrist
+  // friction its joint speeds select; step() then only needs mj_step2.
+  void position_stage();
+  bool position_stage_fresh_ = false;
 
   LeaderWorldConfig config_;
   double dt_s_ = 0.001;
