@@ -28,7 +28,12 @@ void fr3_velocity_bounds(const Fr3Vector& q, Fr3Vector& lower, Fr3Vector& upper)
 
 Fr3Model::Fr3Model(const InstrumentConfig& instrument)
     : shaft_length_m_(instrument.shaft_length_m),
-      R_ES_(Eigen::AngleAxisd(instrument.mount_roll_rad, Vec3::UnitZ()).toRotationMatrix()) {}
+      R_ES_(Eigen::AngleAxisd(instrument.mount_roll_rad, Vec3::UnitZ()).toRotationMatrix()) {
+  for (std::size_t i = 0; i < kFr3Dh.size(); ++i) {
+    cos_alpha_[i] = std::cos(kFr3Dh[i].alpha_rad);
+    sin_alpha_[i] = std::sin(kFr3Dh[i].alpha_rad);
+  }
+}
 
 void Fr3Model::forward(const Fr3Vector& q, Fr3Frames& out) const {
   Mat3 R = Mat3::Identity();
@@ -37,7 +42,8 @@ void Fr3Model::forward(const Fr3Vector& q, Fr3Frames& out) const {
     const DhRow& row = kFr3Dh[static_cast<std::size_t>(i)];
     // RotX(alpha) · TransX(a): p += R·(a,0,0); R = R·RotX(alpha).
     p += R.col(0) * row.a_m;
-    const double ca = std::cos(row.alpha_rad), sa = std::sin(row.alpha_rad);
+    const double ca = cos_alpha_[static_cast<std::size_t>(i)];
+    const double sa = sin_alpha_[static_cast<std::size_t>(i)];
     Mat3 Rx;
     Rx << 1, 0, 0, 0, ca, -sa, 0, sa, ca;
     R = R * Rx;

@@ -118,6 +118,9 @@ class Fr3Model {
  private:
   double shaft_length_m_;
   Mat3 R_ES_;
+  // cos/sin of each DH alpha (constants: computed once, the same values forward() used to
+  // compute on every call).
+  std::array<double, kFr3Joints> cos_alpha_{}, sin_alpha_{};
 };
 
 }  // namespace openmaster::follower

@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace openmaster::follower {
 
@@ -52,6 +53,7 @@ void RcmController::measure(const Fr3Vector& q, Vec3& tip_F_m, double& roll_rad,
 
 void RcmController::reset(const Fr3Vector& q_measured_rad) {
   q_c_ = q_measured_rad.cwiseMax(q_lo_).cwiseMin(q_hi_);
+  frames_cmd_valid_ = false;
   double rcm = 0.0;
   measure(q_c_, p_raw_, roll_raw_, rcm);
   p_f_ = p_raw_;
@@ -71,6 +73,14 @@ void RcmController::reset(const Fr3Vector& q_measured_rad) {
 }
 
 void RcmController::set_target(const link::ToolTarget& target) { target_ = target; }
+
+const Fr3Frames& RcmController::commanded_frames() {
+  if (!frames_cmd_valid_) {
+    model_.forward(q_c_, frames_cmd_);
+    frames_cmd_valid_ = true;
+  }
+  return frames_cmd_;
+}
 
 const RcmOutput& RcmController::step(const FollowerFeedback& measured) {
   // Measured state.
@@ -111,9 +121,9 @@ const RcmOutput& RcmController::step(const FollowerFeedback& measured) {
   bool clamped = false;
   if (!port_.shaft_for_tip(p_f_, u_F, p_tip, depth)) {
     // Degenerate (tip at the trocar): keep the current shaft axis.
-    model_.forward(q_c_, frames_);
-    u_F = frames_.X_FE.linear().col(2);
-    p_tip = frames_.p_FI;
+    const Fr3Frames& f = commanded_frames();
+    u_F = f.X_FE.linear().col(2);
+    p_tip = f.p_FI;
     clamped = true;
   }
   clamped = clamped || (p_tip - p_f_).norm() > 1e-9;
@@ -129,11 +139,11 @@ const RcmOutput& RcmController::step(const FollowerFeedback& measured) {
   const Vec3 p_FE_d = p_tip - model_.shaft_length_m() * u_F;
 
   // 4. Closed-loop DLS IK on q_c.
-  model_.forward(q_c_, frames_);
-  Fr3Model::flange_jacobian(frames_, J_);
+  const Fr3Frames& f = commanded_frames();
+  Fr3Model::flange_jacobian(f, J_);
   core::Vec6 e;
-  e.head<3>() = p_FE_d - frames_.X_FE.translation();
-  e.tail<3>() = core::log_so3(R_FE_d * frames_.X_FE.linear().transpose());
+  e.head<3>() = p_FE_d - f.X_FE.translation();
+  e.tail<3>() = core::log_so3(R_FE_d * f.X_FE.linear().transpose());
   const core::Vec6 v = cfg_.clik_gain_per_s * e;
   const Fr3Vector dq0 = cfg_.nullspace_gain * (q_mid_ - q_c_).cwiseProduct(inv_range2_);
   Fr3Vector lo, hi;
@@ -185,13 +195,16 @@ const RcmOutput& RcmController::step(const FollowerFeedback& measured) {
       port_.line_distance_m(frames_.X_FE.translation(), frames_.X_FE.linear().col(2));
   out_.unreachable = rcm_next > kRcmToleranceM && rcm_next > out_.rcm_deviation_cmd_m + 1e-9;
   const Fr3Vector q_prev = q_c_;
-  if (!out_.unreachable) q_c_ = q_next;
+  if (!out_.unreachable) {
+    q_c_ = q_next;
+    std::swap(frames_cmd_, frames_);  // forward(q_next) is now forward(q_c_)
+  }
   out_.q_cmd_rad = q_c_;
   out_.qd_cmd_rad_s = (q_c_ - q_prev) / cfg_.dt_s;
-
-  model_.forward(q_c_, frames_);
   out_.rcm_deviation_cmd_m =
-      port_.line_distance_m(frames_.X_FE.translation(), frames_.X_FE.linear().col(2));
+      out_.unreachable
+          ? port_.line_distance_m(frames_cmd_.X_FE.translation(), frames_cmd_.X_FE.linear().col(2))
+          : rcm_next;
   return out_;
 }
 

@@ -95,6 +95,10 @@ class RcmController {
   Fr3Vector q_c_ = Fr3Vector::Zero();
 
   mutable Fr3Frames frames_;  // scratch
+  // forward(q_c_), kept from the step that commanded q_c_ (the next step's IK starts from it).
+  Fr3Frames frames_cmd_;
+  bool frames_cmd_valid_ = false;
+  const Fr3Frames& commanded_frames();
   Fr3Jacobian J_;
   RcmOutput out_;
 };
