@@ -49,7 +49,7 @@ struct McapWriterOptions {
   uint64_t chunk_size_bytes = 1024 * 1024;  // close a chunk at this uncompressed size, bytes
   int64_t chunk_duration_ns = 0;            // also close when log times span this, ns (0: off)
   ChunkCompression compression = ChunkCompression::kZstd;
-  int zstd_level = 3;         // zstd compression level (1 fastest … 19)
+  int zstd_level = 1;         // zstd compression level (1 fastest … 19); 1: docs/performance.md
   bool fsync_chunks = false;  // fdatasync after each chunk (power-loss safety)
 
   template <class V>
