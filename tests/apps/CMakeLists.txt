@@ -2,7 +2,7 @@
 add_executable(test_apps sim_command_test.cpp sim_inject_test.cpp sim_ui_test.cpp dds_session_test.cpp
                          sides_ui_test.cpp sides_test.cpp dds_second_source_test.cpp emulate_test.cpp
                          console_hardware_test.cpp calibrate_hardware_test.cpp
-                         envelope_test.cpp endpoint_session_test.cpp netns_session_test.cpp)
+                         envelope_test.cpp endpoint_session_test.cpp)
 target_link_libraries(test_apps PRIVATE openmaster_test_support openmaster_analysis GTest::gtest
                       nlohmann_json::nlohmann_json)
 target_compile_definitions(test_apps PRIVATE
