@@ -5,6 +5,7 @@
 #include <sys/mman.h>
 #include <sys/resource.h>
 
+#include <atomic>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -31,6 +32,22 @@ bool set_realtime_priority(const char* who, int priority) {
   }
   (void)lock_process_memory(who);
   return rc == 0;
+}
+
+namespace {
+std::atomic<int> g_device_io_priority{0};
+}  // namespace
+
+void set_device_io_priority(int priority) noexcept {
+  g_device_io_priority.store(priority > 0 && priority <= 99 ? priority : 0);
+}
+
+bool enter_device_io_priority() noexcept {
+  const int priority = g_device_io_priority.load();
+  if (priority <= 0) return false;
+  sched_param sp{};
+  sp.sched_priority = priority;
+  return pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
 }
 
 bool lock_process_memory(const char* who) {

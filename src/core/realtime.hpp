@@ -19,4 +19,16 @@ bool set_realtime_priority(const char* who, int priority);
 // whether the memory is locked.
 bool lock_process_memory(const char* who);
 
+// The SCHED_FIFO priority that device I/O threads (the SLCAN adapters' and grasp sensors' readers)
+// take when they start; 0 (the default) leaves them time-shared. A loop on SCHED_FIFO whose
+// feedback arrives through a time-shared reader still starves with it when the host is busy: a
+// console beside two busy processes tripped its PiPER's 25 ms feedback watchdog within 4 s, its
+// own cycle never late. Set once at setup, before the devices open.
+void set_device_io_priority(int priority) noexcept;
+
+// Called by a device I/O thread as it starts: puts it at the priority set above, if any. Prints
+// nothing (the loop's own set_realtime_priority reports a refusal); returns whether it is now on
+// SCHED_FIFO.
+bool enter_device_io_priority() noexcept;
+
 }  // namespace openmaster::core

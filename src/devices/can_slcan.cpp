@@ -15,6 +15,7 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "core/realtime.hpp"
 #include "devices/serial_baud.hpp"
 
 namespace openmaster::devices {
@@ -454,6 +455,7 @@ void SlcanPort::post_reply(std::string_view text) noexcept {
 }
 
 void SlcanPort::reader() {
+  (void)core::enter_device_io_priority();  // the loop's feedback: as prompt as the loop
   slcan::LineSplitter split;
   std::array<char, 512> buf{};
   int64_t next_status_ns = monotonic_ns() + int64_t{config_.status_period_ms} * 1'000'000;

@@ -11,6 +11,7 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "core/realtime.hpp"
 #include "devices/serial_baud.hpp"
 
 namespace openmaster::devices {
@@ -150,6 +151,7 @@ GraspSerialStats GraspSerial::stats() const {
 }
 
 void GraspSerial::run() {
+  (void)core::enter_device_io_priority();  // the loop's feedback: as prompt as the loop
   GraspLineParser parser(config_.format);
   int fd = -1;
   char buf[512];

@@ -1,7 +1,6 @@
 # End-to-end tests of the `openmaster` commands: they run the built executable.
 add_executable(test_apps sim_command_test.cpp sim_inject_test.cpp sim_ui_test.cpp dds_session_test.cpp
                          sides_ui_test.cpp sides_test.cpp dds_second_source_test.cpp emulate_test.cpp
-                         console_hardware_test.cpp calibrate_hardware_test.cpp
                          envelope_test.cpp endpoint_session_test.cpp)
 target_link_libraries(test_apps PRIVATE openmaster_test_support openmaster_analysis GTest::gtest
                       nlohmann_json::nlohmann_json)
@@ -24,3 +23,21 @@ openmaster_target_defaults(test_apps)
 # hardware console's start lost its emulated PiPER's feedback once (ConsoleHardware.ASignal…).
 gtest_discover_tests(test_apps WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                      DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RESOURCE_LOCK openmaster_sessions)
+
+# The console and calibration on the emulated hardware (`emulate --rig` on ptys and FIFOs, the
+# commands on the wall clock at SCHED_FIFO) run alone (RUN_SERIAL): beside another process that
+# keeps a core busy, the kernel's own deferred work on the ptys (time-shared) and a starved DDS
+# subscriber delayed the emulated PiPER's feedback past its 25 ms watchdog on some runs, their
+# real-time threads notwithstanding (seen in a CI run and reproduced with two busy loops).
+add_executable(test_apps_hardware console_hardware_test.cpp calibrate_hardware_test.cpp)
+target_link_libraries(test_apps_hardware PRIVATE openmaster_test_support openmaster_analysis
+                      GTest::gtest nlohmann_json::nlohmann_json)
+target_compile_definitions(test_apps_hardware PRIVATE
+  OPENMASTER_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  OPENMASTER_BINARY_DIR="${CMAKE_BINARY_DIR}"
+  OPENMASTER_EXE="$<TARGET_FILE:openmaster>"
+  OPENMASTER_IDL_SUBSCRIBER="$<TARGET_FILE:interop_idl_subscriber>")
+add_dependencies(test_apps_hardware openmaster interop_idl_subscriber)
+openmaster_target_defaults(test_apps_hardware)
+gtest_discover_tests(test_apps_hardware WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                     DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)

@@ -44,6 +44,10 @@ int main(int argc, char** argv) {
         }
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
       }
+      // Both sides matched did not yet guarantee sample 0 to this volatile reader: one CI run on
+      // a loaded machine received 49 of 50, the first missing. Give the reliable handshake
+      // (heartbeat, acknack) 300 ms to settle first.
+      std::this_thread::sleep_for(std::chrono::milliseconds(300));
     } else {
       std::this_thread::sleep_for(std::chrono::milliseconds(500));
     }
