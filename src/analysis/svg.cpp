@@ -81,55 +81,61 @@ void SvgPlot::y_range(double lo, double hi) {
   y_hi_ = hi;
 }
 
-std::string SvgPlot::render() const {
+SvgPlot::Range SvgPlot::data_range() const {
   const double inf = std::numeric_limits<double>::infinity();
-  double x_lo = inf, x_hi = -inf, y_lo = inf, y_hi = -inf;
-  std::size_t drawn = 0;
+  Range r{inf, -inf, inf, -inf, 0};
   for (const auto& s : series_) {
     for (std::size_t i = 0; i < std::min(s.x.size(), s.y.size()); ++i) {
       if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
-      x_lo = std::min(x_lo, s.x[i]);
-      x_hi = std::max(x_hi, s.x[i]);
-      y_lo = std::min(y_lo, s.y[i]);
-      y_hi = std::max(y_hi, s.y[i]);
-      ++drawn;
+      r.x_lo = std::min(r.x_lo, s.x[i]);
+      r.x_hi = std::max(r.x_hi, s.x[i]);
+      r.y_lo = std::min(r.y_lo, s.y[i]);
+      r.y_hi = std::max(r.y_hi, s.y[i]);
+      ++r.drawn;
     }
   }
-  const bool categorical = !bars_.empty();
-  if (categorical) {
-    x_lo = 0;
-    x_hi = static_cast<double>(categories_.size());
-    y_lo = std::min(y_lo, 0.0);
+  if (!bars_.empty()) {
+    r.x_lo = 0;
+    r.x_hi = static_cast<double>(categories_.size());
+    r.y_lo = std::min(r.y_lo, 0.0);
     for (const auto& b : bars_) {
       for (double v : b.values) {
         if (!std::isfinite(v)) continue;
-        y_lo = std::min(y_lo, v);
-        y_hi = std::max(y_hi, v);
-        ++drawn;
+        r.y_lo = std::min(r.y_lo, v);
+        r.y_hi = std::max(r.y_hi, v);
+        ++r.drawn;
       }
     }
   }
   for (const auto& h : hlines_) {
-    y_lo = std::min(y_lo, h.y);
-    y_hi = std::max(y_hi, h.y);
+    r.y_lo = std::min(r.y_lo, h.y);
+    r.y_hi = std::max(r.y_hi, h.y);
   }
   if (fixed_y_) {
-    y_lo = y_lo_;
-    y_hi = y_hi_;
+    r.y_lo = y_lo_;
+    r.y_hi = y_hi_;
   }
-  if (!(x_hi > x_lo)) {
-    x_lo = std::isfinite(x_lo) ? x_lo - 1 : 0;
-    x_hi = x_lo + 2;
+  if (!(r.x_hi > r.x_lo)) {
+    r.x_lo = std::isfinite(r.x_lo) ? r.x_lo - 1 : 0;
+    r.x_hi = r.x_lo + 2;
   }
-  if (!(y_hi > y_lo)) {
-    y_lo = std::isfinite(y_lo) ? y_lo - 1 : 0;
-    y_hi = y_lo + 2;
+  if (!(r.y_hi > r.y_lo)) {
+    r.y_lo = std::isfinite(r.y_lo) ? r.y_lo - 1 : 0;
+    r.y_hi = r.y_lo + 2;
   }
   if (!fixed_y_) {
-    const double pad = 0.05 * (y_hi - y_lo);
-    y_hi += pad;
-    if (y_lo != 0.0) y_lo -= pad;
+    const double pad = 0.05 * (r.y_hi - r.y_lo);
+    r.y_hi += pad;
+    if (r.y_lo != 0.0) r.y_lo -= pad;
   }
+  return r;
+}
+
+std::string SvgPlot::render() const {
+  const Range r = data_range();
+  const double x_lo = r.x_lo, x_hi = r.x_hi, y_lo = r.y_lo, y_hi = r.y_hi;
+  const std::size_t drawn = r.drawn;
+  const bool categorical = !bars_.empty();
   const double pw = width_ - kLeft - kRight;
   const double ph = height_ - kTop - kBottom;
   auto X = [&](double x) { return kLeft + (x - x_lo) / (x_hi - x_lo) * pw; };

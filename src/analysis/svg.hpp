@@ -41,6 +41,12 @@ class SvgPlot {
     double y;
     std::string color, label;
   };
+  // The axes' span over every finite value drawn (padded; the fixed y range where set).
+  struct Range {
+    double x_lo, x_hi, y_lo, y_hi;
+    std::size_t drawn;  // values drawn
+  };
+  [[nodiscard]] Range data_range() const;
   std::string title_, x_label_, y_label_;
   int width_, height_;
   std::vector<Series> series_;

@@ -594,25 +594,32 @@ McapStatus McapReader::read_summary() {
   return {};
 }
 
-McapScanReport McapReader::scan(const MessageCallback* on_message, Collected* collected,
-                                const McapReadOptions& options) const {
+// The state of one front-to-back pass (McapReader::scan): the channels known so far, the
+// statistics, the first problem met, and the records inside the data section and its chunks.
+struct McapReader::ScanState {
+  ScanState(const McapReader& reader, const MessageCallback* callback, Collected* into)
+      : where(reader.path_.string()), on_message(callback), collected(into) {
+    for (const auto& [id, c] : reader.channels_) known_channel(id) = 1;
+  }
+
+  const std::string where;
+  const MessageCallback* on_message;
+  Collected* collected;
   McapScanReport report;
-  const std::span<const uint8_t> file(map_, static_cast<std::size_t>(size_));
-  const std::string where = path_.string();
-  auto note = [&](McapError e, uint64_t offset, std::string msg) {
-    if (report.status.ok()) report.status = make_status(e, offset, where + ": " + std::move(msg));
-  };
-
-  std::set<uint16_t> known_channels;
-  for (const auto& [id, c] : channels_) known_channels.insert(id);
   McapStatistics stats;
-  std::set<uint16_t> seen_schemas;
-  ChunkOutcome inline_chunk;
-  std::optional<ChunkPrefetcher> prefetcher;
-  if (options.prefetch_chunks > 0) prefetcher.emplace(file, data_start_, options.prefetch_chunks);
+  // By channel id, read per message (flat: a map lookup per message was a measurable part of
+  // reading a long recording): 1 once a Channel record for it was seen; messages per channel.
+  std::vector<uint8_t> known = std::vector<uint8_t>(65536, 0);
+  std::vector<uint64_t> counts = std::vector<uint64_t>(65536, 0);
 
-  auto deliver = [&](const McapMessageView& m) {
-    if (!known_channels.contains(m.channel_id)) return false;
+  uint8_t& known_channel(uint16_t id) { return known[id]; }
+
+  void note(McapError e, uint64_t offset, std::string msg) {
+    if (report.status.ok()) report.status = make_status(e, offset, where + ": " + std::move(msg));
+  }
+
+  bool deliver(const McapMessageView& m) {
+    if (known[m.channel_id] == 0) return false;
     if (stats.message_count == 0) {
       stats.message_start_time = stats.message_end_time = m.log_time_ns;
     } else {
@@ -620,14 +627,15 @@ McapScanReport McapReader::scan(const MessageCallback* on_message, Collected* co
       stats.message_end_time = std::max(stats.message_end_time, m.log_time_ns);
     }
     ++stats.message_count;
-    ++stats.channel_message_counts[m.channel_id];
+    ++counts[m.channel_id];
     ++report.messages;
     if (on_message != nullptr) (*on_message)(m);
     return true;
-  };
-  // Schema, Channel and Message records, in the data section or inside a chunk.
-  auto handle = [&](uint8_t code, std::span<const uint8_t> content, uint64_t offset,
-                    uint64_t chunk_offset) {
+  }
+
+  // A Schema, Channel or Message record, in the data section or inside a chunk.
+  bool handle(uint8_t code, std::span<const uint8_t> content, uint64_t offset,
+              uint64_t chunk_offset) {
     switch (code) {
       case op::kSchema: {
         McapSchema s;
@@ -636,7 +644,6 @@ McapScanReport McapReader::scan(const MessageCallback* on_message, Collected* co
                "bad Schema record at offset " + std::to_string(offset));
           return false;
         }
-        seen_schemas.insert(s.id);
         if (collected != nullptr) collected->schemas[s.id] = std::move(s);
         return true;
       }
@@ -647,7 +654,7 @@ McapScanReport McapReader::scan(const MessageCallback* on_message, Collected* co
                "bad Channel record at offset " + std::to_string(offset));
           return false;
         }
-        known_channels.insert(c.id);
+        known_channel(c.id) = 1;
         if (collected != nullptr) collected->channels[c.id] = std::move(c);
         return true;
       }
@@ -669,7 +676,73 @@ McapScanReport McapReader::scan(const MessageCallback* on_message, Collected* co
       default:
         return true;
     }
-  };
+  }
+
+  // The records of the chunk at file offset `pos`, decompressed and checked into `chunk`.
+  void chunk_records(const ChunkOutcome& chunk, uint64_t pos) {
+    if (!chunk.good) note(chunk.error, pos, chunk.message);
+    bool good = chunk.good;
+    const std::span<const uint8_t> plain = chunk.plain;
+    if (good) {
+      const std::size_t end = for_each_record(plain, [&](uint8_t c, auto rc, std::size_t at) {
+        if (c != op::kSchema && c != op::kChannel && c != op::kMessage && c < 0x80) {
+          note(McapError::kMalformed, pos,
+               std::string(record_name(c)) + " record inside the chunk at offset " +
+                   std::to_string(pos));
+          return false;
+        }
+        return handle(c, rc, pos + at, pos);
+      });
+      if (end != plain.size()) {
+        good = false;
+        note(McapError::kMalformed, pos,
+             "chunk at offset " + std::to_string(pos) + " holds a cut record");
+      }
+    }
+    if (good) {
+      ++report.chunks;
+    } else {
+      ++report.bad_chunks;
+    }
+  }
+
+  // The Data End record at `pos`: its CRC against the data section's, `crc`.
+  void data_end(std::span<const uint8_t> content, uint64_t pos, uint32_t crc) {
+    In in(content);
+    const uint32_t expected = in.u32();
+    report.reached_data_end = true;
+    if (expected == 0) return;
+    if (expected != crc) {
+      note(McapError::kCrcMismatch, pos,
+           "data section CRC mismatch (computed " + std::to_string(crc) + ", Data End says " +
+               std::to_string(expected) + ")");
+    } else {
+      report.data_crc_checked = true;
+    }
+  }
+
+  void finish() {
+    stats.chunk_count = static_cast<uint32_t>(report.chunks);
+    for (std::size_t id = 0; id < counts.size(); ++id) {
+      if (counts[id] != 0) stats.channel_message_counts[static_cast<uint16_t>(id)] = counts[id];
+    }
+    if (collected != nullptr) {
+      stats.schema_count = static_cast<uint16_t>(collected->schemas.size());
+      stats.channel_count = static_cast<uint32_t>(collected->channels.size());
+      stats.metadata_count = static_cast<uint32_t>(collected->metadata.size());
+      collected->statistics = stats;
+    }
+  }
+};
+
+McapScanReport McapReader::scan(const MessageCallback* on_message, Collected* collected,
+                                const McapReadOptions& options) const {
+  ScanState st(*this, on_message, collected);
+  McapScanReport& report = st.report;
+  const std::span<const uint8_t> file(map_, static_cast<std::size_t>(size_));
+  ChunkOutcome inline_chunk;
+  std::optional<ChunkPrefetcher> prefetcher;
+  if (options.prefetch_chunks > 0) prefetcher.emplace(file, data_start_, options.prefetch_chunks);
 
   uint64_t pos = data_start_;
   uint32_t crc = crc32(file.subspan(0, static_cast<std::size_t>(data_start_)));
@@ -680,21 +753,21 @@ McapScanReport McapReader::scan(const MessageCallback* on_message, Collected* co
   while (true) {
     const uint64_t left = size_ - pos;
     if (left < kRecordPrefixSize) {
-      note(McapError::kTruncated, pos,
-           left == 0 ? "file ends at offset " + std::to_string(pos) + " without Data End"
-                     : "file ends inside a record header at offset " + std::to_string(pos));
+      st.note(McapError::kTruncated, pos,
+              left == 0 ? "file ends at offset " + std::to_string(pos) + " without Data End"
+                        : "file ends inside a record header at offset " + std::to_string(pos));
       break;
     }
     In prefix(file.subspan(static_cast<std::size_t>(pos), kRecordPrefixSize));
     const uint8_t code = prefix.u8();
     const uint64_t len = prefix.u64();
     if (len > left - kRecordPrefixSize) {
-      note(McapError::kTruncated, pos,
-           std::string("file ends inside a ") + record_name(code) + " record at offset " +
-               std::to_string(pos) + " (record needs " + std::to_string(kRecordPrefixSize + len) +
-               " bytes, " + std::to_string(left) + " remain); read " +
-               std::to_string(report.messages) + " messages in " + std::to_string(report.chunks) +
-               " complete chunks before it");
+      st.note(McapError::kTruncated, pos,
+              std::string("file ends inside a ") + record_name(code) + " record at offset " +
+                  std::to_string(pos) + " (record needs " +
+                  std::to_string(kRecordPrefixSize + len) + " bytes, " + std::to_string(left) +
+                  " remain); read " + std::to_string(report.messages) + " messages in " +
+                  std::to_string(report.chunks) + " complete chunks before it");
       break;
     }
     const auto content = file.subspan(static_cast<std::size_t>(pos + kRecordPrefixSize),
@@ -702,18 +775,7 @@ McapScanReport McapReader::scan(const MessageCallback* on_message, Collected* co
     const auto whole = file.subspan(static_cast<std::size_t>(pos),
                                     static_cast<std::size_t>(kRecordPrefixSize + len));
     if (code == op::kDataEnd) {
-      In in(content);
-      const uint32_t expected = in.u32();
-      report.reached_data_end = true;
-      if (expected != 0) {
-        if (expected != crc) {
-          note(McapError::kCrcMismatch, pos,
-               "data section CRC mismatch (computed " + std::to_string(crc) + ", Data End says " +
-                   std::to_string(expected) + ")");
-        } else {
-          report.data_crc_checked = true;
-        }
-      }
+      st.data_end(content, pos, crc);
       report.valid_end = pos + kRecordPrefixSize + len;
       break;
     }
@@ -728,40 +790,17 @@ McapScanReport McapReader::scan(const MessageCallback* on_message, Collected* co
         prepare_chunk(content, pos, inline_chunk);
         inline_chunk.crc_after = crc32_update(crc, whole);
       }
-      if (!chunk->good) note(chunk->error, pos, chunk->message);
-      bool good = chunk->good;
-      const std::span<const uint8_t> plain = chunk->plain;
-      if (good) {
-        const std::size_t end = for_each_record(plain, [&](uint8_t c, auto rc, std::size_t at) {
-          if (c != op::kSchema && c != op::kChannel && c != op::kMessage && c < 0x80) {
-            note(McapError::kMalformed, pos,
-                 std::string(record_name(c)) + " record inside the chunk at offset " +
-                     std::to_string(pos));
-            return false;
-          }
-          return handle(c, rc, pos + at, pos);
-        });
-        if (end != plain.size()) {
-          good = false;
-          note(McapError::kMalformed, pos,
-               "chunk at offset " + std::to_string(pos) + " holds a cut record");
-        }
-      }
-      if (good) {
-        ++report.chunks;
-      } else {
-        ++report.bad_chunks;
-      }
+      st.chunk_records(*chunk, pos);
       crc = chunk->crc_after;
     } else if (code == op::kMetadata) {
       McapMetadata md;
       if (parse_metadata(content, md)) {
         if (collected != nullptr) collected->metadata.push_back(std::move(md));
       } else {
-        note(McapError::kMalformed, pos, "bad Metadata record at offset " + std::to_string(pos));
+        st.note(McapError::kMalformed, pos, "bad Metadata record at offset " + std::to_string(pos));
       }
     } else {
-      handle(code, content, pos, 0);
+      st.handle(code, content, pos, 0);
     }
     if (code != op::kChunk) crc = crc32_update(crc, whole);
     pos += kRecordPrefixSize + len;
@@ -775,14 +814,7 @@ McapScanReport McapReader::scan(const MessageCallback* on_message, Collected* co
       released = upto;
     }
   }
-
-  stats.chunk_count = static_cast<uint32_t>(report.chunks);
-  if (collected != nullptr) {
-    stats.schema_count = static_cast<uint16_t>(collected->schemas.size());
-    stats.channel_count = static_cast<uint32_t>(collected->channels.size());
-    stats.metadata_count = static_cast<uint32_t>(collected->metadata.size());
-    collected->statistics = stats;
-  }
+  st.finish();
   return report;
 }
 

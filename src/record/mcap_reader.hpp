@@ -115,6 +115,7 @@ class McapReader {
     McapStatistics statistics;
     std::vector<McapMetadata> metadata;
   };
+  struct ScanState;
   McapStatus read_summary();
   McapScanReport scan(const MessageCallback* on_message, Collected* collected,
                       const McapReadOptions& options) const;

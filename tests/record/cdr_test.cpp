@@ -32,6 +32,39 @@ TEST(Crc32, MatchesTheStandardCheckValue) {
   }
 }
 
+// The definition, one bit at a time: the oracle for the fast paths (slicing-by-8 tables and, on
+// x86-64 with PCLMULQDQ, carry-less folding from 64 bytes up).
+uint32_t crc32_bitwise(uint32_t prior, std::span<const uint8_t> bytes) {
+  uint32_t c = ~prior;
+  for (uint8_t b : bytes) {
+    c ^= b;
+    for (int k = 0; k < 8; ++k) c = (c & 1U) != 0 ? (c >> 1) ^ 0xEDB88320U : c >> 1;
+  }
+  return ~c;
+}
+
+TEST(Crc32, EveryLengthAlignmentAndSplitMatchesTheBitwiseDefinition) {
+  std::vector<uint8_t> data(5000);
+  uint32_t x = 12345;
+  for (auto& b : data) {
+    x = x * 1103515245U + 12345U;
+    b = static_cast<uint8_t>(x >> 16);
+  }
+  const std::span<const uint8_t> all(data);
+  for (std::size_t offset = 0; offset < 17; offset += 5) {
+    for (std::size_t n = 0; n <= 400; ++n) {
+      const auto s = all.subspan(offset, n);
+      ASSERT_EQ(crc32(s), crc32_bitwise(0, s)) << "offset " << offset << ", length " << n;
+      ASSERT_EQ(crc32_update(0xDEADBEEFU, s), crc32_bitwise(0xDEADBEEFU, s)) << n;
+    }
+  }
+  const uint32_t whole = crc32_bitwise(0, all);
+  EXPECT_EQ(crc32(all), whole);
+  for (std::size_t k : {1U, 63U, 64U, 65U, 1000U, 4095U, 4999U}) {
+    EXPECT_EQ(crc32_update(crc32(all.first(k)), all.subspan(k)), whole) << k;
+  }
+}
+
 TEST(Cdr, PoseStampedLayoutMatchesTheWorkedExample) {
   ros::PoseStamped m;
   m.header.stamp = {12, 345};
