@@ -98,26 +98,6 @@ CdrReader::CdrReader(std::span<const uint8_t> bytes) noexcept : bytes_(bytes) {
   pos_ = kCdrHeaderSize;
 }
 
-bool CdrReader::align(std::size_t n) noexcept {
-  if (!ok()) return false;
-  const std::size_t body = pos_ - kCdrHeaderSize;
-  const std::size_t pad = (n - body % n) % n;
-  if (pad > remaining()) return fail(CdrError::kTruncated);
-  pos_ += pad;
-  return true;
-}
-
-const uint8_t* CdrReader::take(std::size_t n) noexcept {
-  if (!ok()) return nullptr;
-  if (n > remaining()) {
-    fail(CdrError::kTruncated);
-    return nullptr;
-  }
-  const uint8_t* p = bytes_.data() + pos_;
-  pos_ += n;
-  return p;
-}
-
 bool CdrReader::read_count(uint32_t& n, std::size_t min_element_size) noexcept {
   if (!read(n)) return false;
   if (min_element_size > 0 && static_cast<uint64_t>(n) * min_element_size > remaining()) {

@@ -142,8 +142,26 @@ class CdrReader {
   [[nodiscard]] std::size_t body_offset() const noexcept { return pos_ - kCdrHeaderSize; }
 
  private:
-  bool align(std::size_t n) noexcept;
-  const uint8_t* take(std::size_t n) noexcept;
+  // Inline (a long recording's reading is mostly these): CDR aligns to 1, 2, 4 or 8 bytes, so the
+  // padding is a mask, not a division.
+  bool align(std::size_t n) noexcept {
+    if (!ok()) return false;
+    const std::size_t body = pos_ - kCdrHeaderSize;
+    const std::size_t pad = (n & (n - 1)) == 0 ? (0 - body) & (n - 1) : (n - body % n) % n;
+    if (pad > remaining()) return fail(CdrError::kTruncated);
+    pos_ += pad;
+    return true;
+  }
+  const uint8_t* take(std::size_t n) noexcept {
+    if (!ok()) return nullptr;
+    if (n > remaining()) {
+      fail(CdrError::kTruncated);
+      return nullptr;
+    }
+    const uint8_t* p = bytes_.data() + pos_;
+    pos_ += n;
+    return p;
+  }
   bool fail(CdrError e) noexcept {
     if (error_ == CdrError::kOk) error_ = e;
     return false;
