@@ -4,7 +4,10 @@
 // endpoint, status flags → bus state, a refusing, a silent and an unplugged adapter — and the
 // PiPER driver over SLCAN against a PiPER emulator running in a separate process.
 
+#include <dirent.h>
 #include <gtest/gtest.h>
+#include <pthread.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -19,6 +22,7 @@
 #include <thread>
 
 #include "core/clock.hpp"
+#include "core/realtime.hpp"
 #include "devices/can_open.hpp"
 #include "devices/can_slcan.hpp"
 #include "devices/can_virtual.hpp"
@@ -238,6 +242,48 @@ TEST(SlcanPort, OpensTheChannelAndCarriesFramesBothWaysThroughEachEndpointsFilte
   EXPECT_EQ(a->stats().tx_frames, 1U);
   EXPECT_EQ(a->stats().rx_frames, 1U);
   EXPECT_EQ(b->stats().rx_frames, 2U);
+}
+
+// Threads of this process on SCHED_FIFO at `priority`.
+int fifo_threads_at(int priority) {
+  int n = 0;
+  DIR* d = ::opendir("/proc/self/task");
+  if (d == nullptr) return -1;
+  while (const dirent* e = ::readdir(d)) {
+    const int tid = std::atoi(e->d_name);
+    if (tid <= 0) continue;
+    sched_param sp{};
+    if (::sched_getscheduler(tid) == SCHED_FIFO && ::sched_getparam(tid, &sp) == 0 &&
+        sp.sched_priority == priority) {
+      ++n;
+    }
+  }
+  ::closedir(d);
+  return n;
+}
+
+// `console --devices hardware --rt-priority N` puts the buses' readers on SCHED_FIFO: a reader
+// left time-shared starved beside busy processes and the PiPER's feedback watchdog tripped.
+TEST(SlcanPort, TheReaderTakesTheDeviceIoPriority) {
+  sched_param probe{};
+  probe.sched_priority = 7;
+  std::thread t([&] {
+    probe.sched_priority = pthread_setschedparam(pthread_self(), SCHED_FIFO, &probe) == 0 ? 7 : 0;
+  });
+  t.join();
+  if (probe.sched_priority == 0) GTEST_SKIP() << "SCHED_FIFO not permitted here";
+  PtyRig rig("prio");
+  {
+    SlcanPort plain(rig.config());  // default: time-shared
+    EXPECT_EQ(fifo_threads_at(7), 0);
+  }
+  core::set_device_io_priority(7);
+  {
+    SlcanPort port(rig.config());
+    EXPECT_EQ(fifo_threads_at(7), 1);  // its reader, and nothing else of this process
+  }
+  core::set_device_io_priority(0);
+  EXPECT_EQ(fifo_threads_at(7), 0);
 }
 
 TEST(SlcanPort, StatusFlagsBecomeTheBusStateAndASilentAdapterIsDown) {
