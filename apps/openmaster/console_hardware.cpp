@@ -245,9 +245,9 @@ int run_hardware_console(const HardwareRunOptions& o) {
   std::unique_ptr<CommandFile> commands;
   if (!o.commands.empty()) commands = std::make_unique<CommandFile>(o.commands, "console");
   // The buses' readers feed the cycle: with --rt-priority they run on SCHED_FIFO one above it and
-  // above CycloneDDS's threads (at the cycle's priority). At the same priority as those threads, a
-  // burst of DDS work towards a subscriber that was itself starved held the readers off long
-  // enough to trip the PiPER's 25 ms feedback watchdog (host busy with two other processes).
+  // above CycloneDDS's threads (at the cycle's priority), so neither holds off the feedback the
+  // cycle's watchdogs check. Time-shared, beside two busy processes, they let the PiPER's 25 ms
+  // feedback watchdog trip within 4 s.
   if (o.rt_priority > 0) core::set_device_io_priority(std::min(o.rt_priority + 1, 99));
   // Opens every bus and builds the drivers (nothing moves yet).
   session::HardwareConsole console(o.config, source_dir, live != nullptr || commands != nullptr);

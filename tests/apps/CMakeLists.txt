@@ -25,10 +25,11 @@ gtest_discover_tests(test_apps WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                      DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RESOURCE_LOCK openmaster_sessions)
 
 # The console and calibration on the emulated hardware (`emulate --rig` on ptys and FIFOs, the
-# commands on the wall clock at SCHED_FIFO) run alone (RUN_SERIAL): beside another process that
-# keeps a core busy, the kernel's own deferred work on the ptys (time-shared) and a starved DDS
-# subscriber delayed the emulated PiPER's feedback past its 25 ms watchdog on some runs, their
-# real-time threads notwithstanding (seen in a CI run and reproduced with two busy loops).
+# commands on the wall clock at SCHED_FIFO) run alone (RUN_SERIAL): beside processes that keep the
+# cores busy the emulated PiPER's feedback still missed its 25 ms watchdog in some runs (a CI run;
+# reproduced with two busy loops), no real-time loop on either side late. What carries it outside
+# those threads (the kernel's pty and loopback work, a time-shared DDS subscriber) waits behind
+# the busy processes.
 add_executable(test_apps_hardware console_hardware_test.cpp calibrate_hardware_test.cpp)
 target_link_libraries(test_apps_hardware PRIVATE openmaster_test_support openmaster_analysis
                       GTest::gtest nlohmann_json::nlohmann_json)
