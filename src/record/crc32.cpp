@@ -32,10 +32,6 @@ inline uint32_t load_le32(const uint8_t* p) {
          (static_cast<uint32_t>(p[2]) << 16) | (static_cast<uint32_t>(p[3]) << 24);
 }
 
-}  // namespace
-
-namespace {
-
 uint32_t crc32_table(uint32_t prior, std::span<const uint8_t> bytes) noexcept {
   uint32_t c = ~prior;
   const uint8_t* p = bytes.data();

@@ -599,7 +599,7 @@ McapStatus McapReader::read_summary() {
 struct McapReader::ScanState {
   ScanState(const McapReader& reader, const MessageCallback* callback, Collected* into)
       : where(reader.path_.string()), on_message(callback), collected(into) {
-    for (const auto& [id, c] : reader.channels_) known_channel(id) = 1;
+    for (const auto& [id, c] : reader.channels_) known[id] = 1;
   }
 
   const std::string where;
@@ -611,8 +611,6 @@ struct McapReader::ScanState {
   // reading a long recording): 1 once a Channel record for it was seen; messages per channel.
   std::vector<uint8_t> known = std::vector<uint8_t>(65536, 0);
   std::vector<uint64_t> counts = std::vector<uint64_t>(65536, 0);
-
-  uint8_t& known_channel(uint16_t id) { return known[id]; }
 
   void note(McapError e, uint64_t offset, std::string msg) {
     if (report.status.ok()) report.status = make_status(e, offset, where + ": " + std::move(msg));
@@ -654,7 +652,7 @@ struct McapReader::ScanState {
                "bad Channel record at offset " + std::to_string(offset));
           return false;
         }
-        known_channel(c.id) = 1;
+        known[c.id] = 1;
         if (collected != nullptr) collected->channels[c.id] = std::move(c);
         return true;
       }

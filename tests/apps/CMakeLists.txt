@@ -1,19 +1,25 @@
 # End-to-end tests of the `openmaster` commands: they run the built executable.
-add_executable(test_apps sim_command_test.cpp sim_inject_test.cpp sim_ui_test.cpp dds_session_test.cpp
-                         sides_ui_test.cpp sides_test.cpp dds_second_source_test.cpp emulate_test.cpp
-                         envelope_test.cpp endpoint_session_test.cpp)
-target_link_libraries(test_apps PRIVATE openmaster_test_support openmaster_analysis GTest::gtest
-                      nlohmann_json::nlohmann_json)
-target_compile_definitions(test_apps PRIVATE
-  OPENMASTER_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  OPENMASTER_BINARY_DIR="${CMAKE_BINARY_DIR}"
-  OPENMASTER_EXE="$<TARGET_FILE:openmaster>"
-  # The IDL-only second master-state writer (tests/link/second_source).
-  OPENMASTER_SECOND_SOURCE="$<TARGET_FILE:second_master_source>"
-  # The IDL-only subscriber (tests/interop).
-  OPENMASTER_IDL_SUBSCRIBER="$<TARGET_FILE:interop_idl_subscriber>")
-add_dependencies(test_apps openmaster second_master_source interop_idl_subscriber)
-openmaster_target_defaults(test_apps)
+# One executable of these tests: the built commands and the IDL-only helper programs they run.
+function(openmaster_app_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE openmaster_test_support openmaster_analysis GTest::gtest
+                        nlohmann_json::nlohmann_json)
+  target_compile_definitions(${name} PRIVATE
+    OPENMASTER_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    OPENMASTER_BINARY_DIR="${CMAKE_BINARY_DIR}"
+    OPENMASTER_EXE="$<TARGET_FILE:openmaster>"
+    # The IDL-only second master-state writer (tests/link/second_source).
+    OPENMASTER_SECOND_SOURCE="$<TARGET_FILE:second_master_source>"
+    # The IDL-only subscriber (tests/interop).
+    OPENMASTER_IDL_SUBSCRIBER="$<TARGET_FILE:interop_idl_subscriber>")
+  add_dependencies(${name} openmaster second_master_source interop_idl_subscriber)
+  openmaster_target_defaults(${name})
+endfunction()
+
+openmaster_app_test(test_apps sim_command_test.cpp sim_inject_test.cpp sim_ui_test.cpp
+                    dds_session_test.cpp sides_ui_test.cpp sides_test.cpp
+                    dds_second_source_test.cpp emulate_test.cpp envelope_test.cpp
+                    endpoint_session_test.cpp)
 # One at a time (RESOURCE_LOCK): these tests run whole sessions, several of them paced to the wall
 # clock with two real-time processes over DDS, and compare figures that depend on the processes
 # keeping their 1 kHz / 200 Hz slots. Two of them side by side on a 2-core machine measure each
@@ -30,15 +36,6 @@ gtest_discover_tests(test_apps WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
 # reproduced with two busy loops), no real-time loop on either side late. What carries it outside
 # those threads (the kernel's pty and loopback work, a time-shared DDS subscriber) waits behind
 # the busy processes.
-add_executable(test_apps_hardware console_hardware_test.cpp calibrate_hardware_test.cpp)
-target_link_libraries(test_apps_hardware PRIVATE openmaster_test_support openmaster_analysis
-                      GTest::gtest nlohmann_json::nlohmann_json)
-target_compile_definitions(test_apps_hardware PRIVATE
-  OPENMASTER_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  OPENMASTER_BINARY_DIR="${CMAKE_BINARY_DIR}"
-  OPENMASTER_EXE="$<TARGET_FILE:openmaster>"
-  OPENMASTER_IDL_SUBSCRIBER="$<TARGET_FILE:interop_idl_subscriber>")
-add_dependencies(test_apps_hardware openmaster interop_idl_subscriber)
-openmaster_target_defaults(test_apps_hardware)
+openmaster_app_test(test_apps_hardware console_hardware_test.cpp calibrate_hardware_test.cpp)
 gtest_discover_tests(test_apps_hardware WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                      DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
