@@ -337,8 +337,8 @@ std::string render_hand_html(const HandAnalysis& a, const HandData& d,
   };
   section(a.side + " hand");
   if (a.has_follower) {
-    // Error over time, raw vs aligned (each trace's errors, then their times in s, then into the
-    // plot, before the next: the errors of a long session are many).
+    // Error over time, raw vs aligned (each trace streamed into the plot: the errors of a long
+    // session are many).
     SvgPlot err("Tip error over time (" + a.side + ")", "time (s)", "error (mm)");
     const double t0 =
         d.follower.tip_F.t_ns.empty() ? 0.0 : static_cast<double>(d.follower.tip_F.t_ns.front());
@@ -347,14 +347,15 @@ std::string render_hand_html(const HandAnalysis& a, const HandData& d,
       TrackingOptions o;
       o.min_speed_m_s = -1.0;  // every sample, for the trace
       const auto trace = [&](double delay_s, const char* color, const std::string& label) {
-        std::vector<int64_t> ts;
-        std::vector<double> e = aligned_errors(commanded, d.follower.tip_F, delay_s, o, &ts);
-        for (double& x : e) x *= 1e3;
-        std::vector<double> seconds;
-        seconds.reserve(ts.size());
-        for (int64_t v : ts) seconds.push_back((static_cast<double>(v) - t0) * 1e-9);
-        ts = {};
-        err.line(std::move(seconds), std::move(e), color, label);
+        // Counted first, so the plot keeps only the samples it draws.
+        std::size_t n = 0;
+        for_each_aligned_error(commanded, d.follower.tip_F, delay_s, o,
+                               [&](int64_t, double) { ++n; });
+        SvgPlot::Line line = err.begin_line(n);
+        for_each_aligned_error(commanded, d.follower.tip_F, delay_s, o, [&](int64_t t, double e) {
+          line.add((static_cast<double>(t) - t0) * 1e-9, e * 1e3);
+        });
+        err.line(std::move(line), color, label);
       };
       trace(0.0, kColors[1], "raw");
       trace(a.tracking.delay_s, kColors[0],

@@ -59,13 +59,53 @@ SvgPlot::SvgPlot(std::string title, std::string x_label, std::string y_label, in
       width_(width),
       height_(height) {}
 
-void SvgPlot::line(std::vector<double> x, std::vector<double> y, const std::string& color,
-                   const std::string& label) {
-  series_.push_back({std::move(x), std::move(y), color, label, false});
+SvgPlot::Line::Line(std::size_t stride)
+    : stride_(stride),
+      span_{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+            std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(), 0} {}
+
+void SvgPlot::Line::add(double x, double y) {
+  if (std::isfinite(x) && std::isfinite(y)) {
+    span_.x_lo = std::min(span_.x_lo, x);
+    span_.x_hi = std::max(span_.x_hi, x);
+    span_.y_lo = std::min(span_.y_lo, y);
+    span_.y_hi = std::max(span_.y_hi, y);
+    ++span_.drawn;
+  }
+  if (next_++ % stride_ == 0) {
+    x_.push_back(x);
+    y_.push_back(y);
+  }
 }
+
+SvgPlot::Line SvgPlot::begin_line(std::size_t samples) const {
+  // At most ~2 samples per pixel column of the plot area.
+  const auto columns = static_cast<std::size_t>(std::max(1, 2 * (width_ - kLeft - kRight)));
+  Line l(std::max<std::size_t>(1, samples / columns));
+  const std::size_t kept = samples == 0 ? 0 : (samples - 1) / l.stride_ + 1;
+  l.x_.reserve(kept);
+  l.y_.reserve(kept);
+  return l;
+}
+
+void SvgPlot::line(Line line, const std::string& color, const std::string& label) {
+  series_.push_back({std::move(line.x_), std::move(line.y_), color, label, false, line.span_});
+}
+
+void SvgPlot::line(const std::vector<double>& x, const std::vector<double>& y,
+                   const std::string& color, const std::string& label) {
+  const std::size_t n = std::min(x.size(), y.size());
+  Line l = begin_line(n);
+  for (std::size_t i = 0; i < n; ++i) l.add(x[i], y[i]);
+  line(std::move(l), color, label);
+}
+
 void SvgPlot::points(const std::vector<double>& x, const std::vector<double>& y,
                      const std::string& color, const std::string& label) {
-  series_.push_back({x, y, color, label, true});
+  Line l(1);
+  const std::size_t n = std::min(x.size(), y.size());
+  for (std::size_t i = 0; i < n; ++i) l.add(x[i], y[i]);
+  series_.push_back({std::move(l.x_), std::move(l.y_), color, label, true, l.span_});
 }
 void SvgPlot::bars(const std::vector<std::string>& categories, const std::vector<double>& values,
                    const std::string& color, const std::string& label) {
@@ -85,14 +125,11 @@ SvgPlot::Range SvgPlot::data_range() const {
   const double inf = std::numeric_limits<double>::infinity();
   Range r{inf, -inf, inf, -inf, 0};
   for (const auto& s : series_) {
-    for (std::size_t i = 0; i < std::min(s.x.size(), s.y.size()); ++i) {
-      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
-      r.x_lo = std::min(r.x_lo, s.x[i]);
-      r.x_hi = std::max(r.x_hi, s.x[i]);
-      r.y_lo = std::min(r.y_lo, s.y[i]);
-      r.y_hi = std::max(r.y_hi, s.y[i]);
-      ++r.drawn;
-    }
+    r.x_lo = std::min(r.x_lo, s.span.x_lo);
+    r.x_hi = std::max(r.x_hi, s.span.x_hi);
+    r.y_lo = std::min(r.y_lo, s.span.y_lo);
+    r.y_hi = std::max(r.y_hi, s.span.y_hi);
+    r.drawn += s.span.drawn;
   }
   if (!bars_.empty()) {
     r.x_lo = 0;
@@ -207,11 +244,10 @@ std::string SvgPlot::render() const {
       }
       svg += "</g>\n";
     } else {
-      // Decimate to at most ~2 points per pixel column.
-      const std::size_t stride = std::max<std::size_t>(1, n / static_cast<std::size_t>(2 * pw));
+      // The samples were decimated by line().
       std::string d;
       bool pen_down = false;
-      for (std::size_t i = 0; i < n; i += stride) {
+      for (std::size_t i = 0; i < n; ++i) {
         if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) {
           pen_down = false;
           continue;

@@ -12,7 +12,30 @@ class SvgPlot {
   SvgPlot(std::string title, std::string x_label, std::string y_label, int width = 640,
           int height = 300);
 
-  void line(std::vector<double> x, std::vector<double> y, const std::string& color,
+  // The axes' span over every finite value drawn (padded; the fixed y range where set).
+  struct Range {
+    double x_lo, x_hi, y_lo, y_hi;
+    std::size_t drawn;  // values drawn
+  };
+  // A line's samples, given one by one: it keeps only the ones it draws (about two per pixel
+  // column of the plot it was begun for) and the span and count of every finite one, so a plot of
+  // a long trace holds kilobytes, not the trace.
+  class Line {
+   public:
+    void add(double x, double y);
+
+   private:
+    friend class SvgPlot;
+    explicit Line(std::size_t stride);
+    std::size_t stride_, next_ = 0;
+    std::vector<double> x_, y_;
+    Range span_;
+  };
+  // A line of `samples` samples, for this plot's width.
+  [[nodiscard]] Line begin_line(std::size_t samples) const;
+  void line(Line line, const std::string& color, const std::string& label);
+  // The same from whole series (the first min(x.size(), y.size()) samples).
+  void line(const std::vector<double>& x, const std::vector<double>& y, const std::string& color,
             const std::string& label);
   void points(const std::vector<double>& x, const std::vector<double>& y, const std::string& color,
               const std::string& label);
@@ -29,9 +52,10 @@ class SvgPlot {
 
  private:
   struct Series {
-    std::vector<double> x, y;
+    std::vector<double> x, y;  // the samples drawn (a line: every stride-th of the input)
     std::string color, label;
     bool as_points = false;
+    Range span;  // over every finite sample of the input (unpadded)
   };
   struct BarSeries {
     std::vector<double> values;
@@ -40,11 +64,6 @@ class SvgPlot {
   struct HLine {
     double y;
     std::string color, label;
-  };
-  // The axes' span over every finite value drawn (padded; the fixed y range where set).
-  struct Range {
-    double x_lo, x_hi, y_lo, y_hi;
-    std::size_t drawn;  // values drawn
   };
   [[nodiscard]] Range data_range() const;
   std::string title_, x_label_, y_label_;

@@ -238,6 +238,15 @@ std::vector<double> aligned_errors(const Trajectory& commanded, const Trajectory
   return Evaluator(track(commanded), track(measured), options).errors(delay_s, times);
 }
 
+void for_each_aligned_error(const Trajectory& commanded, const Trajectory& measured, double delay_s,
+                            const TrackingOptions& options,
+                            const std::function<void(int64_t, double)>& fn) {
+  const Track<Eigen::Vector3d> m = track(measured);
+  Evaluator(track(commanded), m, options).for_each(delay_s, 1, [&](std::size_t i, double e) {
+    fn(m.t[i], e);
+  });
+}
+
 TrackingResult analyze_tracking(const Trajectory& commanded, const Trajectory& measured,
                                 const TrackingOptions& options) {
   return search_delay(Evaluator(track(commanded), track(measured), options), options);

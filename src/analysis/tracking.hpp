@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -67,6 +68,10 @@ struct TrackingResult {
 std::vector<double> aligned_errors(const Trajectory& commanded, const Trajectory& measured,
                                    double delay_s, const TrackingOptions& options,
                                    std::vector<int64_t>* times = nullptr);
+// The same errors without storing them: fn(measured-sample time ns, error m) for each, in order.
+void for_each_aligned_error(const Trajectory& commanded, const Trajectory& measured, double delay_s,
+                            const TrackingOptions& options,
+                            const std::function<void(int64_t, double)>& fn);
 
 // Finds the delay minimising the mean aligned error, at sub-sample resolution.
 TrackingResult analyze_tracking(const Trajectory& commanded, const Trajectory& measured,
