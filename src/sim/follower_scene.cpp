@@ -197,7 +197,10 @@ std::string follower_scene_xml(const FollowerWorldConfig& c) {
     << "<option timestep=\"" << num(c.timestep_s) << "\" integrator=\""
     << (c.physics.integrator == "euler" ? "Euler" : "implicit")
     << "\" gravity=\"0 0 -9.81\" solver=\"" << c.physics.solver << "\" iterations=\""
-    << c.physics.iterations << "\" tolerance=\"" << num(c.physics.tolerance) << "\">\n";
+    << c.physics.iterations << "\" tolerance=\"" << num(c.physics.tolerance)
+    << "\""
+    // The pairs that can touch are listed below (<contact>): no broadphase over every body.
+    << " collision=\"predefined\">\n";
   if (!c.scene.contacts) x << "<flag contact=\"disable\"/>\n";
   x << "</option>\n"
     << "<size njmax=\"400\" nconmax=\"60\"/>\n"
@@ -224,7 +227,19 @@ std::string follower_scene_xml(const FollowerWorldConfig& c) {
       << num(c.trocar.timeconst_s) << " " << num(c.trocar.dampratio) << "\" active=\""
       << (c.trocar.enabled ? "true" : "false") << "\"/>\n";
   }
-  x << "</equality>\n<actuator>\n";
+  // The contact pairs: each shaft with the table, the phantom and the other shaft — the pairs
+  // the geoms' contype/conaffinity admit (shaft 1/3, table and phantom 2/1; every other geom 0/0).
+  // Unset pair attributes take the values a dynamic contact of these geoms (all at MuJoCo's
+  // defaults) would mix: condim 3, friction 1 1 0.005 0.0001 0.0001, solref 0.02 1, margin 0;
+  // geom1 is the one defined first, as in a dynamic contact.
+  x << "</equality>\n<contact>\n";
+  for (int a = 0; a < FollowerWorld::kArms; ++a) {
+    const std::string p = prefix(a);
+    x << "<pair geom1=\"table\" geom2=\"" << p << "shaft\"/>\n"
+      << "<pair geom1=\"phantom\" geom2=\"" << p << "shaft\"/>\n";
+  }
+  x << "<pair geom1=\"" << prefix(0) << "shaft\" geom2=\"" << prefix(1) << "shaft\"/>\n";
+  x << "</contact>\n<actuator>\n";
   for (int a = 0; a < FollowerWorld::kArms; ++a) {
     const std::string p = prefix(a);
     for (int j = 0; j < fr3::kJoints; ++j) {

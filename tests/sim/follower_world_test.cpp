@@ -236,6 +236,63 @@ TEST(FollowerWorld, CheckedInSceneFileIsTheGeneratedSceneAndLoads) {
   mj_deleteModel(m);
 }
 
+// The scene lists its contact pairs (collision="predefined": no broadphase over every body each
+// step). They must be exactly the geom pairs MuJoCo's contype/conaffinity filter admits, with the
+// contact parameters a dynamic contact of the two geoms would have mixed: the same contacts as
+// without the list.
+TEST(FollowerWorld, ContactPairsAreTheOnesTheGeomFilterAdmitsWithTheMixedParameters) {
+  FollowerWorld world;
+  const std::string path = ::testing::TempDir() + "follower_scene_pairs.xml";
+  {
+    std::ofstream out(path);
+    out << world.scene_xml(false);
+  }
+  std::array<char, 1000> err{};
+  mjModel* m = mj_loadXML(path.c_str(), nullptr, err.data(), static_cast<int>(err.size()));
+  ASSERT_NE(m, nullptr) << err.data();
+  EXPECT_EQ(m->opt.collision, mjCOL_PAIR);
+  std::vector<std::pair<int, int>> admitted, listed;
+  for (int g1 = 0; g1 < m->ngeom; ++g1) {
+    for (int g2 = g1 + 1; g2 < m->ngeom; ++g2) {
+      if (m->body_weldid[m->geom_bodyid[g1]] == m->body_weldid[m->geom_bodyid[g2]]) continue;
+      if ((m->geom_contype[g1] & m->geom_conaffinity[g2]) == 0 &&
+          (m->geom_contype[g2] & m->geom_conaffinity[g1]) == 0) {
+        continue;
+      }
+      admitted.emplace_back(g1, g2);
+    }
+  }
+  for (int p = 0; p < m->npair; ++p) {
+    const int g1 = m->pair_geom1[p], g2 = m->pair_geom2[p];
+    EXPECT_LT(g1, g2) << "pair " << p << ": geom1 first, as in a dynamic contact";
+    listed.emplace_back(std::min(g1, g2), std::max(g1, g2));
+    // MuJoCo's mixing for geoms of equal priority and solmix: the larger condim, friction,
+    // margin and gap; solref and solimp averaged.
+    EXPECT_EQ(m->pair_dim[p], std::max(m->geom_condim[g1], m->geom_condim[g2])) << p;
+    const double f[3] = {std::max(m->geom_friction[3 * g1], m->geom_friction[3 * g2]),
+                         std::max(m->geom_friction[3 * g1 + 1], m->geom_friction[3 * g2 + 1]),
+                         std::max(m->geom_friction[3 * g1 + 2], m->geom_friction[3 * g2 + 2])};
+    const double want_friction[5] = {f[0], f[0], f[1], f[2], f[2]};
+    for (int k = 0; k < 5; ++k) EXPECT_EQ(m->pair_friction[5 * p + k], want_friction[k]) << p;
+    for (int k = 0; k < mjNREF; ++k) {
+      EXPECT_EQ(m->pair_solref[mjNREF * p + k],
+                0.5 * (m->geom_solref[mjNREF * g1 + k] + m->geom_solref[mjNREF * g2 + k]))
+          << p;
+    }
+    for (int k = 0; k < mjNIMP; ++k) {
+      EXPECT_EQ(m->pair_solimp[mjNIMP * p + k],
+                0.5 * (m->geom_solimp[mjNIMP * g1 + k] + m->geom_solimp[mjNIMP * g2 + k]))
+          << p;
+    }
+    EXPECT_EQ(m->pair_margin[p], std::max(m->geom_margin[g1], m->geom_margin[g2])) << p;
+    EXPECT_EQ(m->pair_gap[p], std::max(m->geom_gap[g1], m->geom_gap[g2])) << p;
+  }
+  std::sort(listed.begin(), listed.end());
+  EXPECT_EQ(listed, admitted);
+  EXPECT_EQ(admitted.size(), 5u);  // each shaft with the table, the phantom and the other shaft
+  mj_deleteModel(m);
+}
+
 TEST(FollowerWorld, ConfigFromYamlChangesShaftLengthAndRejectsUnknownKeys) {
   FollowerWorldConfig cfg;
   core::apply_yaml(cfg, "instrument: {shaft_length_m: 0.42}\ntimestep_s: 0.0005\n", "test.yaml");
