@@ -79,7 +79,7 @@ std::size_t first_at_or_after(const std::vector<int64_t>& running_max, int64_t x
 
 double median_of(std::vector<double> v) {
   if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
+  sort_values(v);
   return percentile_sorted(v, 0.5);
 }
 
@@ -298,7 +298,7 @@ ReferenceStats reference_stats(std::vector<double> values) {
   ReferenceStats s;
   s.n = values.size();
   if (values.empty()) return s;
-  std::sort(values.begin(), values.end());
+  sort_values(values);
   s.median = percentile_sorted(values, 0.5);
   s.q1 = percentile_sorted(values, 0.25);
   s.q3 = percentile_sorted(values, 0.75);
@@ -312,7 +312,7 @@ double normalise(double x, const ReferenceStats& ref) {
 
 std::vector<double> quantiles(std::vector<double> values, const std::vector<double>& qs) {
   std::vector<double> out;
-  std::sort(values.begin(), values.end());
+  sort_values(values);
   out.reserve(qs.size());
   for (double q : qs) out.push_back(percentile_sorted(values, q));
   return out;

@@ -44,7 +44,7 @@ nlohmann::json timing_json(const StreamTiming& t) {
 
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
+  sort_values(v);
   return percentile_sorted(v, 0.5);
 }
 
@@ -65,7 +65,7 @@ HandAnalysis analyze_hand(const HandData& hand, const AnalysisOptions& options) 
   if (a.has_follower) {
     {  // First: its sorted copy is gone before the delay searches make theirs.
       std::vector<double> rcm = hand.follower.rcm_deviation_m;
-      std::sort(rcm.begin(), rcm.end());
+      sort_values(rcm);
       a.rcm_deviation_p99_m = percentile_sorted(rcm, 0.99);
       a.rcm_deviation_m = error_stats(std::move(rcm));
     }
@@ -422,7 +422,7 @@ std::string render_hand_html(const HandAnalysis& a, const HandData& d,
     cdf.y_range(0, 1);
     auto add_cdf = [&](std::vector<double> v, const char* color, const std::string& label) {
       if (v.empty()) return;
-      std::sort(v.begin(), v.end());
+      sort_values(v);
       std::vector<double> xs, ys;
       const std::size_t step = std::max<std::size_t>(1, v.size() / 400);
       for (std::size_t i = 0; i < v.size(); i += step) {

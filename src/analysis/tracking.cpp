@@ -1,6 +1,8 @@
 #include "analysis/tracking.hpp"
 
 #include <algorithm>
+#include <array>
+#include <bit>
 #include <cmath>
 #include <future>
 #include <limits>
@@ -18,10 +20,47 @@ double percentile_sorted(const std::vector<double>& sorted, double q) {
   return sorted[lo] + f * (sorted[hi] - sorted[lo]);
 }
 
+void sort_values(std::vector<double>& values) {
+  const std::size_t n = values.size();
+  if (n < 1024) {
+    std::sort(values.begin(), values.end());
+    return;
+  }
+  // LSD radix sort, 11 bits a pass, of keys whose unsigned order is the values' order: the sign
+  // bit set on positives, every bit flipped on negatives. A pass whose digit every key shares
+  // (the high bits of values of one magnitude) is skipped.
+  constexpr int kBits = 11;
+  constexpr std::size_t kBuckets = std::size_t{1} << kBits;
+  constexpr uint64_t kSign = uint64_t{1} << 63;
+  std::vector<uint64_t> a(n), b(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto u = std::bit_cast<uint64_t>(values[i]);
+    a[i] = (u & kSign) != 0 ? ~u : u | kSign;
+  }
+  std::array<std::size_t, kBuckets> count{};
+  for (int shift = 0; shift < 64; shift += kBits) {
+    count.fill(0);
+    for (uint64_t k : a) ++count[(k >> shift) & (kBuckets - 1)];
+    if (count[(a[0] >> shift) & (kBuckets - 1)] == n) continue;
+    std::size_t sum = 0;
+    for (std::size_t& c : count) {
+      const std::size_t here = c;
+      c = sum;
+      sum += here;
+    }
+    for (uint64_t k : a) b[count[(k >> shift) & (kBuckets - 1)]++] = k;
+    a.swap(b);
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const uint64_t k = a[i];
+    values[i] = std::bit_cast<double>((k & kSign) != 0 ? k & ~kSign : ~k);
+  }
+}
+
 ErrorStats error_stats(std::vector<double> values) {
   ErrorStats s;
   if (values.empty()) return s;
-  std::sort(values.begin(), values.end());
+  sort_values(values);
   s.count = values.size();
   s.mean = std::accumulate(values.begin(), values.end(), 0.0) / static_cast<double>(values.size());
   s.median = percentile_sorted(values, 0.5);
@@ -124,6 +163,67 @@ class Evaluator {
     return count == 0 ? std::numeric_limits<double>::infinity() : sum / static_cast<double>(count);
   }
 
+  // mean(delays[k], stride) for every k, in one pass over the measured samples: for each delay
+  // the same samples, interpolations and additions in the same order as mean() (so the same
+  // values), while the measured series is read once instead of once a delay.
+  void means(std::span<const double> delays, std::size_t stride, std::span<double> out) const {
+    const std::size_t nd = delays.size();
+    for (std::size_t k = 0; k < nd; ++k) out[k] = std::numeric_limits<double>::infinity();
+    const std::size_t n = c_.size();
+    if (n < 2 || nd == 0) return;
+    struct Lane {
+      double delay_ns;
+      std::size_t hint = 0;
+      bool placed = false;
+      double sum = 0.0;
+      std::size_t count = 0;
+    };
+    std::vector<Lane> lanes(nd);
+    for (std::size_t k = 0; k < nd; ++k) lanes[k].delay_ns = delays[k] * 1e9;
+    const double front = static_cast<double>(c_.t.front());
+    const double back = static_cast<double>(c_.t.back());
+    std::size_t i = 0;
+    if (m_sorted_ && o_.t_begin_ns != INT64_MIN) {
+      const auto first = static_cast<std::size_t>(
+          std::lower_bound(m_.t.begin(), m_.t.end(), o_.t_begin_ns) - m_.t.begin());
+      i = (first + stride - 1) / stride * stride;
+    }
+    for (; i < m_.size(); i += stride) {
+      const int64_t t = m_.t[i];
+      if (t < o_.t_begin_ns || t > o_.t_end_ns) {
+        if (m_sorted_ && t > o_.t_end_ns) break;
+        continue;
+      }
+      for (Lane& l : lanes) {
+        const double q = static_cast<double>(t) - l.delay_ns;
+        if (q < front || q > back) continue;
+        std::size_t hint = l.hint;
+        if (!l.placed && c_sorted_) hint = segment_of(q);
+        l.placed = true;
+        if (static_cast<double>(c_.t[hint]) > q) hint = 0;
+        while (hint + 1 < n - 1 && static_cast<double>(c_.t[hint + 1]) <= q) ++hint;
+        if (static_cast<double>(c_.t[hint + 1]) < q) {
+          const auto it = std::upper_bound(c_.t.begin(), c_.t.end(), static_cast<int64_t>(q));
+          hint = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, it - c_.t.begin() - 1));
+          hint = std::min(hint, n - 2);
+        }
+        l.hint = hint;
+        if (moving_[hint] == 0) continue;
+        const double t0 = static_cast<double>(c_.t[hint]);
+        const double dt = static_cast<double>(c_.t[hint + 1]) - t0;
+        const double f = dt > 0 ? (q - t0) / dt : 0.0;
+        const P& a = c_.p[hint];
+        const P& b = c_.p[hint + 1];
+        const P p = a + f * (b - a);
+        l.sum += distance(m_.p[i], p);
+        ++l.count;
+      }
+    }
+    for (std::size_t k = 0; k < nd; ++k) {
+      if (lanes[k].count > 0) out[k] = lanes[k].sum / static_cast<double>(lanes[k].count);
+    }
+  }
+
   [[nodiscard]] std::vector<double> errors(double delay_s, std::vector<int64_t>* times) const {
     std::vector<double> out;
     for_each(delay_s, 1, [&](std::size_t i, double e) {
@@ -187,7 +287,8 @@ TrackingResult search_delay(const Evaluator<P>& ev, const TrackingOptions& optio
   std::vector<double> value(grid.size());
   const std::size_t half = grid.size() / 2;
   auto evaluate = [&](std::size_t from, std::size_t to) {
-    for (std::size_t k = from; k < to; ++k) value[k] = ev.mean(grid[k], stride);
+    ev.means(std::span<const double>(grid).subspan(from, to - from), stride,
+             std::span<double>(value).subspan(from, to - from));
   };
   auto second = std::async(std::launch::async, evaluate, half, grid.size());
   evaluate(0, half);

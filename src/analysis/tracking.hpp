@@ -42,6 +42,9 @@ struct ErrorStats {
 };
 // Statistics of a set of values (copy sorted internally). Empty → all zero.
 ErrorStats error_stats(std::vector<double> values);
+// Sorts ascending: the order std::sort gives (for a long series, a radix sort on the values'
+// bits, which orders −0 before +0 and puts NaNs at the ends by sign).
+void sort_values(std::vector<double>& values);
 // Linear-interpolated percentile, q in [0, 1], of sorted values.
 double percentile_sorted(const std::vector<double>& sorted, double q);
 

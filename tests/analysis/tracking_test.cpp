@@ -1,7 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <random>
+#include <vector>
 
 #include "analysis/tracking.hpp"
 
@@ -22,6 +26,41 @@ TEST(ErrorStats, HandComputed) {
   EXPECT_DOUBLE_EQ(s.p95, 4.8);  // linear interpolation between 4 and 5 at 0.95·4 = 3.8
   EXPECT_DOUBLE_EQ(s.max, 5.0);
   EXPECT_EQ(error_stats({}).count, 0U);
+}
+
+// sort_values gives std::sort's order, bit for bit, on the series analysis sorts (errors and
+// speeds: non-negative, many equal, one magnitude or several) and on signed values, across the
+// size where it changes method.
+TEST(SortValues, GivesTheOrderOfStdSort) {
+  std::mt19937_64 rng(7);
+  std::lognormal_distribution<double> magnitude(-7.0, 2.0);
+  std::uniform_int_distribution<int> pick(0, 9);
+  for (std::size_t n : {0, 1, 2, 1023, 1024, 1025, 5000, 200000}) {
+    for (int kind = 0; kind < 3; ++kind) {
+      std::vector<double> v(n);
+      for (double& x : v) {
+        x = magnitude(rng);
+        if (kind == 1) x = std::round(x * 1e4) * 1e-4;  // many equal values, some exactly 0
+        if (kind == 2 && pick(rng) < 5) x = -x;         // signed
+        if (kind == 2 && pick(rng) == 0) x = 0.0;
+      }
+      std::vector<double> want = v;
+      std::sort(want.begin(), want.end());
+      sort_values(v);
+      ASSERT_EQ(v.size(), want.size());
+      for (std::size_t i = 0; i < n; ++i) {
+        ASSERT_EQ(std::bit_cast<uint64_t>(v[i]), std::bit_cast<uint64_t>(want[i]))
+            << "n " << n << " kind " << kind << " at " << i << ": " << v[i] << " vs " << want[i];
+      }
+    }
+  }
+  // The one order std::sort leaves open: −0 and +0 compare equal; sort_values puts −0 first.
+  std::vector<double> zeros(2000, 0.0);
+  for (std::size_t i = 0; i < zeros.size(); i += 2) zeros[i] = -0.0;
+  sort_values(zeros);
+  EXPECT_TRUE(std::signbit(zeros.front()));
+  EXPECT_FALSE(std::signbit(zeros.back()));
+  EXPECT_TRUE(std::is_sorted(zeros.begin(), zeros.end()));
 }
 
 TEST(Tracking, RecoversAPureDelayAtSubSampleResolution) {
