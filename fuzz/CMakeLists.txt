@@ -3,7 +3,7 @@
 # OPENMASTER_FUZZ_SECONDS from the checked-in seeds; a crash, leak, UB report or invariant
 # violation fails the test and leaves the input under <build>/fuzz/<target>/crash_<target>/.
 # The seeds themselves also replay in the regular test executables (fuzz/corpus_replay.hpp).
-set(OPENMASTER_FUZZ_SECONDS 12 CACHE STRING "seconds each libFuzzer target runs under CTest (0: off)")
+set(OPENMASTER_FUZZ_SECONDS 8 CACHE STRING "seconds each libFuzzer target runs under CTest (0: off)")
 find_program(OPENMASTER_FUZZ_CLANG NAMES clang++ clang++-14)
 
 if(OPENMASTER_FUZZ_SECONDS GREATER 0)

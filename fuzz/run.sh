@@ -51,7 +51,7 @@ own_out=0  # a scratch directory of this run: removed when every target passed
 if [ -z "$out" ]; then out="$(mktemp -d /tmp/openmaster-fuzz.XXXXXX)"; own_out=1; fi
 mkdir -p "$out/obj"
 
-flags=(-std=c++20 -O1 -g -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+flags=(-std=c++20 -O1 -gline-tables-only -fno-omit-frame-pointer -fno-sanitize-recover=undefined
        -I"$root/src" -I"$here" -isystem /usr/include/eigen3)
 
 # compile SOURCE → object under $out/obj (one compiler call per file, so ccache can cache it)
