@@ -45,8 +45,9 @@ analysis::SessionAnalysis analyze_streamed(analysis::SessionStream& stream,
   analysis::SessionAnalysis result;
   result.notes = stream.session().notes;
   result.true_follower_lag_s = stream.session().true_follower_lag_s;
+  analysis::HandData hand;  // each hand in the buffers of the one before
   for (std::size_t h = 0; h < stream.session().hands.size(); ++h) {
-    const analysis::HandData hand = stream.take_hand(h);
+    stream.take_hand(h, hand);
     result.hands.push_back(analysis::analyze_hand(hand));
     if (sections != nullptr) {
       sections->push_back(analysis::render_hand_html(result.hands.back(), hand, reference));

@@ -11,6 +11,7 @@
 #include <memory>
 #include <new>
 #include <stdexcept>
+#include <type_traits>
 
 #include "record/cdr.hpp"
 #include "record/mcap_reader.hpp"
@@ -455,16 +456,35 @@ SessionStream::~SessionStream() = default;
 const SessionData& SessionStream::session() const noexcept { return impl_->data; }
 
 HandData SessionStream::take_hand(std::size_t h) {
+  HandData hand;
+  take_hand(h, hand);
+  return hand;
+}
+
+void SessionStream::take_hand(std::size_t h, HandData& hand) {
   if (h >= impl_->taken.size() || impl_->taken[h]) {
     throw std::logic_error("SessionStream::take_hand: hand " + std::to_string(h) +
                            " does not exist or was taken");
   }
   impl_->taken[h] = true;
-  HandData hand = std::move(impl_->data.hands[h]);
+  HandData next = std::move(impl_->data.hands[h]);
   impl_->data.hands[h] = HandData{};
-  impl_->data.hands[h].side = hand.side;
-  if (h > 0) impl_->spill.load(h, hand);
-  return hand;
+  impl_->data.hands[h].side = next.side;
+  if (h > 0) {
+    // The spilled hand's series are empty here: each takes the matching buffer of `hand`.
+    for_each_series(next, [&](std::size_t series, auto& v) {
+      for_each_series(hand, [&](std::size_t s, auto& w) {
+        if constexpr (std::is_same_v<decltype(v), decltype(w)>) {
+          if (s == series && v.empty()) {
+            w.clear();
+            v.swap(w);
+          }
+        }
+      });
+    });
+    impl_->spill.load(h, next);
+  }
+  hand = std::move(next);
 }
 
 }  // namespace openmaster::analysis

@@ -44,6 +44,9 @@ class SessionStream {
   [[nodiscard]] const SessionData& session() const noexcept;
   // Hand h with its series, once per hand.
   HandData take_hand(std::size_t h);
+  // The same into `hand`, whose series' buffers (an earlier hand's) hold the ones read back: a
+  // later hand's series land in memory already faulted in instead of fresh pages.
+  void take_hand(std::size_t h, HandData& hand);
 
  private:
   struct Impl;

@@ -150,6 +150,29 @@ void expect_stream_equals_whole(const fs::path& path) {
   EXPECT_EQ(info.truncated, whole_info.truncated);
   EXPECT_EQ(to_json(got).dump(2), expected_json);
   EXPECT_EQ(assemble_html(got, sections, "t"), expected_html);
+
+  // As `analyze` takes them: in order, each hand into the buffers of the one before.
+  SessionStream again(path);
+  SessionAnalysis reused;
+  reused.notes = again.session().notes;
+  reused.true_follower_lag_s = again.session().true_follower_lag_s;
+  std::vector<std::string> reused_sections;
+  HandData hand;
+  for (std::size_t h = 0; h < again.session().hands.size(); ++h) {
+    const void* before = hand.follower.tip_F.p_m.data();
+    const std::size_t room = hand.follower.tip_F.p_m.capacity();
+    again.take_hand(h, hand);
+    if (h > 0 && hand.follower.tip_F.p_m.size() <= room) {
+      EXPECT_EQ(hand.follower.tip_F.p_m.data(), before) << "hand " << h << ": buffer not reused";
+    }
+    EXPECT_EQ(hand.side, whole.hands[h].side);
+    EXPECT_EQ(hand.follower.tip_F.p_m, whole.hands[h].follower.tip_F.p_m);
+    EXPECT_EQ(hand.master.q_W, whole.hands[h].master.q_W);
+    reused.hands.push_back(analyze_hand(hand));
+    reused_sections.push_back(render_hand_html(reused.hands.back(), hand));
+  }
+  EXPECT_EQ(to_json(reused).dump(2), expected_json);
+  EXPECT_EQ(assemble_html(reused, reused_sections, "t"), expected_html);
 }
 
 TEST(SessionStream, AnalysisAndReportAreThoseOfTheWholeSession) {
