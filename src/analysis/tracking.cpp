@@ -26,6 +26,7 @@ void sort_values(std::vector<double>& values) {
     std::sort(values.begin(), values.end());
     return;
   }
+  if (std::is_sorted(values.begin(), values.end())) return;  // e.g. a copy sorted before
   // LSD radix sort, 11 bits a pass, of keys whose unsigned order is the values' order: the sign
   // bit set on positives, every bit flipped on negatives. A pass whose digit every key shares
   // (the high bits of values of one magnitude) is skipped.
