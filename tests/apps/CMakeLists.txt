@@ -39,3 +39,15 @@ gtest_discover_tests(test_apps WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
 openmaster_app_test(test_apps_hardware console_hardware_test.cpp calibrate_hardware_test.cpp)
 gtest_discover_tests(test_apps_hardware WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                      DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+
+# The two-host tests (NetnsLink.*, NetnsSession.*: two network namespaces joined by a veth pair,
+# made and deleted by the test; root and iproute2) run alone (RUN_SERIAL): the session test
+# compares a session's tracking across the pair with a loopback session's, and a hand held while
+# streaming makes the two incomparable (a rerun only where a stall of the machine is proven,
+# docs/testing.md). Beside two compile jobs, 2 of 20 sessions had a hand held by a ~100-ms stall
+# (console, or console and follower), and once the console's stream stopped for 20 ms with the
+# reference loops on time (real-time work beside the session at the processes' priorities).
+# 35-45 s; up to about 100 s (sanitized) when stalls of the machine make sessions run again.
+openmaster_app_test(test_apps_netns netns_session_test.cpp)
+gtest_discover_tests(test_apps_netns WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                     DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
