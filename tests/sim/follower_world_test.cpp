@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -249,6 +250,7 @@ TEST(FollowerWorld, ContactPairsAreTheOnesTheGeomFilterAdmitsWithTheMixedParamet
   }
   std::array<char, 1000> err{};
   mjModel* m = mj_loadXML(path.c_str(), nullptr, err.data(), static_cast<int>(err.size()));
+  std::remove(path.c_str());
   ASSERT_NE(m, nullptr) << err.data();
   EXPECT_EQ(m->opt.collision, mjCOL_PAIR);
   std::vector<std::pair<int, int>> admitted, listed;
