@@ -89,7 +89,16 @@ void PiperArm::configure() {
     const int64_t deadline = clock_.now_ns() + config_.firmware_timeout_ms * kNsPerMs;
     const auto wall_deadline =
         std::chrono::steady_clock::now() + std::chrono::milliseconds(config_.firmware_timeout_ms);
+    // The query again every 100 ms while no byte of the reply has come (a query lost on the way,
+    // e.g. by an adapter still settling after it opened the channel); once the reply has begun,
+    // it is not asked again (a second reply would run into the first).
+    constexpr auto kQueryAgain = std::chrono::milliseconds(100);
+    auto queried = std::chrono::steady_clock::now();
     while (!version) {
+      if (image_.firmware_len == 0 && std::chrono::steady_clock::now() - queried >= kQueryAgain) {
+        (void)bus_.send(piper::encode_firmware_query());
+        queried = std::chrono::steady_clock::now();
+      }
       CanFrame f;
       if (bus_.wait_receive(f, 5 * kNsPerMs)) {
         decode(f);
