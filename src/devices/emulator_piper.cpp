@@ -168,6 +168,10 @@ void PiperEmulator::on_frame(const CanFrame& f) noexcept {
     const auto& d = f.data;
     if (f.id == piper::kIdFirmware && d[0] == 0x01) {
       ++counters_.firmware_queries;
+      if (lost_queries_ > 0) {
+        --lost_queries_;
+        return;
+      }
       char text[40];
       std::memset(text, 0, sizeof(text));
       const std::string s = "PiPER-EMU " + config_.firmware + " ";
@@ -336,6 +340,10 @@ void PiperEmulator::step(int64_t now_ns) {
 void PiperEmulator::set_silent(bool silent) {
   std::lock_guard lock(mutex_);
   silent_ = silent;
+}
+void PiperEmulator::lose_firmware_queries(int n) {
+  std::lock_guard lock(mutex_);
+  lost_queries_ = std::max(0, n);
 }
 void PiperEmulator::set_low_speed_status(int joint, uint8_t extra) {
   std::lock_guard lock(mutex_);

@@ -79,6 +79,7 @@ class PiperEmulator final : public CanListener {
 
   // Fault injection.
   void set_silent(bool silent);                         // stop all feedback frames
+  void lose_firmware_queries(int n);                    // the next n 0x4AF queries unanswered
   void set_low_speed_status(int joint, uint8_t extra);  // OR-ed into low-speed status bits
   void set_arm_status(uint8_t code);                    // 0x2A1 byte 1
   void set_external_torque(const ArmVector& tau_nm);    // operator's hand on the arm
@@ -134,6 +135,7 @@ class PiperEmulator final : public CanListener {
   uint8_t ctrl_mode_ = 0, move_mode_ = 0, mit_flag_ = 0;
   uint8_t arm_status_ = 0;
   bool silent_ = false;
+  int lost_queries_ = 0;  // firmware queries still to leave unanswered
   PiperPlant* plant_ = nullptr;
   PiperEmulatorCounters counters_{};
 };

@@ -311,6 +311,24 @@ TEST(PiperArm, WrongFirmwareOverrideIsVisibleAsIgnoredFrames) {
   EXPECT_EQ(rig.emu.counters().firmware_queries, 0U);
 }
 
+// A firmware query lost on the way (an adapter still settling after it opened the channel) is
+// asked again while nothing of the reply has come; the reply then configures the arm.
+TEST(PiperArm, AFirmwareQueryLostOnTheWayIsAskedAgain) {
+  core::SimClock clock(1'000 * kMs);
+  VirtualCanBus bus(clock, "can0");
+  auto host = bus.open("host");
+  PiperEmulator emu(Rig::make_emu_config("S-V1.8-8", piper::Variant::kPiper), bus, clock.now_ns());
+  emu.lose_firmware_queries(2);
+  PiperConfig c;
+  c.firmware_timeout_ms = 2000;  // the simulated clock stands still: the wall clock ends the wait
+  PiperArm arm(c, *host, clock);
+  emu.step(clock.now_ns());
+  arm.configure();
+  EXPECT_EQ(arm.firmware().minor, 8);
+  EXPECT_EQ(arm.firmware().build, 8);
+  EXPECT_EQ(emu.counters().firmware_queries, 3U);  // two lost, the third answered
+}
+
 TEST(PiperArm, SetupErrorsThrowWithContext) {
   core::SimClock clock;
   VirtualCanBus bus(clock, "can7");
