@@ -88,8 +88,14 @@ SvgPlot::Line SvgPlot::begin_line(std::size_t samples) const {
   return l;
 }
 
+void SvgPlot::add_series(Line samples, const std::string& color, const std::string& label,
+                         bool as_points) {
+  series_.push_back(
+      {std::move(samples.x_), std::move(samples.y_), color, label, as_points, samples.span_});
+}
+
 void SvgPlot::line(Line line, const std::string& color, const std::string& label) {
-  series_.push_back({std::move(line.x_), std::move(line.y_), color, label, false, line.span_});
+  add_series(std::move(line), color, label, false);
 }
 
 void SvgPlot::line(const std::vector<double>& x, const std::vector<double>& y,
@@ -105,7 +111,7 @@ void SvgPlot::points(const std::vector<double>& x, const std::vector<double>& y,
   Line l(1);
   const std::size_t n = std::min(x.size(), y.size());
   for (std::size_t i = 0; i < n; ++i) l.add(x[i], y[i]);
-  series_.push_back({std::move(l.x_), std::move(l.y_), color, label, true, l.span_});
+  add_series(std::move(l), color, label, true);
 }
 void SvgPlot::bars(const std::vector<std::string>& categories, const std::vector<double>& values,
                    const std::string& color, const std::string& label) {

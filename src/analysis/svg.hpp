@@ -65,6 +65,7 @@ class SvgPlot {
     double y;
     std::string color, label;
   };
+  void add_series(Line samples, const std::string& color, const std::string& label, bool as_points);
   [[nodiscard]] Range data_range() const;
   std::string title_, x_label_, y_label_;
   int width_, height_;

@@ -112,45 +112,13 @@ class Evaluator {
   // in increasing i.
   template <typename Fn>
   void for_each(double delay_s, std::size_t stride, Fn&& fn) const {
-    const std::size_t n = c_.size();
-    if (n < 2) return;
+    if (c_.size() < 2) return;
     const double delay_ns = delay_s * 1e9;
-    const double front = static_cast<double>(c_.t.front());
-    const double back = static_cast<double>(c_.t.back());
-    std::size_t i = 0;
-    if (m_sorted_ && o_.t_begin_ns != INT64_MIN) {
-      const auto first = static_cast<std::size_t>(
-          std::lower_bound(m_.t.begin(), m_.t.end(), o_.t_begin_ns) - m_.t.begin());
-      i = (first + stride - 1) / stride * stride;
-    }
-    std::size_t hint = 0;
-    bool placed = false;
-    for (; i < m_.size(); i += stride) {
-      const int64_t t = m_.t[i];
-      if (t < o_.t_begin_ns || t > o_.t_end_ns) {
-        if (m_sorted_ && t > o_.t_end_ns) break;
-        continue;
-      }
-      const double q = static_cast<double>(t) - delay_ns;
-      if (q < front || q > back) continue;
-      if (!placed && c_sorted_) hint = segment_of(q);
-      placed = true;
-      if (static_cast<double>(c_.t[hint]) > q) hint = 0;
-      while (hint + 1 < n - 1 && static_cast<double>(c_.t[hint + 1]) <= q) ++hint;
-      if (static_cast<double>(c_.t[hint + 1]) < q) {
-        const auto it = std::upper_bound(c_.t.begin(), c_.t.end(), static_cast<int64_t>(q));
-        hint = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, it - c_.t.begin() - 1));
-        hint = std::min(hint, n - 2);
-      }
-      if (moving_[hint] == 0) continue;
-      const double t0 = static_cast<double>(c_.t[hint]);
-      const double dt = static_cast<double>(c_.t[hint + 1]) - t0;
-      const double f = dt > 0 ? (q - t0) / dt : 0.0;
-      const P& a = c_.p[hint];
-      const P& b = c_.p[hint + 1];
-      const P p = a + f * (b - a);
-      fn(i, distance(m_.p[i], p));
-    }
+    Walk walk;
+    for_each_in_window(stride, [&](std::size_t i, int64_t t) {
+      double e = 0.0;
+      if (error_at(static_cast<double>(t) - delay_ns, i, walk, e)) fn(i, e);
+    });
   }
 
   // Mean aligned error at delay_s over every stride-th measured sample; +inf when none counts.
@@ -170,56 +138,23 @@ class Evaluator {
   void means(std::span<const double> delays, std::size_t stride, std::span<double> out) const {
     const std::size_t nd = delays.size();
     for (std::size_t k = 0; k < nd; ++k) out[k] = std::numeric_limits<double>::infinity();
-    const std::size_t n = c_.size();
-    if (n < 2 || nd == 0) return;
+    if (c_.size() < 2 || nd == 0) return;
     struct Lane {
       double delay_ns;
-      std::size_t hint = 0;
-      bool placed = false;
+      Walk walk;
       double sum = 0.0;
       std::size_t count = 0;
     };
     std::vector<Lane> lanes(nd);
     for (std::size_t k = 0; k < nd; ++k) lanes[k].delay_ns = delays[k] * 1e9;
-    const double front = static_cast<double>(c_.t.front());
-    const double back = static_cast<double>(c_.t.back());
-    std::size_t i = 0;
-    if (m_sorted_ && o_.t_begin_ns != INT64_MIN) {
-      const auto first = static_cast<std::size_t>(
-          std::lower_bound(m_.t.begin(), m_.t.end(), o_.t_begin_ns) - m_.t.begin());
-      i = (first + stride - 1) / stride * stride;
-    }
-    for (; i < m_.size(); i += stride) {
-      const int64_t t = m_.t[i];
-      if (t < o_.t_begin_ns || t > o_.t_end_ns) {
-        if (m_sorted_ && t > o_.t_end_ns) break;
-        continue;
-      }
+    for_each_in_window(stride, [&](std::size_t i, int64_t t) {
       for (Lane& l : lanes) {
-        const double q = static_cast<double>(t) - l.delay_ns;
-        if (q < front || q > back) continue;
-        std::size_t hint = l.hint;
-        if (!l.placed && c_sorted_) hint = segment_of(q);
-        l.placed = true;
-        if (static_cast<double>(c_.t[hint]) > q) hint = 0;
-        while (hint + 1 < n - 1 && static_cast<double>(c_.t[hint + 1]) <= q) ++hint;
-        if (static_cast<double>(c_.t[hint + 1]) < q) {
-          const auto it = std::upper_bound(c_.t.begin(), c_.t.end(), static_cast<int64_t>(q));
-          hint = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, it - c_.t.begin() - 1));
-          hint = std::min(hint, n - 2);
-        }
-        l.hint = hint;
-        if (moving_[hint] == 0) continue;
-        const double t0 = static_cast<double>(c_.t[hint]);
-        const double dt = static_cast<double>(c_.t[hint + 1]) - t0;
-        const double f = dt > 0 ? (q - t0) / dt : 0.0;
-        const P& a = c_.p[hint];
-        const P& b = c_.p[hint + 1];
-        const P p = a + f * (b - a);
-        l.sum += distance(m_.p[i], p);
+        double e = 0.0;
+        if (!error_at(static_cast<double>(t) - l.delay_ns, i, l.walk, e)) continue;
+        l.sum += e;
         ++l.count;
       }
-    }
+    });
     for (std::size_t k = 0; k < nd; ++k) {
       if (lanes[k].count > 0) out[k] = lanes[k].sum / static_cast<double>(lanes[k].count);
     }
@@ -235,6 +170,61 @@ class Evaluator {
   }
 
  private:
+  // Where one delay's walk over the commanded segments stands.
+  struct Walk {
+    std::size_t hint = 0;
+    bool placed = false;
+  };
+
+  // Calls fn(i, t) for every stride-th measured sample i within the window, in increasing i.
+  template <typename Fn>
+  void for_each_in_window(std::size_t stride, Fn&& fn) const {
+    std::size_t i = 0;
+    if (m_sorted_ && o_.t_begin_ns != INT64_MIN) {
+      const auto first = static_cast<std::size_t>(
+          std::lower_bound(m_.t.begin(), m_.t.end(), o_.t_begin_ns) - m_.t.begin());
+      i = (first + stride - 1) / stride * stride;
+    }
+    for (; i < m_.size(); i += stride) {
+      const int64_t t = m_.t[i];
+      if (t < o_.t_begin_ns || t > o_.t_end_ns) {
+        if (m_sorted_ && t > o_.t_end_ns) break;
+        continue;
+      }
+      fn(i, t);
+    }
+  }
+
+  // The error of measured sample i against the commanded trajectory at q (ns), the walk
+  // advanced to q's segment; false when q is outside the commanded span or its segment is at or
+  // below the speed threshold. Needs c_.size() >= 2.
+  bool error_at(double q, std::size_t i, Walk& w, double& e) const {
+    const std::size_t n = c_.size();
+    if (q < static_cast<double>(c_.t.front()) || q > static_cast<double>(c_.t.back())) {
+      return false;
+    }
+    std::size_t hint = w.hint;
+    if (!w.placed && c_sorted_) hint = segment_of(q);
+    w.placed = true;
+    if (static_cast<double>(c_.t[hint]) > q) hint = 0;
+    while (hint + 1 < n - 1 && static_cast<double>(c_.t[hint + 1]) <= q) ++hint;
+    if (static_cast<double>(c_.t[hint + 1]) < q) {
+      const auto it = std::upper_bound(c_.t.begin(), c_.t.end(), static_cast<int64_t>(q));
+      hint = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, it - c_.t.begin() - 1));
+      hint = std::min(hint, n - 2);
+    }
+    w.hint = hint;
+    if (moving_[hint] == 0) return false;
+    const double t0 = static_cast<double>(c_.t[hint]);
+    const double dt = static_cast<double>(c_.t[hint + 1]) - t0;
+    const double f = dt > 0 ? (q - t0) / dt : 0.0;
+    const P& a = c_.p[hint];
+    const P& b = c_.p[hint + 1];
+    const P p = a + f * (b - a);
+    e = distance(m_.p[i], p);
+    return true;
+  }
+
   // The segment the walk from the first sample reaches for q (sorted commanded times): the last
   // k <= n − 2 with t[k] <= q.
   [[nodiscard]] std::size_t segment_of(double q) const {
