@@ -275,6 +275,9 @@ SlcanPort::SlcanPort(SlcanConfig config) : config_(std::move(config)) {
     // bitrate and open the channel. Version and status are optional in the protocol's clones.
     command("", true);
     command("C", true);
+    // Answers each pair with the command sent before: one left over (to the last commands of a
+    // previous owner of the device, or its status poll) would put every later one off by one.
+    await_quiet_line(20);
     command("S" + std::to_string(*code), false);
     command("O", false);
     version_ = command("V", true);
@@ -294,8 +297,15 @@ SlcanPort::SlcanPort(SlcanConfig config) : config_(std::move(config)) {
 }
 
 SlcanPort::~SlcanPort() {
-  static constexpr char kClose[] = {'C', '\r'};
-  (void)write_line(kClose);
+  // Close the channel and wait for the adapter's answer (bounded by reply_timeout_ms; at once
+  // when the bus is down): a reply still on its way when the device is opened again would be
+  // taken by the next SlcanPort as the answer to one of its own set-up commands, one off, and
+  // its 'S' refused (the channel not yet closed when it came).
+  try {
+    (void)command("C", true);
+  } catch (...) {
+    // Not written (unplugged): nothing to wait for.
+  }
   stop_.store(true);
   (void)!::write(wake_[1], "x", 1);
   if (thread_.joinable()) thread_.join();
@@ -345,6 +355,33 @@ std::string SlcanPort::command(std::string_view cmd, bool bell_ok) {
   throw std::runtime_error("SLCAN " + config_.path + ": no reply to '" + std::string(cmd) +
                            "' within " + std::to_string(config_.reply_timeout_ms) +
                            " ms (is it an SLCAN adapter?)");
+}
+
+void SlcanPort::await_quiet_line(int quiet_ms) {
+  {
+    std::lock_guard lk(reply_mutex_);
+    replies_.clear();
+    awaiting_ = true;
+  }
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::milliseconds(config_.reply_timeout_ms);
+  auto quiet_since = std::chrono::steady_clock::now();
+  for (;;) {
+    const auto now = std::chrono::steady_clock::now();
+    {
+      std::lock_guard lk(reply_mutex_);
+      if (!replies_.empty()) {
+        replies_.clear();
+        quiet_since = now;
+      }
+    }
+    if (now - quiet_since >= std::chrono::milliseconds(quiet_ms) || now >= deadline) break;
+    if (state_.load() == CanBusState::kDown) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  std::lock_guard lk(reply_mutex_);
+  replies_.clear();
+  awaiting_ = false;
 }
 
 std::unique_ptr<SlcanEndpoint> SlcanPort::open_endpoint(std::string name) {

@@ -157,6 +157,7 @@ class SlcanPort {
   void handle(const slcan::Line& line, int64_t stamp_ns) noexcept;
   void post_reply(std::string_view text) noexcept;
   std::string command(std::string_view cmd, bool bell_ok);  // set-up: send, wait for the reply
+  void await_quiet_line(int quiet_ms);  // set-up: drop replies until none came for quiet_ms
 
   SlcanConfig config_;
   int fd_ = -1;

@@ -10,11 +10,21 @@
 #include <algorithm>
 #include <array>
 #include <cerrno>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
 
 namespace openmaster::devices {
+namespace {
+
+int64_t steady_ns() noexcept {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+}  // namespace
 
 SlcanAdapterEmulator::SlcanAdapterEmulator(SlcanAdapterEmulatorConfig config, VirtualCanBus& bus)
     : config_(std::move(config)) {
@@ -151,14 +161,49 @@ void SlcanAdapterEmulator::reply(std::string_view text) noexcept {
   const std::size_t n = std::min(text.size(), b.size() - 1);
   std::copy_n(text.begin(), n, b.begin());
   b[n] = '\r';
-  std::lock_guard lk(write_mutex_);
-  (void)write_all(b.data(), n + 1);
+  answer(b.data(), n + 1, true);
 }
 
 void SlcanAdapterEmulator::bell() noexcept {
   bells_.fetch_add(1, std::memory_order_relaxed);
+  answer("\a", 1, false);
+}
+
+void SlcanAdapterEmulator::answer(const char* data, std::size_t n, bool repeatable) noexcept {
+  const int delay_ms = answer_delay_ms_.load();
+  const int repeat_ms = repeatable ? repeat_delay_ms_.exchange(-1) : -1;
   std::lock_guard lk(write_mutex_);
-  (void)write_all("\a", 1);
+  const int64_t now = steady_ns();
+  auto queue = [&](int64_t due_ns) {
+    DueAnswer a;
+    a.due_ns = due_ns;
+    a.len = std::min(n, a.text.size());
+    std::copy_n(data, a.len, a.text.begin());
+    // Kept in due order (a repeat may be due after answers queued later).
+    auto at = std::find_if(due_.begin(), due_.end(),
+                           [&](const DueAnswer& d) { return d.due_ns > due_ns; });
+    try {
+      due_.insert(at, a);
+    } catch (...) {
+    }
+  };
+  if (delay_ms > 0 || !due_.empty()) {
+    queue(now + int64_t{delay_ms} * 1'000'000);
+  } else {
+    (void)write_all(data, n);
+  }
+  if (repeat_ms >= 0) queue(now + int64_t{delay_ms + repeat_ms} * 1'000'000);
+}
+
+void SlcanAdapterEmulator::write_due_answers() noexcept {
+  std::lock_guard lk(write_mutex_);
+  const int64_t now = steady_ns();
+  std::size_t k = 0;
+  while (k < due_.size() && due_[k].due_ns <= now) {
+    (void)write_all(due_[k].text.data(), due_[k].len);
+    ++k;
+  }
+  due_.erase(due_.begin(), due_.begin() + static_cast<std::ptrdiff_t>(k));
 }
 
 void SlcanAdapterEmulator::command(std::string_view line) {
@@ -229,8 +274,14 @@ void SlcanAdapterEmulator::run() {
       std::lock_guard lk(write_mutex_);
       if (out_len_ > 0) events |= POLLOUT;
     }
+    write_due_answers();
+    bool answers_due = false;
+    {
+      std::lock_guard lk(write_mutex_);
+      answers_due = !due_.empty();
+    }
     pollfd p{master_, events, 0};
-    const int rc = ::poll(&p, 1, out_len_pending() ? 1 : 20);
+    const int rc = ::poll(&p, 1, out_len_pending() || answers_due ? 1 : 20);
     if ((p.revents & POLLOUT) != 0 || out_len_pending()) {
       std::lock_guard lk(write_mutex_);
       flush_locked();

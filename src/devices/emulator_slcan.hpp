@@ -17,6 +17,7 @@
 // hang up (unplug: the host reads EIO). Lines towards the host wait in a 64 KiB FIFO (as an
 // adapter's buffer towards USB) when the pty is full; a full FIFO drops whole lines.
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -63,6 +64,13 @@ class SlcanAdapterEmulator final : private CanListener {
   void set_unresponsive(bool on) { unresponsive_.store(on); }  // reads, answers nothing
   void set_status_flags(uint8_t flags) { status_flags_.store(flags); }
   void hang_up();  // closes the pty: the host's reads fail with EIO (unplugged)
+  // Every answer to a command (CR-terminated reply or BEL) is written delay_ms after the command
+  // was read, in order; the commands after it are read and answered meanwhile (a slow adapter).
+  void set_answer_delay_ms(int delay_ms) { answer_delay_ms_.store(delay_ms); }
+  // The next CR-terminated answer is written once more, delay_ms after it: an answer more than
+  // the host asked for, as one to a previous owner's last command arriving after the device was
+  // opened again.
+  void repeat_next_answer(int delay_ms) { repeat_delay_ms_.store(delay_ms); }
   // Writes raw bytes to the host now (garbage injection); false when hung up or the pty is full.
   bool write_raw(std::string_view bytes);
 
@@ -72,6 +80,8 @@ class SlcanAdapterEmulator final : private CanListener {
   void command(std::string_view line);
   void reply(std::string_view text) noexcept;  // appends CR
   void bell() noexcept;
+  void answer(const char* data, std::size_t n, bool repeatable) noexcept;
+  void write_due_answers() noexcept;                         // run thread
   bool write_all(const char* data, std::size_t n) noexcept;  // write_mutex_ held
   void flush_locked() noexcept;                              // write_mutex_ held
   bool out_len_pending() {
@@ -90,6 +100,14 @@ class SlcanAdapterEmulator final : private CanListener {
   std::size_t out_len_ = 0;
   std::atomic<bool> open_{false}, unresponsive_{false}, stop_{false}, hung_up_{false};
   std::atomic<uint8_t> status_flags_{0};
+  std::atomic<int> answer_delay_ms_{0};
+  std::atomic<int> repeat_delay_ms_{-1};  // -1: no answer to repeat
+  struct DueAnswer {
+    int64_t due_ns = 0;
+    std::array<char, 41> text{};
+    std::size_t len = 0;
+  };
+  std::vector<DueAnswer> due_;  // answers not yet written, by due time (write_mutex_)
   std::atomic<uint32_t> bitrate_code_{99};
   std::atomic<uint64_t> host_frames_{0}, bus_frames_{0}, bus_dropped_{0}, commands_{0}, bells_{0},
       opens_{0};

@@ -286,6 +286,28 @@ TEST(SlcanPort, TheReaderTakesTheDeviceIoPriority) {
   EXPECT_EQ(fifo_threads_at(7), 0);
 }
 
+// Set-up pairs each answer with the command sent before it. An answer more than asked for
+// (the previous owner's last 'C', answered after the device was opened again: seen in CI as
+// "the adapter refused 'S8' (BEL)") must not put the commands after it one off.
+TEST(SlcanPort, AnAnswerMoreThanAskedForDoesNotPutTheSetUpOneOff) {
+  PtyRig rig("extra");
+  {
+    SlcanPort first(rig.config());
+    EXPECT_TRUE(rig.adapter.stats().open);
+  }
+  EXPECT_FALSE(rig.adapter.stats().open);  // the destructor's 'C' was answered before it returned
+  // A slow adapter (each answer 5 ms after its command) and the empty command's CR once more
+  // 7 ms after it, while 'S8' waits for its answer: taken as that, every later answer would be
+  // one off (the version taken from the answer to 'O').
+  rig.adapter.set_answer_delay_ms(5);
+  rig.adapter.repeat_next_answer(7);
+  SlcanPort port(rig.config());
+  EXPECT_EQ(port.version(), "1013");
+  EXPECT_EQ(rig.adapter.stats().bitrate_code, 8U);
+  EXPECT_TRUE(rig.adapter.stats().open);
+  EXPECT_EQ(port.state(), CanBusState::kErrorActive);
+}
+
 TEST(SlcanPort, StatusFlagsBecomeTheBusStateAndASilentAdapterIsDown) {
   PtyRig rig("status");
   SlcanPort port(rig.config());
