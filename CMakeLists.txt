@@ -42,8 +42,8 @@ if(OPENMASTER_BUILD_BENCH)
 endif()
 
 # Parts in dependency order (DESIGN.md §2): a part may use only the parts before it.
-set(OPENMASTER_ALL_PARTS core model link devices leader follower sim record analysis calibration live
-                         session)
+set(OPENMASTER_ALL_PARTS core model link devices leader follower sim record dataset analysis
+                         calibration live session)
 set(OPENMASTER_PARTS "")
 foreach(part IN LISTS OPENMASTER_ALL_PARTS)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${part}/CMakeLists.txt)
