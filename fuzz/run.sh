@@ -32,9 +32,11 @@ declare -A sources=(
   [evdev]=""
   [mcap]="src/record/mcap_reader.cpp src/record/crc32.cpp"
   [config]="src/core/config.cpp src/leader/config.cpp"
+  [parquet]="@thrift src/dataset/parquet.cpp src/dataset/parquet_reader.cpp src/dataset/parquet_encoding.cpp"
 )
-declare -A libs=([mcap]="-lzstd" [config]="-lyaml-cpp")
-all=(master_state piper_feedback mf4005_reply can_error_frame grasp_line slcan_line evdev mcap config)
+declare -A libs=([mcap]="-lzstd" [config]="-lyaml-cpp" [parquet]="-lthrift -lsnappy -lz -lzstd")
+all=(master_state piper_feedback mf4005_reply can_error_frame grasp_line slcan_line evdev mcap config
+     parquet)
 
 targets=()
 while [ $# -gt 0 ]; do
@@ -52,12 +54,18 @@ if [ -z "$out" ]; then out="$(mktemp -d /tmp/openmaster-fuzz.XXXXXX)"; own_out=1
 mkdir -p "$out/obj"
 
 flags=(-std=c++20 -O1 -gline-tables-only -fno-omit-frame-pointer -fno-sanitize-recover=undefined
-       -I"$root/src" -I"$here" -isystem /usr/include/eigen3)
+       -I"$root/src" -I"$here" -isystem /usr/include/eigen3 -isystem "$out/thrift")
 
-# compile SOURCE → object under $out/obj (one compiler call per file, so ccache can cache it)
+# compile SOURCE → object under $out/obj (one compiler call per file, so ccache can cache it).
+# @thrift: the Parquet metadata structures, generated from src/dataset/parquet.thrift.
 compile() {
-  local obj="$out/obj/${1//\//_}.o"
-  "${cxx[@]}" "${flags[@]}" -fsanitize=fuzzer-no-link,address,undefined -c "$root/$1" -o "$obj"
+  local src="$root/$1" obj="$out/obj/${1//\//_}.o"
+  if [ "$1" = "@thrift" ]; then
+    mkdir -p "$out/thrift"
+    thrift --gen cpp:no_skeleton -out "$out/thrift" "$root/src/dataset/parquet.thrift"
+    src="$out/thrift/parquet_types.cpp" obj="$out/obj/parquet_types.o"
+  fi
+  "${cxx[@]}" "${flags[@]}" -fsanitize=fuzzer-no-link,address,undefined -c "$src" -o "$obj"
   echo "$obj"
 }
 

@@ -4,6 +4,7 @@ find_program(OPENMASTER_THRIFT thrift REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(THRIFT REQUIRED IMPORTED_TARGET thrift)
 pkg_check_modules(SNAPPY REQUIRED IMPORTED_TARGET snappy)
+find_package(ZLIB REQUIRED)
 
 set(_gen ${CMAKE_CURRENT_BINARY_DIR}/thrift)
 add_custom_command(
@@ -21,4 +22,5 @@ set_target_properties(openmaster_dataset_format PROPERTIES POSITION_INDEPENDENT_
 target_compile_options(openmaster_dataset_format PRIVATE -w)
 
 openmaster_add_part(dataset DEPS openmaster::core
-                    PRIVATE_DEPS openmaster_dataset_format PkgConfig::SNAPPY zstd::libzstd_shared)
+                    PRIVATE_DEPS openmaster_dataset_format PkgConfig::SNAPPY ZLIB::ZLIB
+                                 zstd::libzstd_shared)

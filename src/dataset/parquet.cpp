@@ -26,6 +26,8 @@ const char* codec_name(Codec c) noexcept {
       return "UNCOMPRESSED";
     case Codec::kSnappy:
       return "SNAPPY";
+    case Codec::kGzip:
+      return "GZIP";
     case Codec::kZstd:
       return "ZSTD";
   }

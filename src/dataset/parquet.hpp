@@ -5,7 +5,7 @@
 // LIST form: `name (LIST)` → repeated `list` → `element`; also the legacy 2-level repeated
 // form when read). Physical types BOOLEAN, INT32, INT64, FLOAT, DOUBLE, BYTE_ARRAY (strings).
 // Pages: data page v1 and v2, dictionary pages; encodings PLAIN, PLAIN_DICTIONARY /
-// RLE_DICTIONARY, RLE (levels, booleans); codecs UNCOMPRESSED, SNAPPY, ZSTD. Statistics (min,
+// RLE_DICTIONARY, RLE (levels, booleans); codecs UNCOMPRESSED, SNAPPY, GZIP, ZSTD. Statistics (min,
 // max, null count) are written per column chunk and read back. The file metadata is Thrift
 // (compact protocol) generated from parquet.thrift.
 //
@@ -43,7 +43,7 @@ class Error : public std::runtime_error {
 };
 
 enum class Type { kBoolean, kInt32, kInt64, kFloat, kDouble, kByteArray };
-enum class Codec { kUncompressed, kSnappy, kZstd };
+enum class Codec { kUncompressed, kSnappy, kGzip, kZstd };
 
 const char* type_name(Type t) noexcept;
 const char* codec_name(Codec c) noexcept;

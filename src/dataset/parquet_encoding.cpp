@@ -1,6 +1,7 @@
 #include "dataset/parquet_encoding.hpp"
 
 #include <snappy.h>
+#include <zlib.h>
 #include <zstd.h>
 
 #include <algorithm>
@@ -168,6 +169,24 @@ void compress(Codec codec, std::string_view in, std::string& out, int zstd_level
     case Codec::kSnappy:
       snappy::Compress(in.data(), in.size(), &out);
       return;
+    case Codec::kGzip: {
+      // RFC 1952 (gzip) framing, as the format defines GZIP.
+      z_stream z{};
+      if (deflateInit2(&z, Z_DEFAULT_COMPRESSION, Z_DEFLATED, 16 + MAX_WBITS, 8,
+                       Z_DEFAULT_STRATEGY) != Z_OK) {
+        throw Error("gzip: deflateInit2 failed");
+      }
+      out.resize(deflateBound(&z, static_cast<uLong>(in.size())) + 32);
+      z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in.data()));
+      z.avail_in = static_cast<uInt>(in.size());
+      z.next_out = reinterpret_cast<Bytef*>(out.data());
+      z.avail_out = static_cast<uInt>(out.size());
+      const int rc = deflate(&z, Z_FINISH);
+      out.resize(z.total_out);
+      deflateEnd(&z);
+      if (rc != Z_STREAM_END) throw Error("gzip: deflate did not finish");
+      return;
+    }
     case Codec::kZstd: {
       out.resize(ZSTD_compressBound(in.size()));
       const std::size_t n = ZSTD_compress(out.data(), out.size(), in.data(), in.size(), zstd_level);
@@ -195,6 +214,22 @@ void decompress(Codec codec, const uint8_t* in, std::size_t size, std::size_t ex
       if (!snappy::GetUncompressedLength(src, size, &n) || n != expected ||
           !snappy::RawUncompress(src, size, reinterpret_cast<char*>(out.data()))) {
         throw DecodeError("snappy data does not decompress to the page's " +
+                          std::to_string(expected) + " bytes");
+      }
+      return;
+    }
+    case Codec::kGzip: {
+      z_stream z{};
+      if (inflateInit2(&z, 32 + MAX_WBITS) != Z_OK) throw DecodeError("gzip: inflateInit2 failed");
+      z.next_in = const_cast<Bytef*>(in);
+      z.avail_in = static_cast<uInt>(size);
+      z.next_out = out.data();
+      z.avail_out = static_cast<uInt>(expected);
+      const int rc = inflate(&z, Z_FINISH);
+      const std::size_t n = z.total_out;
+      inflateEnd(&z);
+      if (rc != Z_STREAM_END || n != expected) {
+        throw DecodeError("gzip data does not decompress to the page's " +
                           std::to_string(expected) + " bytes");
       }
       return;

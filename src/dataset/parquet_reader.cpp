@@ -20,7 +20,7 @@ namespace fmt = detail::fmt;
 
 namespace {
 
-std::optional<Type> type_of(fmt::Type::type t) {
+std::optional<Type> type_of(int32_t t) {
   switch (t) {
     case fmt::Type::BOOLEAN:
       return Type::kBoolean;
@@ -98,6 +98,7 @@ T load(const uint8_t* p) {
 
 // Decodes `count` PLAIN values of `type` from [p, p + n) onto the end of `out`.
 void append_plain(Column& out, const uint8_t* p, std::size_t n, std::size_t count) {
+  if (count == 0) return;  // (an empty page's data may be null)
   if (out.type == Type::kBoolean) {
     if ((count + 7) / 8 > n) throw DecodeError("PLAIN booleans run past the end of the page");
     for (std::size_t i = 0; i < count; ++i) out.b.push_back((p[i / 8] >> (i % 8)) & 1);
@@ -477,12 +478,15 @@ void Reader::Impl::check_row_groups() {
         case fmt::CompressionCodec::SNAPPY:
           ci.codec = Codec::kSnappy;
           break;
+        case fmt::CompressionCodec::GZIP:
+          ci.codec = Codec::kGzip;
+          break;
         case fmt::CompressionCodec::ZSTD:
           ci.codec = Codec::kZstd;
           break;
         default:
           throw Error(col + ": codec " + codec_label(m.codec) +
-                      " not supported (UNCOMPRESSED, SNAPPY, ZSTD)");
+                      " not supported (UNCOMPRESSED, SNAPPY, GZIP, ZSTD)");
       }
       for (auto e : m.encodings) ci.encodings.push_back(encoding_name(e));
       if (m.num_values < 0 || m.total_compressed_size < 0 || m.data_page_offset < 0) {

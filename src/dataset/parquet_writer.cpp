@@ -45,6 +45,8 @@ fmt::CompressionCodec::type format_codec(Codec c) {
       return fmt::CompressionCodec::UNCOMPRESSED;
     case Codec::kSnappy:
       return fmt::CompressionCodec::SNAPPY;
+    case Codec::kGzip:
+      return fmt::CompressionCodec::GZIP;
     case Codec::kZstd:
       return fmt::CompressionCodec::ZSTD;
   }
@@ -388,10 +390,9 @@ fmt::ColumnChunk Writer::Impl::write_chunk(const ColumnSpec& spec, const Column&
     r0 = r1;
     v0 = v1;
   }
-  m.encodings = use_dict
-                    ? std::vector<fmt::Encoding::type>{fmt::Encoding::PLAIN, fmt::Encoding::RLE,
-                                                       fmt::Encoding::RLE_DICTIONARY}
-                    : std::vector<fmt::Encoding::type>{fmt::Encoding::PLAIN, fmt::Encoding::RLE};
+  m.encodings = use_dict ? std::vector<int32_t>{fmt::Encoding::PLAIN, fmt::Encoding::RLE,
+                                                fmt::Encoding::RLE_DICTIONARY}
+                         : std::vector<int32_t>{fmt::Encoding::PLAIN, fmt::Encoding::RLE};
   m.total_uncompressed_size = total_uncompressed;
   m.total_compressed_size = total_compressed;
   if (opt.statistics) {

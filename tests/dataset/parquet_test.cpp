@@ -295,7 +295,8 @@ INSTANTIATE_TEST_SUITE_P(
     Variants, ParquetRoundTrip,
     ::testing::Values(Variant{Codec::kUncompressed, 1, false}, Variant{Codec::kSnappy, 1, true},
                       Variant{Codec::kZstd, 1, true}, Variant{Codec::kZstd, 2, true},
-                      Variant{Codec::kSnappy, 2, false}, Variant{Codec::kUncompressed, 2, true}),
+                      Variant{Codec::kSnappy, 2, false}, Variant{Codec::kUncompressed, 2, true},
+                      Variant{Codec::kGzip, 1, true}),
     [](const ::testing::TestParamInfo<Variant>& i) {
       return std::string(codec_name(i.param.codec)) + "_v" + std::to_string(i.param.page_version) +
              (i.param.dictionary ? "_dict" : "_plain");
@@ -426,9 +427,9 @@ TEST(ParquetReader, MalformedFilesAreRefusedNamingTheFileRowGroupColumnAndPage) 
   EXPECT_TRUE(has(schema_error, "the chunk's type is FLOAT, the schema's INT32")) << schema_error;
   // An unsupported codec, and a codec that is not what the pages hold.
   const std::string gzip = open_error(with_footer([](detail::fmt::FileMetaData& m) {
-    m.row_groups[0].columns[3].meta_data.codec = detail::fmt::CompressionCodec::GZIP;
+    m.row_groups[0].columns[3].meta_data.codec = detail::fmt::CompressionCodec::LZO;
   }));
-  EXPECT_TRUE(has(gzip, "column 'flag': codec GZIP not supported")) << gzip;
+  EXPECT_TRUE(has(gzip, "column 'flag': codec LZO not supported")) << gzip;
   const std::string snappy = open_error(with_footer([](detail::fmt::FileMetaData& m) {
     m.row_groups[0].columns[1].meta_data.codec = detail::fmt::CompressionCodec::SNAPPY;
   }));
