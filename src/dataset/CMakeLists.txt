@@ -1,5 +1,5 @@
 # Datasets: Apache Parquet (reader and writer; the file metadata is Thrift, generated here from
-# parquet.thrift with thrift-compiler) and the LeRobot dataset layout.
+# parquet.thrift with thrift-compiler), sessions exported as LeRobot datasets.
 find_program(OPENMASTER_THRIFT thrift REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(THRIFT REQUIRED IMPORTED_TARGET thrift)
@@ -21,6 +21,7 @@ target_link_libraries(openmaster_dataset_format PUBLIC PkgConfig::THRIFT)
 set_target_properties(openmaster_dataset_format PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(openmaster_dataset_format PRIVATE -w)
 
-openmaster_add_part(dataset DEPS openmaster::core
+openmaster_add_part(dataset DEPS openmaster::core openmaster::link openmaster::record
+                    nlohmann_json::nlohmann_json fmt::fmt
                     PRIVATE_DEPS openmaster_dataset_format PkgConfig::SNAPPY ZLIB::ZLIB
                                  zstd::libzstd_shared)
