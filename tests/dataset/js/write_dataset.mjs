@@ -409,13 +409,31 @@ function patchLegacyDictionary(bytes) {
 }
 
 /** Write a small metadata Parquet file (pyarrow-like: snappy, v1, dictionary). */
-function writeMetaFile(table) {
+function writeMetaFile(table, kv) {
   const wt = pw.Table.fromIPCStream(arrow.tableToIPC(table, 'stream'))
-  const props = new pw.WriterPropertiesBuilder().setCompression(pw.Compression.SNAPPY)
+  let b = new pw.WriterPropertiesBuilder().setCompression(pw.Compression.SNAPPY)
     .setWriterVersion(pw.WriterVersion.V1).setDictionaryEnabled(true).setEncoding(pw.Encoding.PLAIN)
-    .setCreatedBy('parquet-rs (parquet-wasm 0.8.0) via OpenMaster write_dataset.mjs').build()
-  return new Uint8Array(pw.writeParquet(wt, props))
+    .setCreatedBy('parquet-rs (parquet-wasm 0.8.0) via OpenMaster write_dataset.mjs')
+  if (kv) b = b.setKeyValueMetadata(new Map(Object.entries(kv)))
+  return new Uint8Array(pw.writeParquet(wt, b.build()))
 }
+
+/**
+ * The "pandas" key/value metadata pyarrow writes for DataFrame.to_parquet() of a frame with the
+ * string index "task" and one int64 column "task_index". Without it pandas.read_parquet (LeRobot's
+ * load_tasks) returns a RangeIndex and a plain "task" column, and LeRobot's tasks.loc[task] /
+ * tasks.iloc[i].name lookups break.
+ */
+const TASKS_PANDAS_METADATA = JSON.stringify({
+  index_columns: ['task'],
+  column_indexes: [{ name: null, field_name: null, pandas_type: 'unicode', numpy_type: 'object', metadata: { encoding: 'UTF-8' } }],
+  columns: [
+    { name: 'task_index', field_name: 'task_index', pandas_type: 'int64', numpy_type: 'int64', metadata: null },
+    { name: 'task', field_name: 'task', pandas_type: 'unicode', numpy_type: 'object', metadata: null },
+  ],
+  creator: { library: 'OpenMaster write_dataset.mjs', version: '0' },
+  pandas_version: '2.2.3',
+})
 
 // ----------------------------------------------------------------------------------- statistics
 function featureStats(cols, n) {
@@ -602,7 +620,7 @@ function main() {
       task_index: arrow.makeVector(BigInt64Array.from(tasks.map((_, i) => BigInt(i)))),
       task: arrow.vectorFromArray(tasks, new arrow.Utf8()),
     })
-    const tb = writeMetaFile(tasksTable)
+    const tb = writeMetaFile(tasksTable, { pandas: TASKS_PANDAS_METADATA })
     fs.writeFileSync(path.join(metaDir, 'tasks.parquet'), tb)
     expected.files['meta/tasks.parquet'] = {
       kind: 'meta', num_rows: tasks.length, num_row_groups: 1, row_group_rows: [tasks.length],
