@@ -114,57 +114,6 @@ SessionAnalysis analyze_session(const SessionData& data, const AnalysisOptions& 
   return out;
 }
 
-ReferenceComparison compare_to_reference(const SessionAnalysis& session,
-                                         const std::vector<SessionAnalysis>& references) {
-  ReferenceComparison cmp;
-  const HandAnalysis* self = nullptr;
-  for (const auto& h : session.hands) {
-    if (h.has_master) {
-      self = &h;
-      break;
-    }
-  }
-  if (self == nullptr) return cmp;
-  struct Def {
-    const char* name;
-    double (*get)(const OperatorMetrics&);
-  };
-  static const Def defs[] = {
-      {"clutch releases per min",
-       [](const OperatorMetrics& m) { return m.clutch_releases_per_min; }},
-      {"hand re-centring per release (mm)",
-       [](const OperatorMetrics& m) { return m.hand_recentring_m * 1e3; }},
-      {"share of time manipulating", [](const OperatorMetrics& m) { return m.manipulating_share; }},
-      {"grip movements per engaged min",
-       [](const OperatorMetrics& m) { return m.grip_movements_per_engaged_min; }},
-      {"handle angular speed (deg/s)",
-       [](const OperatorMetrics& m) { return m.handle_angular_speed_rad_s * kRadToDeg; }},
-  };
-  for (const auto& def : defs) {
-    std::vector<double> values;
-    for (const auto& ref : references) {
-      for (const auto& h : ref.hands) {
-        if (h.has_master) values.push_back(def.get(h.operator_side));
-      }
-    }
-    MetricComparison m;
-    m.name = def.name;
-    m.value = def.get(self->operator_side);
-    m.reference = reference_stats(values);
-    m.z = normalise(m.value, m.reference);
-    cmp.metrics.push_back(m);
-  }
-  for (const auto& ref : references) {
-    ++cmp.recordings;
-    for (const auto& h : ref.hands) {
-      if (!h.has_master) continue;
-      cmp.reference_hand_speed.push_back(h.operator_side.hand_speed_m_s);
-      cmp.reference_tip_speed.push_back(h.operator_side.tip_speed_m_s);
-    }
-  }
-  return cmp;
-}
-
 nlohmann::json to_json(const SessionAnalysis& analysis, const ReferenceComparison* reference) {
   nlohmann::json doc;
   doc["notes"] = analysis.notes;
@@ -256,14 +205,36 @@ nlohmann::json to_json(const SessionAnalysis& analysis, const ReferenceCompariso
   if (reference != nullptr) {
     nlohmann::json r;
     r["recordings"] = reference->recordings;
-    for (const auto& m : reference->metrics) {
-      r["metrics"].push_back({{"name", m.name},
-                              {"value", m.value},
-                              {"median", m.reference.median},
-                              {"q1", m.reference.q1},
-                              {"q3", m.reference.q3},
-                              {"n", m.reference.n},
-                              {"z_iqr", m.z}});
+    auto metric_json = [](const MetricComparison& m) {
+      nlohmann::json j = {
+          {"name", m.name},       {"value", m.value},     {"median", m.reference.median},
+          {"q1", m.reference.q1}, {"q3", m.reference.q3}, {"n", m.reference.n},
+          {"z_iqr", m.z}};
+      if (m.reference_windows.n > 0) {
+        j["reference_windows"] = {{"median", m.reference_windows.median},
+                                  {"q1", m.reference_windows.q1},
+                                  {"q3", m.reference_windows.q3},
+                                  {"n", m.reference_windows.n}};
+      }
+      if (m.session_windows.n > 0) {
+        j["session_windows"] = {{"median", m.session_windows.median},
+                                {"q1", m.session_windows.q1},
+                                {"q3", m.session_windows.q3},
+                                {"iqr", m.session_windows.q3 - m.session_windows.q1},
+                                {"n", m.session_windows.n},
+                                {"z_q1_median_q3", m.session_windows_z}};
+      }
+      return j;
+    };
+    for (const auto& m : reference->metrics) r["metrics"].push_back(metric_json(m));
+    for (const auto& h : reference->hands) {
+      nlohmann::json mh = nlohmann::json::array();
+      for (const auto& m : h.metrics) mh.push_back(metric_json(m));
+      r["hands"][h.side] = mh;
+    }
+    if (!reference->pooled_hand_speed.empty()) {
+      r["pooled_hand_speed_quantiles_m_s"] = reference->pooled_hand_speed;
+      r["pooled_tip_speed_quantiles_m_s"] = reference->pooled_tip_speed;
     }
     doc["reference"] = r;
   }
@@ -431,12 +402,40 @@ std::string render_hand_html(const HandAnalysis& a, const HandData& d,
       }
       cdf.line(xs, ys, color, label);
     };
-    if (reference != nullptr) {
-      for (const auto& r : reference->reference_hand_speed) add_cdf(r, "#cccccc", "");
+    if (reference == nullptr) {
+      add_cdf(a.operator_side.hand_speed_m_s, kColors[0], "hand");
+      add_cdf(a.operator_side.tip_speed_m_s, kColors[4], "commanded tip");
+      body += cdf.render();
+    } else {
+      // Against the reference (the paper's in-vivo panels): each reference recording's curve
+      // thin and grey, the pooled curve, this hand's.
+      SvgPlot hand_cdf("Hand speed CDF against the reference (" + a.side + ")", "speed (mm/s)",
+                       "fraction");
+      SvgPlot tip_cdf("Commanded tip speed CDF against the reference (" + a.side + ")",
+                      "speed (mm/s)", "fraction");
+      hand_cdf.y_range(0, 1);
+      tip_cdf.y_range(0, 1);
+      auto add_to = [](SvgPlot& p, std::vector<double> v, const char* color,
+                       const std::string& label) {
+        if (v.empty()) return;
+        sort_values(v);
+        std::vector<double> xs, ys;
+        const std::size_t step = std::max<std::size_t>(1, v.size() / 400);
+        for (std::size_t i = 0; i < v.size(); i += step) {
+          xs.push_back(v[i] * 1e3);
+          ys.push_back(static_cast<double>(i + 1) / static_cast<double>(v.size()));
+        }
+        p.line(xs, ys, color, label);
+      };
+      for (const auto& r : reference->reference_hand_speed) add_to(hand_cdf, r, "#cccccc", "");
+      for (const auto& r : reference->reference_tip_speed) add_to(tip_cdf, r, "#cccccc", "");
+      add_to(hand_cdf, reference->pooled_hand_speed, "#555555", "reference pooled");
+      add_to(tip_cdf, reference->pooled_tip_speed, "#555555", "reference pooled");
+      add_to(hand_cdf, a.operator_side.hand_speed_m_s, kColors[0], "this hand");
+      add_to(tip_cdf, a.operator_side.tip_speed_m_s, kColors[4], "this hand");
+      body += hand_cdf.render();
+      body += tip_cdf.render();
     }
-    add_cdf(a.operator_side.hand_speed_m_s, kColors[0], "hand");
-    add_cdf(a.operator_side.tip_speed_m_s, kColors[4], "commanded tip");
-    body += cdf.render();
   }
   if (a.has_wrist) {
     SvgPlot temp("Wrist motor temperature (" + a.side + ")", "time (s)", "temperature (°C)");
@@ -476,28 +475,47 @@ std::string assemble_html(const SessionAnalysis& analysis, const std::vector<std
   };
   for (const auto& n : analysis.notes) body += "<p class=\"note\">" + html_escape(n) + "</p>\n";
   for (const std::string& h : hands) body += h;
-  if (reference != nullptr && !reference->metrics.empty()) {
+  if (reference != nullptr && !reference->hands.empty()) {
     section("Operator-side metrics against the reference");
-    SvgPlot z("Normalised metrics ((x − median)/IQR, n = " + std::to_string(reference->recordings) +
-                  " recordings)",
-              "metric", "IQR units");
-    std::vector<std::string> cats;
-    std::vector<double> zs;
-    for (std::size_t i = 0; i < reference->metrics.size(); ++i) {
-      cats.push_back(std::to_string(i + 1));
-      zs.push_back(reference->metrics[i].z);
+    for (std::size_t hi = 0; hi < reference->hands.size(); ++hi) {
+      const HandComparison& hc = reference->hands[hi];
+      SvgPlot z("Normalised metrics, " + hc.side + " hand ((x − median)/IQR, n = " +
+                    std::to_string(reference->recordings) + " recordings)",
+                "metric", "IQR units");
+      std::vector<std::string> cats;
+      std::vector<double> zs, wq1, wq3, idx;
+      for (std::size_t i = 0; i < hc.metrics.size(); ++i) {
+        cats.push_back(std::to_string(i + 1));
+        zs.push_back(hc.metrics[i].z);
+        if (hc.metrics[i].session_windows.n > 0) {
+          idx.push_back(static_cast<double>(i));
+          wq1.push_back(hc.metrics[i].session_windows_z[0]);
+          wq3.push_back(hc.metrics[i].session_windows_z[2]);
+        }
+      }
+      z.bars(cats, zs, kColors[hi % 2 == 0 ? 0 : 3], "whole session");
+      if (!idx.empty()) {
+        z.points(idx, wq1, "#333333", "2-min windows: q1");
+        z.points(idx, wq3, "#999999", "2-min windows: q3");
+      }
+      z.hline(-0.5, "#999", "IQR");
+      z.hline(0.5, "#999", "");
+      body += z.render();
+      body += "<ol>";
+      for (const auto& m : hc.metrics) {
+        std::string windows;
+        if (m.session_windows.n > 0) {
+          windows = fmt::format("; over {} 2-min windows median {:.3g}, IQR {:.3g}–{:.3g}",
+                                m.session_windows.n, m.session_windows.median, m.session_windows.q1,
+                                m.session_windows.q3);
+        }
+        body += fmt::format(
+            "<li>{}: {:.3g} (reference median {:.3g}, IQR {:.3g}–{:.3g}) → {:+.2f} IQR{}</li>",
+            html_escape(m.name), m.value, m.reference.median, m.reference.q1, m.reference.q3, m.z,
+            windows);
+      }
+      body += "</ol>\n";
     }
-    z.bars(cats, zs, kColors[0], "this session");
-    z.hline(-0.5, "#999", "IQR");
-    z.hline(0.5, "#999", "");
-    body += z.render();
-    body += "<ol>";
-    for (const auto& m : reference->metrics) {
-      body += fmt::format(
-          "<li>{}: {:.3g} (reference median {:.3g}, IQR {:.3g}–{:.3g}) → {:+.2f} IQR</li>",
-          html_escape(m.name), m.value, m.reference.median, m.reference.q1, m.reference.q3, m.z);
-    }
-    body += "</ol>\n";
   }
   const std::string table = render_table(analysis);
   return "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" +

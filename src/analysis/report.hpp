@@ -2,6 +2,7 @@
 // Whole-session analysis: every metric per hand, the summary.json document, a terminal table and a
 // self-contained HTML report with SVG plots.
 
+#include <array>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -57,20 +58,30 @@ SessionAnalysis analyze_session(const SessionData& data, const AnalysisOptions& 
 // runs on a second thread beside the tip's).
 HandAnalysis analyze_hand(const HandData& hand, const AnalysisOptions& options = {});
 
-// Operator-side metrics against a reference set (versius.md §3.7).
+// Operator-side metrics against a reference set (versius.md §3.7; analysis/reference.hpp).
 struct MetricComparison {
   std::string name;
   double value = 0.0;
   ReferenceStats reference;
-  double z = 0.0;  // (value − median)/IQR
+  double z = 0.0;                             // (value − median)/IQR
+  ReferenceStats reference_windows;           // the reference's 2-minute windows
+  ReferenceStats session_windows;             // this hand's own 2-minute windows (n = 0: none)
+  std::array<double, 3> session_windows_z{};  // their q1, median, q3 normalised
+};
+struct HandComparison {
+  std::string side;
+  std::vector<MetricComparison> metrics;
 };
 struct ReferenceComparison {
   std::size_t recordings = 0;
-  std::vector<MetricComparison> metrics;
-  std::vector<std::vector<double>> reference_hand_speed;  // per reference recording
+  std::vector<MetricComparison> metrics;  // the first hand with data (= hands[0].metrics)
+  std::vector<HandComparison> hands;      // every hand with data
+  std::vector<std::vector<double>> reference_hand_speed;  // per reference recording and hand
   std::vector<std::vector<double>> reference_tip_speed;
+  std::vector<double> pooled_hand_speed, pooled_tip_speed;  // 101 quantiles, m/s
 };
-// The five metrics of the first hand with data in `session`, against every hand of each reference.
+// The five metrics of every hand with data in `session`, against every hand of each reference
+// recording (analysed OpenMaster recordings; no windows).
 ReferenceComparison compare_to_reference(const SessionAnalysis& session,
                                          const std::vector<SessionAnalysis>& references);
 
