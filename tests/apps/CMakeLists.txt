@@ -30,6 +30,13 @@ openmaster_app_test(test_apps sim_command_test.cpp sim_inject_test.cpp sim_ui_te
 gtest_discover_tests(test_apps WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                      DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RESOURCE_LOCK openmaster_sessions)
 
+# Reference sets (reference import, analyze --reference FILE): lockstep `sim` and file work, no
+# timing figures, so outside the sessions lock.
+openmaster_app_test(test_apps_reference reference_command_test.cpp)
+target_link_libraries(test_apps_reference PRIVATE openmaster::dataset)
+gtest_discover_tests(test_apps_reference WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                     DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
 # The console and calibration on the emulated hardware (`emulate --rig` on ptys and FIFOs, the
 # commands on the wall clock at SCHED_FIFO) run alone (RUN_SERIAL): beside processes that keep the
 # cores busy the emulated PiPER's feedback still missed its 25 ms watchdog in some runs (a CI run;
