@@ -367,6 +367,39 @@ ReferenceSet import_versius_reference(const fs::path& dir, const ImportOptions& 
   }
   uint64_t nonfinite = 0;
   std::map<int64_t, int64_t> rows_of;
+  // A recording's metrics once its every episode has been read; its series are then freed, so
+  // memory holds one recording at a time (plus those whose episodes are still to come).
+  std::vector<std::optional<ReferenceRecording>> done_recordings(building.size());
+  std::vector<std::size_t> episodes_left(building.size());
+  for (std::size_t b = 0; b < building.size(); ++b) episodes_left[b] = building[b].episodes.size();
+  auto finalize = [&](std::size_t bi) {
+    if (done_recordings[bi]) return;
+    Building& b = building[bi];
+    ReferenceRecording rec;
+    rec.id = b.id;
+    rec.episodes = b.episodes;
+    if (!b.scaling.empty()) {
+      std::vector<double> sc = b.scaling;
+      std::nth_element(sc.begin(), sc.begin() + static_cast<std::ptrdiff_t>(sc.size() / 2),
+                       sc.end());
+      rec.translation_scaling = sc[sc.size() / 2];
+      const auto [lo, hi] = std::minmax_element(b.scaling.begin(), b.scaling.end());
+      if (*hi - *lo > 1e-6) {
+        set.notes.push_back(
+            fmt::format("{}: translation scaling changes ({} … {}); tip speeds use "
+                        "its median {}",
+                        b.id, *lo, *hi, rec.translation_scaling));
+      }
+    }
+    OperatorOptions opt = options.operator_side;
+    opt.motion_scale = rec.translation_scaling > 0 ? rec.translation_scaling : 1.0;
+    for (HandData& h : b.hands) {
+      if (h.master.size() >= 3) rec.hands.push_back(reference_hand(h, opt, options.window_s));
+      h = HandData{};
+    }
+    b.scaling = {};
+    done_recordings[bi] = std::move(rec);
+  };
   for (const fs::path& f : files) {
     if (!fs::exists(f)) throw ReferenceError(where + ": missing data file " + f.string());
     const pq::Reader r = pq::Reader::open(f.string());
@@ -447,6 +480,11 @@ ReferenceSet import_versius_reference(const fs::path& dir, const ImportOptions& 
         }
       }
     }
+    for (const Ep& ep : eps) {
+      if (ep.file != f) continue;
+      const std::size_t b = recording_of.at(ep.index);
+      if (--episodes_left[b] == 0) finalize(b);
+    }
   }
   if (nonfinite > 0) {
     set.notes.push_back(
@@ -460,32 +498,8 @@ ReferenceSet import_versius_reference(const fs::path& dir, const ImportOptions& 
                                       rows_of[ep.index], ep.length));
     }
   }
-  // Metrics per recording and hand.
-  for (Building& b : building) {
-    ReferenceRecording rec;
-    rec.id = b.id;
-    rec.episodes = b.episodes;
-    if (!b.scaling.empty()) {
-      std::vector<double> sc = b.scaling;
-      std::nth_element(sc.begin(), sc.begin() + static_cast<std::ptrdiff_t>(sc.size() / 2),
-                       sc.end());
-      rec.translation_scaling = sc[sc.size() / 2];
-      const auto [lo, hi] = std::minmax_element(b.scaling.begin(), b.scaling.end());
-      if (*hi - *lo > 1e-6) {
-        set.notes.push_back(
-            fmt::format("{}: translation scaling changes ({} … {}); tip speeds use "
-                        "its median {}",
-                        b.id, *lo, *hi, rec.translation_scaling));
-      }
-    }
-    OperatorOptions opt = options.operator_side;
-    opt.motion_scale = rec.translation_scaling > 0 ? rec.translation_scaling : 1.0;
-    for (HandData& h : b.hands) {
-      if (h.master.size() < 3) continue;
-      rec.hands.push_back(reference_hand(h, opt, options.window_s));
-    }
-    set.recordings.push_back(std::move(rec));
-  }
+  for (std::size_t b = 0; b < building.size(); ++b) finalize(b);  // (only what is left)
+  for (auto& r : done_recordings) set.recordings.push_back(std::move(*r));
   return set;
 }
 
