@@ -216,6 +216,42 @@ WristSummary wrist_summary(const WristSeries& w, double flow_threshold_a) {
   return s;
 }
 
+std::vector<int64_t> grip_movement_times(const MasterSeries& m, double grip_delta) {
+  // Grip movements: Schmitt trigger on g while engaged. A movement is a monotone excursion of at
+  // least grip_delta; it is counted when it has travelled grip_delta from the last turning point.
+  std::vector<int64_t> times;
+  bool tracking = false;
+  double extreme = 0.0;  // furthest value in the current direction (or the start value)
+  int direction = 0;     // +1 rising, −1 falling, 0 not yet moved
+  for (std::size_t i = 0; i < m.size(); ++i) {
+    if (m.engaged[i] == 0) {
+      tracking = false;
+      continue;
+    }
+    const double g = m.grasp[i];
+    if (!tracking) {
+      tracking = true;
+      extreme = g;
+      direction = 0;
+      continue;
+    }
+    if (direction == 0) {
+      if (std::abs(g - extreme) >= grip_delta) {
+        direction = g > extreme ? +1 : -1;
+        extreme = g;
+        times.push_back(m.t_ns[i]);
+      }
+    } else if ((g - extreme) * direction > 0) {
+      extreme = g;  // still moving the same way
+    } else if (std::abs(g - extreme) >= grip_delta) {
+      direction = -direction;
+      extreme = g;
+      times.push_back(m.t_ns[i]);
+    }
+  }
+  return times;
+}
+
 OperatorMetrics operator_metrics(const HandData& hand, const OperatorOptions& options) {
   OperatorMetrics r;
   const MasterSeries& m = hand.master;
@@ -237,38 +273,7 @@ OperatorMetrics operator_metrics(const HandData& hand, const OperatorOptions& op
   r.hand_recentring_m = median_of(recentring);
   r.manipulating_share = r.console_time_s > 0 ? r.engaged_time_s / r.console_time_s : 0.0;
 
-  // Grip movements: Schmitt trigger on g while engaged. A movement is a monotone excursion of at
-  // least grip_delta; it is counted when it has travelled grip_delta from the last turning point.
-  std::size_t grips = 0;
-  bool tracking = false;
-  double extreme = 0.0;  // furthest value in the current direction (or the start value)
-  int direction = 0;     // +1 rising, −1 falling, 0 not yet moved
-  for (std::size_t i = 0; i < n; ++i) {
-    if (m.engaged[i] == 0) {
-      tracking = false;
-      continue;
-    }
-    const double g = m.grasp[i];
-    if (!tracking) {
-      tracking = true;
-      extreme = g;
-      direction = 0;
-      continue;
-    }
-    if (direction == 0) {
-      if (std::abs(g - extreme) >= options.grip_delta) {
-        direction = g > extreme ? +1 : -1;
-        extreme = g;
-        ++grips;
-      }
-    } else if ((g - extreme) * direction > 0) {
-      extreme = g;  // still moving the same way
-    } else if (std::abs(g - extreme) >= options.grip_delta) {
-      direction = -direction;
-      extreme = g;
-      ++grips;
-    }
-  }
+  const std::size_t grips = grip_movement_times(m, options.grip_delta).size();
   const double engaged_min = r.engaged_time_s / 60.0;
   r.grip_movements_per_engaged_min =
       engaged_min > 0 ? static_cast<double>(grips) / engaged_min : 0.0;

@@ -71,6 +71,8 @@ struct OperatorOptions {
   double min_interval_s = 0.1;      // release debounce
 };
 OperatorMetrics operator_metrics(const HandData& hand, const OperatorOptions& options = {});
+// When each grip movement of operator_metrics() was counted (master stamps, ns).
+std::vector<int64_t> grip_movement_times(const MasterSeries& master, double grip_delta);
 
 // --- Normalisation against a reference set (versius.md §3.7) ---
 struct ReferenceStats {

@@ -78,7 +78,13 @@ HandAnalysis analyze_hand(const HandData& hand, const AnalysisOptions& options) 
                                     {hand.follower.tip_F.t_ns, hand.follower.roll_rad}, ro);
     });
     const Trajectory commanded = engaged_targets(hand.target);
-    a.tracking = analyze_tracking(commanded, hand.follower.tip_F, options.tracking);
+    // A stalled follower (tip frozen while the streams go on) is reported, not averaged in.
+    const std::vector<StallInterval> stalls = detect_stalls(hand, options.stalls);
+    a.in_vivo.stalls = stalls;
+    a.tracking = stalls.empty()
+                     ? analyze_tracking(commanded, hand.follower.tip_F, options.tracking)
+                     : analyze_tracking(commanded, without_intervals(hand.follower.tip_F, stalls),
+                                        options.tracking);
     for (const Segment& seg : hand.segments) {
       TrackingOptions o = options.tracking;
       o.t_begin_ns = seg.t_begin_ns;
@@ -101,6 +107,8 @@ HandAnalysis analyze_hand(const HandData& hand, const AnalysisOptions& options) 
     a.operator_side = operator_metrics(hand, options.operator_side);
     a.dead_time_s = dead_times_s(hand);
     a.dead_time = error_stats(a.dead_time_s);
+    a.in_vivo = in_vivo(hand, a.releases, a.tracking, a.in_vivo.stalls, options.operator_side,
+                        options.tracking);
   }
   if (a.has_wrist) a.wrist = wrist_summary(hand.wrist);
   return a;
@@ -112,6 +120,62 @@ SessionAnalysis analyze_session(const SessionData& data, const AnalysisOptions& 
   out.true_follower_lag_s = data.true_follower_lag_s;
   for (const HandData& hand : data.hands) out.hands.push_back(analyze_hand(hand, options));
   return out;
+}
+
+nlohmann::json in_vivo_json(const HandAnalysis& a) {
+  const InVivo& v = a.in_vivo;
+  nlohmann::json j;
+  nlohmann::json stalls = nlohmann::json::array();
+  double total = 0.0;
+  for (const auto& st : v.stalls) {
+    const double d = static_cast<double>(st.t_end_ns - st.t_begin_ns) * 1e-9;
+    total += d;
+    stalls.push_back({{"t_begin_ns", st.t_begin_ns},
+                      {"duration_s", d},
+                      {"target_motion_mm", st.target_motion_m * 1e3}});
+  }
+  j["stalls"] = {{"count", v.stalls.size()},
+                 {"total_s", total},
+                 {"intervals", stalls},
+                 {"excluded_from", "tracking, residual_vs_tip_speed"}};
+  j["reanchoring"] = {{"valid_releases", v.valid_releases},
+                      {"drift_under_1mm", v.reanchored_under_1mm}};
+  if (v.representative.release >= 0) {
+    const ReleaseEvent& e = a.releases[static_cast<std::size_t>(v.representative.release)];
+    j["representative_release"] = {{"index", v.representative.release},
+                                   {"t_release_ns", e.t_release_ns},
+                                   {"released_s", v.representative.engage_s},
+                                   {"hand_repositioning_mm", e.hand_repositioning_m * 1e3},
+                                   {"instrument_motion_mm", e.instrument_motion_release_m * 1e3}};
+  }
+  nlohmann::json bins = nlohmann::json::array();
+  for (const auto& b : v.residual_by_speed) {
+    bins.push_back({{"tip_speed_lo_mm_s", b.lo_mm_s},
+                    {"tip_speed_hi_mm_s", b.hi_mm_s >= 1e8 ? -1.0 : b.hi_mm_s},
+                    {"n", b.residual_m.count},
+                    {"median_mm", b.residual_m.median * 1e3},
+                    {"p95_mm", b.residual_m.p95 * 1e3}});
+  }
+  j["residual_vs_tip_speed"] = bins;
+  std::vector<double> ranges;
+  nlohmann::json per = nlohmann::json::array();
+  for (const auto& e : v.roll) {
+    ranges.push_back(e.range_deg);
+    per.push_back({{"t_begin_s", e.t_begin_s},
+                   {"duration_s", e.duration_s},
+                   {"range_deg", e.range_deg},
+                   {"active_share", e.active_share}});
+  }
+  j["roll_use"] = {{"engagements", v.roll.size()},
+                   {"median_range_deg", ranges.empty() ? 0.0 : error_stats(ranges).median},
+                   {"per_engagement", per}};
+  j["grasp_stability"] = {
+      {"windows", v.grasp_windows},
+      {"stable", v.grasp_stable_windows},
+      {"share", v.grasp_windows > 0 ? static_cast<double>(v.grasp_stable_windows) /
+                                          static_cast<double>(v.grasp_windows)
+                                    : 0.0}};
+  return j;
 }
 
 nlohmann::json to_json(const SessionAnalysis& analysis, const ReferenceComparison* reference) {
@@ -200,7 +264,30 @@ nlohmann::json to_json(const SessionAnalysis& analysis, const ReferenceCompariso
                     {"max_temp_c", a.wrist.max_temp_c},
                     {"protection_events", a.wrist.protection_events}};
     }
+    if (a.has_master) h["in_vivo"] = in_vivo_json(a);
     doc[a.side] = h;
+  }
+  // Both hands together: the counts summed, the windows pooled.
+  {
+    nlohmann::json both;
+    std::size_t valid = 0, under = 0, windows = 0, stable = 0, stalls = 0;
+    double stalled_s = 0.0;
+    for (const HandAnalysis& a : analysis.hands) {
+      valid += a.in_vivo.valid_releases;
+      under += a.in_vivo.reanchored_under_1mm;
+      windows += a.in_vivo.grasp_windows;
+      stable += a.in_vivo.grasp_stable_windows;
+      stalls += a.in_vivo.stalls.size();
+      for (const auto& st : a.in_vivo.stalls)
+        stalled_s += static_cast<double>(st.t_end_ns - st.t_begin_ns) * 1e-9;
+    }
+    both["reanchoring"] = {{"valid_releases", valid}, {"drift_under_1mm", under}};
+    both["grasp_stability"] = {
+        {"windows", windows},
+        {"stable", stable},
+        {"share", windows > 0 ? static_cast<double>(stable) / static_cast<double>(windows) : 0.0}};
+    both["stalls"] = {{"count", stalls}, {"total_s", stalled_s}};
+    doc["in_vivo_both_hands"] = both;
   }
   if (reference != nullptr) {
     nlohmann::json r;
@@ -388,6 +475,60 @@ std::string render_hand_html(const HandAnalysis& a, const HandData& d,
       hist.line(xs, ys, kColors[2], "samples");
     }
     body += hist.render();
+    // The in-vivo panels: a representative release, the residual against tip speed, roll use
+    // per engagement, grasp stability; stalls said.
+    const InVivo& iv = a.in_vivo;
+    for (const auto& st : iv.stalls) {
+      body += fmt::format(
+          "<p class=\"note\">{} hand: the follower's tip stalled for {:.2f} s at {:.1f} s while "
+          "the target moved {:.1f} mm (left out of the tracking figures)</p>\n",
+          html_escape(a.side), static_cast<double>(st.t_end_ns - st.t_begin_ns) * 1e-9,
+          static_cast<double>(st.t_begin_ns - d.master.t_ns.front()) * 1e-9,
+          st.target_motion_m * 1e3);
+    }
+    if (iv.representative.t_s.size() > 1) {
+      SvgPlot rel(fmt::format("Representative release ({}): {} of {} valid releases drifted < 1 mm",
+                              a.side, iv.reanchored_under_1mm, iv.valid_releases),
+                  "time from release (s)", "displacement (mm)");
+      rel.line(iv.representative.t_s, iv.representative.hand_mm, kColors[0], "hand");
+      rel.line(iv.representative.t_s, iv.representative.tip_mm, kColors[3], "instrument tip");
+      body += rel.render();
+    }
+    if (!iv.residual_by_speed.empty()) {
+      SvgPlot res("Tracking residual against commanded tip speed (" + a.side + ")",
+                  "tip speed bin (mm/s)", "residual (mm)");
+      std::vector<std::string> cats;
+      std::vector<double> med, p95;
+      for (const auto& b : iv.residual_by_speed) {
+        cats.push_back(b.hi_mm_s >= 1e8 ? fmt::format("{:.0f}+", b.lo_mm_s)
+                                        : fmt::format("{:.0f}-{:.0f}", b.lo_mm_s, b.hi_mm_s));
+        med.push_back(b.residual_m.median * 1e3);
+        p95.push_back(b.residual_m.p95 * 1e3);
+      }
+      res.bars(cats, p95, "#bbbbbb", "p95");
+      res.bars(cats, med, kColors[0], "median");
+      body += res.render();
+    }
+    if (!iv.roll.empty()) {
+      SvgPlot roll("Roll use per engagement (" + a.side + ")", "engagement", "roll range (deg)");
+      std::vector<std::string> cats;
+      std::vector<double> range;
+      for (std::size_t i = 0; i < iv.roll.size(); ++i) {
+        cats.push_back(std::to_string(i + 1));
+        range.push_back(iv.roll[i].range_deg);
+      }
+      roll.bars(cats, range, kColors[2], "commanded roll range");
+      body += roll.render();
+    }
+    if (iv.grasp_windows > 0) {
+      SvgPlot g("Grasp stability (" + a.side + "): 1-s engaged windows without a grip movement", "",
+                "share of windows (%)");
+      g.bars({"stable"},
+             {100.0 * static_cast<double>(iv.grasp_stable_windows) /
+              static_cast<double>(iv.grasp_windows)},
+             kColors[4], fmt::format("{} of {}", iv.grasp_stable_windows, iv.grasp_windows));
+      body += g.render();
+    }
     // CDFs of hand and tip speed.
     SvgPlot cdf("Hand and commanded tip speed CDF (" + a.side + ")", "speed (mm/s)", "fraction");
     cdf.y_range(0, 1);

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "analysis/invivo.hpp"
 #include "analysis/metrics.hpp"
 #include "analysis/series.hpp"
 #include "analysis/tracking.hpp"
@@ -15,6 +16,7 @@ namespace openmaster::analysis {
 
 struct AnalysisOptions {
   TrackingOptions tracking;
+  StallOptions stalls;
   ClutchOptions clutch;
   OperatorOptions operator_side;
   double roll_rate_min_rad_s = 5.0 * 3.14159265358979323846 / 180.0;  // 5 °/s
@@ -45,6 +47,7 @@ struct HandAnalysis {
   ErrorStats dead_time;
   WristSummary wrist;
   OperatorMetrics operator_side;
+  InVivo in_vivo;  // stalls (left out of `tracking`), re-anchoring, roll use, grasp stability, …
 };
 
 struct SessionAnalysis {
