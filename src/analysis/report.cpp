@@ -24,6 +24,19 @@ Trajectory engaged_targets(const TargetSeries& tg) {
   return tr;
 }
 
+// The empirical CDF of speeds (m/s), drawn in mm/s with at most ~400 points.
+void add_cdf(SvgPlot& p, std::vector<double> v, const char* color, const std::string& label) {
+  if (v.empty()) return;
+  sort_values(v);
+  std::vector<double> xs, ys;
+  const std::size_t step = std::max<std::size_t>(1, v.size() / 400);
+  for (std::size_t i = 0; i < v.size(); i += step) {
+    xs.push_back(v[i] * 1e3);
+    ys.push_back(static_cast<double>(i + 1) / static_cast<double>(v.size()));
+  }
+  p.line(xs, ys, color, label);
+}
+
 nlohmann::json stats_json(const ErrorStats& s, double scale) {
   return {{"count", s.count},
           {"mean", s.mean * scale},
@@ -486,6 +499,17 @@ std::string render_hand_html(const HandAnalysis& a, const HandData& d,
           static_cast<double>(st.t_begin_ns - d.master.t_ns.front()) * 1e-9,
           st.target_motion_m * 1e3);
     }
+    if (!iv.stalls.empty()) {
+      SvgPlot st("Follower stalls (" + a.side + "): tip frozen while the target moved", "start (s)",
+                 "duration (s)");
+      std::vector<double> t, dur;
+      for (const auto& stall : iv.stalls) {
+        t.push_back(static_cast<double>(stall.t_begin_ns - d.master.t_ns.front()) * 1e-9);
+        dur.push_back(static_cast<double>(stall.t_end_ns - stall.t_begin_ns) * 1e-9);
+      }
+      st.points(t, dur, "#d62728", "stall");
+      body += st.render();
+    }
     if (iv.representative.t_s.size() > 1) {
       SvgPlot rel(fmt::format("Representative release ({}): {} of {} valid releases drifted < 1 mm",
                               a.side, iv.reanchored_under_1mm, iv.valid_releases),
@@ -530,22 +554,11 @@ std::string render_hand_html(const HandAnalysis& a, const HandData& d,
       body += g.render();
     }
     // CDFs of hand and tip speed.
-    SvgPlot cdf("Hand and commanded tip speed CDF (" + a.side + ")", "speed (mm/s)", "fraction");
-    cdf.y_range(0, 1);
-    auto add_cdf = [&](std::vector<double> v, const char* color, const std::string& label) {
-      if (v.empty()) return;
-      sort_values(v);
-      std::vector<double> xs, ys;
-      const std::size_t step = std::max<std::size_t>(1, v.size() / 400);
-      for (std::size_t i = 0; i < v.size(); i += step) {
-        xs.push_back(v[i] * 1e3);
-        ys.push_back(static_cast<double>(i + 1) / static_cast<double>(v.size()));
-      }
-      cdf.line(xs, ys, color, label);
-    };
     if (reference == nullptr) {
-      add_cdf(a.operator_side.hand_speed_m_s, kColors[0], "hand");
-      add_cdf(a.operator_side.tip_speed_m_s, kColors[4], "commanded tip");
+      SvgPlot cdf("Hand and commanded tip speed CDF (" + a.side + ")", "speed (mm/s)", "fraction");
+      cdf.y_range(0, 1);
+      add_cdf(cdf, a.operator_side.hand_speed_m_s, kColors[0], "hand");
+      add_cdf(cdf, a.operator_side.tip_speed_m_s, kColors[4], "commanded tip");
       body += cdf.render();
     } else {
       // Against the reference (the paper's in-vivo panels): each reference recording's curve
@@ -556,18 +569,7 @@ std::string render_hand_html(const HandAnalysis& a, const HandData& d,
                       "speed (mm/s)", "fraction");
       hand_cdf.y_range(0, 1);
       tip_cdf.y_range(0, 1);
-      auto add_to = [](SvgPlot& p, std::vector<double> v, const char* color,
-                       const std::string& label) {
-        if (v.empty()) return;
-        sort_values(v);
-        std::vector<double> xs, ys;
-        const std::size_t step = std::max<std::size_t>(1, v.size() / 400);
-        for (std::size_t i = 0; i < v.size(); i += step) {
-          xs.push_back(v[i] * 1e3);
-          ys.push_back(static_cast<double>(i + 1) / static_cast<double>(v.size()));
-        }
-        p.line(xs, ys, color, label);
-      };
+      const auto add_to = add_cdf;
       for (const auto& r : reference->reference_hand_speed) add_to(hand_cdf, r, "#cccccc", "");
       for (const auto& r : reference->reference_tip_speed) add_to(tip_cdf, r, "#cccccc", "");
       add_to(hand_cdf, reference->pooled_hand_speed, "#555555", "reference pooled");

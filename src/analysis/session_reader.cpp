@@ -59,13 +59,7 @@ void reserve_series(HandData& hand, Kind kind, std::size_t n) {
   }
 }
 
-template <typename Msg>
-bool decode_cdr(std::span<const uint8_t> data, Msg& out) {
-  record::CdrReader r(data);
-  using record::decode;
-  using record::ros::decode;
-  return decode(r, out) && r.ok();
-}
+using record::decode_cdr;
 
 // Every series of a hand that grows with the recording, by a fixed index (the spill file's blocks
 // name them by it). Segments and pedal edges are a handful and stay in memory.

@@ -29,13 +29,7 @@ namespace ses = record::session;
 namespace pq = parquet;
 using nlohmann::json;
 
-template <typename Msg>
-bool decode_cdr(std::span<const uint8_t> data, Msg& out) {
-  record::CdrReader r(data);
-  using record::decode;
-  using record::ros::decode;
-  return decode(r, out) && r.ok();
-}
+using record::decode_cdr;
 
 // A recorded stream: stamps (recording log time, ns) and `dim` values per sample.
 struct Stream {
@@ -785,27 +779,26 @@ ExportReport export_lerobot(const std::vector<fs::path>& sessions, const fs::pat
       w.write_row_group(std::vector<pq::Column>{ti, tt});
       // As pandas writes a DataFrame indexed by the task text (LeRobot reads tasks.parquet with
       // pandas and looks tasks up by that index).
-      const json pandas = {
-          {"index_columns", {"task"}},
-          {"column_indexes",
-           {{{"name", nullptr},
-             {"field_name", nullptr},
-             {"pandas_type", "unicode"},
-             {"numpy_type", "object"},
-             {"metadata", {{"encoding", "UTF-8"}}}}}},
-          {"columns",
-           {{{"name", "task_index"},
-             {"field_name", "task_index"},
-             {"pandas_type", "int64"},
-             {"numpy_type", "int64"},
-             {"metadata", nullptr}},
-            {{"name", "task"},
-             {"field_name", "task"},
-             {"pandas_type", "unicode"},
-             {"numpy_type", "object"},
-             {"metadata", nullptr}}}},
-          {"creator", {{"library", "openmaster"}, {"version", "1"}}},
-          {"pandas_version", "2.2.3"}};
+      const json pandas = {{"index_columns", {"task"}},
+                           {"column_indexes",
+                            {{{"name", nullptr},
+                              {"field_name", nullptr},
+                              {"pandas_type", "unicode"},
+                              {"numpy_type", "object"},
+                              {"metadata", {{"encoding", "UTF-8"}}}}}},
+                           {"columns",
+                            {{{"name", "task_index"},
+                              {"field_name", "task_index"},
+                              {"pandas_type", "int64"},
+                              {"numpy_type", "int64"},
+                              {"metadata", nullptr}},
+                             {{"name", "task"},
+                              {"field_name", "task"},
+                              {"pandas_type", "unicode"},
+                              {"numpy_type", "object"},
+                              {"metadata", nullptr}}}},
+                           {"creator", {{"library", "openmaster"}, {"version", "1"}}},
+                           {"pandas_version", "2.2.3"}};
       w.set_metadata("pandas", pandas.dump());
       w.finish();
     }

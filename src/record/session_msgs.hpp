@@ -6,10 +6,12 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <string_view>
 
 #include "link/messages.hpp"
 #include "record/cdr.hpp"
+#include "record/ros_msgs.hpp"
 
 namespace openmaster::record {
 
@@ -93,5 +95,14 @@ bool decode(CdrReader& r, TimingMsg& m) noexcept;
 bool decode(CdrReader& r, OperatorTruthMsg& m) noexcept;
 bool decode(CdrReader& r, link::ToolTarget& m) noexcept;
 bool decode(CdrReader& r, link::FollowerState& m) noexcept;
+
+// A recorded message's payload decoded whole: the decoder accepted it and the reader met no error.
+// Any message of the session layout (these, ros_msgs.hpp's and MasterState).
+template <typename Msg>
+bool decode_cdr(std::span<const uint8_t> data, Msg& out) {
+  CdrReader r(data);
+  using ros::decode;
+  return decode(r, out) && r.ok();
+}
 
 }  // namespace openmaster::record
