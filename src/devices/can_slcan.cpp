@@ -275,8 +275,8 @@ SlcanPort::SlcanPort(SlcanConfig config) : config_(std::move(config)) {
     // bitrate and open the channel. Version and status are optional in the protocol's clones.
     command("", true);
     command("C", true);
-    // Answers each pair with the command sent before: one left over (to the last commands of a
-    // previous owner of the device, or its status poll) would put every later one off by one.
+    // Set-up takes each answer as the one to the command it last sent: an answer left over (to a
+    // previous owner's last command, or its status poll) would put every later one off by one.
     await_quiet_line(20);
     command("S" + std::to_string(*code), false);
     command("O", false);
