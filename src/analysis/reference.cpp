@@ -226,41 +226,81 @@ ReferenceHand reference_hand(const HandData& hand, const OperatorOptions& option
   return r;
 }
 
-ReferenceSet import_versius_reference(const fs::path& dir, const ImportOptions& options) {
-  const fs::path info_path = dir / "meta/info.json";
-  if (!fs::exists(info_path)) {
-    throw ReferenceError("reference import " + dir.string() +
-                         ": no meta/info.json (not a LeRobot dataset)");
-  }
-  const json info = load_json_file(info_path);
-  const std::string where = "reference import " + dir.string();
-  const std::string version = info.value("codebase_version", "");
-  if (version != "v2.0" && version != "v2.1" && version != "v3.0") {
-    throw ReferenceError(where + ": codebase_version '" + version + "' (v2.0, v2.1 or v3.0)");
-  }
-  for (const char* f : {"action", "observation.state"}) {
-    if (!info["features"].contains(f)) {
-      throw ReferenceError(where + ": meta/info.json has no feature '" + std::string(f) + "'");
-    }
-  }
-  ReferenceSet set;
-  set.source = dir.string();
-  set.kind = "open-h versius";
-  set.window_s = options.window_s;
-  const Slices slices = find_slices(info, dir, set.notes);
-  const std::string data_path = info.value("data_path", "");
-  const int64_t chunks_size = info.value("chunks_size", 1000);
+namespace {
 
-  // Episodes in order, with their data file and recording key.
-  struct Ep {
-    int64_t index = 0;
-    int64_t length = 0;
-    std::string key;
-    fs::path file;
-  };
-  std::vector<Ep> eps;
-  std::string group_key = options.group_key;
-  if (version != "v3.0") {
+// An episode of the dataset: its data file and recording key.
+struct Ep {
+  int64_t index = 0;
+  int64_t length = 0;
+  std::string key;
+  fs::path file;
+};
+
+// The import's state: the dataset's episodes, the recordings being built from them.
+class Importer {
+ public:
+  Importer(const fs::path& dir, const json& info, const ImportOptions& options, ReferenceSet& set)
+      : dir_(dir),
+        info_(info),
+        options_(options),
+        set_(set),
+        where_("reference import " + dir.string()),
+        group_key_(options.group_key) {}
+
+  void run(const Slices& slices) {
+    slices_ = &slices;
+    if (info_.value("codebase_version", "") != "v3.0") {
+      read_episodes_v2();
+    } else {
+      read_episodes_v3();
+    }
+    if (eps_.empty()) throw ReferenceError(where_ + ": no episodes");
+    if (group_key_.empty()) {
+      set_.notes.push_back(
+          "no recording key in meta/episodes (recording, session, procedure): each episode is a "
+          "recording");
+    } else {
+      set_.notes.push_back("episodes grouped into recordings by meta/episodes '" + group_key_ +
+                           "'");
+    }
+    set_.notes.push_back("Versius slices from " + slices.how);
+    group();
+    // Each data file once, row group by row group; rows go to their episode's recording.
+    std::vector<fs::path> files;
+    for (const Ep& ep : eps_) {
+      if (std::find(files.begin(), files.end(), ep.file) == files.end()) files.push_back(ep.file);
+    }
+    for (const fs::path& f : files) {
+      read_file(f);
+      for (const Ep& ep : eps_) {
+        if (ep.file != f) continue;
+        const std::size_t b = recording_of_.at(ep.index);
+        if (--episodes_left_[b] == 0) finish(b);
+      }
+    }
+    if (nonfinite_ > 0) {
+      set_.notes.push_back(fmt::format(
+          "{} hand samples with non-finite values or a zero quaternion left out", nonfinite_));
+    }
+    for (const Ep& ep : eps_) {
+      if (rows_of_[ep.index] != ep.length) {
+        set_.notes.push_back(fmt::format("episode {}: {} rows in the data, meta/ says {}", ep.index,
+                                         rows_of_[ep.index], ep.length));
+      }
+    }
+    for (std::size_t b = 0; b < building_.size(); ++b) finish(b);  // (only what is left)
+    for (auto& r : done_) set_.recordings.push_back(std::move(*r));
+  }
+
+ private:
+  // v2.0 / v2.1: meta/episodes.jsonl, a data file per episode through data_path.
+  void read_episodes_v2() {
+    const fs::path& dir = dir_;
+    const std::string& where = where_;
+    std::string& group_key = group_key_;
+    std::vector<Ep>& eps = eps_;
+    const std::string data_path = info_.value("data_path", "");
+    const int64_t chunks_size = info_.value("chunks_size", 1000);
     std::ifstream in(dir / "meta/episodes.jsonl");
     if (!in) throw ReferenceError(where + ": no meta/episodes.jsonl");
     std::size_t line_no = 0;
@@ -291,7 +331,15 @@ ReferenceSet import_versius_reference(const fs::path& dir, const ImportOptions& 
                           where + ": data_path");
       eps.push_back(ep);
     }
-  } else {
+  }
+
+  // v3.0: meta/episodes/*.parquet, multi-episode data files named by chunk and file index.
+  void read_episodes_v3() {
+    const fs::path& dir = dir_;
+    const std::string& where = where_;
+    std::string& group_key = group_key_;
+    std::vector<Ep>& eps = eps_;
+    const std::string data_path = info_.value("data_path", "");
     std::vector<fs::path> files;
     if (fs::is_directory(dir / "meta/episodes")) {
       for (const auto& e : fs::recursive_directory_iterator(dir / "meta/episodes")) {
@@ -330,50 +378,133 @@ ReferenceSet import_versius_reference(const fs::path& dir, const ImportOptions& 
       }
     }
   }
-  if (eps.empty()) throw ReferenceError(where + ": no episodes");
-  if (group_key.empty()) {
-    set.notes.push_back(
-        "no recording key in meta/episodes (recording, session, procedure): each episode is a "
-        "recording");
-  } else {
-    set.notes.push_back("episodes grouped into recordings by meta/episodes '" + group_key + "'");
-  }
-  set.notes.push_back("Versius slices from " + slices.how);
 
-  // Recordings: consecutive episodes of the same key (each episode alone without a key).
-  std::vector<Building> building;
-  std::map<std::string, std::size_t> by_key;
-  for (const Ep& ep : eps) {
-    const std::string key = group_key.empty() ? std::to_string(ep.index) : ep.key;
-    auto [it, fresh] = by_key.try_emplace(key, building.size());
-    if (fresh) {
-      Building b;
-      b.id = group_key.empty() ? fmt::format("episode {}", ep.index) : key;
-      b.hands[0].side = "left";
-      b.hands[1].side = "right";
-      building.push_back(std::move(b));
+  // Recordings: the episodes of one key (each episode alone without a key).
+  void group() {
+    const std::string& group_key = group_key_;
+    std::vector<Building>& building = building_;
+    std::map<std::string, std::size_t> by_key;
+    for (const Ep& ep : eps_) {
+      const std::string key = group_key.empty() ? std::to_string(ep.index) : ep.key;
+      auto [it, fresh] = by_key.try_emplace(key, building.size());
+      if (fresh) {
+        Building b;
+        b.id = group_key.empty() ? fmt::format("episode {}", ep.index) : key;
+        b.hands[0].side = "left";
+        b.hands[1].side = "right";
+        building.push_back(std::move(b));
+      }
+      building[it->second].episodes.push_back(ep.index);
     }
-    building[it->second].episodes.push_back(ep.index);
+
+    for (std::size_t b = 0; b < building.size(); ++b) {
+      for (int64_t e : building[b].episodes) recording_of_[e] = b;
+    }
+    done_.resize(building.size());
+    episodes_left_.resize(building.size());
+    for (std::size_t b = 0; b < building.size(); ++b) {
+      episodes_left_[b] = building[b].episodes.size();
+    }
   }
 
-  // Read each data file once, row group by row group; rows go to their episode's recording.
-  std::map<int64_t, std::size_t> recording_of;
-  for (std::size_t b = 0; b < building.size(); ++b) {
-    for (int64_t e : building[b].episodes) recording_of[e] = b;
+  void read_file(const fs::path& f) {
+    const std::string& where = where_;
+    if (!fs::exists(f)) throw ReferenceError(where + ": missing data file " + f.string());
+    const pq::Reader r = pq::Reader::open(f.string());
+    const auto ia = r.find("action"), is = r.find("observation.state"), it = r.find("timestamp"),
+               ie = r.find("episode_index");
+    if (!ia || !is || !it || !ie) {
+      throw ReferenceError(where + ": " + f.string() +
+                           ": needs columns action, observation.state, timestamp, episode_index");
+    }
+    for (const int c : {*ia, *is}) {
+      const auto& spec = r.columns()[static_cast<std::size_t>(c)].spec;
+      if (!spec.list || (spec.type != pq::Type::kFloat && spec.type != pq::Type::kDouble)) {
+        throw ReferenceError(where + ": " + f.string() + ": column '" + spec.name +
+                             "' is not a list of FLOAT or DOUBLE");
+      }
+    }
+    for (int g = 0; g < r.num_row_groups(); ++g) {
+      const pq::Column a = r.read_column(g, *ia), s = r.read_column(g, *is),
+                       t = r.read_column(g, *it), e = r.read_column(g, *ie);
+      if (e.type != pq::Type::kInt64) {
+        throw ReferenceError(where + ": " + f.string() + ": episode_index is not INT64");
+      }
+      for (std::size_t row = 0; row < a.rows(); ++row) {
+        const int64_t ep = e.i64[row];
+        const auto rec = recording_of_.find(ep);
+        if (rec == recording_of_.end()) continue;  // an episode meta/ does not list
+        Building& b = building_[rec->second];
+        add_row(b, ep, a, s, t, row, f, g);
+      }
+    }
   }
-  std::vector<fs::path> files;
-  for (const Ep& ep : eps) {
-    if (std::find(files.begin(), files.end(), ep.file) == files.end()) files.push_back(ep.file);
+
+  // One row of a data file into its recording's two hands.
+  void add_row(Building& b, int64_t ep, const pq::Column& a, const pq::Column& s,
+               const pq::Column& t, std::size_t row, const fs::path& f, int g) {
+    const Slices& slices = *slices_;
+    const std::string& where = where_;
+    const auto a0 = static_cast<std::size_t>(a.offsets[row]);
+    const auto a1 = static_cast<std::size_t>(a.offsets[row + 1]);
+    const auto s0 = static_cast<std::size_t>(s.offsets[row]);
+    const auto s1 = static_cast<std::size_t>(s.offsets[row + 1]);
+    const double ts = t.type == pq::Type::kFloat    ? static_cast<double>(t.f32[row])
+                      : t.type == pq::Type::kDouble ? t.f64[row]
+                                                    : 0.0;
+    ++rows_of_[ep];
+    // A new episode of this recording: its time starts after the last one's.
+    if (rows_of_[ep] == 1 && b.last_t_ns >= 0) b.t_offset_ns = b.last_t_ns + 16'666'667;
+    const int64_t t_ns = b.t_offset_ns + std::llround(ts * 1e9);
+    b.last_t_ns = t_ns;
+    if (slices.scaling && *slices.scaling < s1 - s0) {
+      b.scaling.push_back(value_at(s, s0 + *slices.scaling));
+    }
+    for (std::size_t h = 0; h < 2; ++h) {
+      const Slices::Hand& sl = slices.hands[h];
+      double v[9];
+      bool ok = sl.grip < a1 - a0 && sl.engaged < s1 - s0;
+      for (std::size_t k = 0; ok && k < 7; ++k) {
+        ok = sl.pose[k] < a1 - a0;
+        if (ok) v[k] = value_at(a, a0 + sl.pose[k]);
+      }
+      if (!ok) {
+        throw ReferenceError(
+            fmt::format("{}: {}: row {} of row group {}: action[{}] / "
+                        "observation.state[{}] too short for the slices",
+                        where, f.string(), row, g, a1 - a0, s1 - s0));
+      }
+      v[7] = value_at(a, a0 + sl.grip);
+      v[8] = value_at(s, s0 + sl.engaged);
+      if (!std::all_of(v, v + 9, [](double x) { return std::isfinite(x); })) {
+        ++nonfinite_;
+        continue;
+      }
+      MasterSeries& m = b.hands[h].master;
+      Eigen::Quaterniond q(v[6], v[3], v[4], v[5]);
+      if (q.norm() < 0.5) {
+        ++nonfinite_;
+        continue;
+      }
+      q.normalize();
+      m.t_ns.push_back(t_ns);
+      m.publish_ns.push_back(t_ns);
+      m.seq.push_back(static_cast<uint32_t>(m.t_ns.size()));
+      m.p_W_m.emplace_back(v[0], v[1], v[2]);
+      m.q_W.push_back(q);
+      m.grasp.push_back(std::clamp(v[7], 0.0, 1.0));
+      m.engaged.push_back(v[8] > 0.5 ? 1 : 0);
+      m.flags.push_back(0x0F);
+    }
   }
-  uint64_t nonfinite = 0;
-  std::map<int64_t, int64_t> rows_of;
+
   // A recording's metrics once its every episode has been read; its series are then freed, so
   // memory holds one recording at a time (plus those whose episodes are still to come).
-  std::vector<std::optional<ReferenceRecording>> done_recordings(building.size());
-  std::vector<std::size_t> episodes_left(building.size());
-  for (std::size_t b = 0; b < building.size(); ++b) episodes_left[b] = building[b].episodes.size();
-  auto finalize = [&](std::size_t bi) {
-    if (done_recordings[bi]) return;
+  void finish(std::size_t bi) {
+    if (done_[bi]) return;
+    std::vector<Building>& building = building_;
+    ReferenceSet& set = set_;
+    const ImportOptions& options = options_;
     Building& b = building[bi];
     ReferenceRecording rec;
     rec.id = b.id;
@@ -398,108 +529,50 @@ ReferenceSet import_versius_reference(const fs::path& dir, const ImportOptions& 
       h = HandData{};
     }
     b.scaling = {};
-    done_recordings[bi] = std::move(rec);
-  };
-  for (const fs::path& f : files) {
-    if (!fs::exists(f)) throw ReferenceError(where + ": missing data file " + f.string());
-    const pq::Reader r = pq::Reader::open(f.string());
-    const auto ia = r.find("action"), is = r.find("observation.state"), it = r.find("timestamp"),
-               ie = r.find("episode_index");
-    if (!ia || !is || !it || !ie) {
-      throw ReferenceError(where + ": " + f.string() +
-                           ": needs columns action, observation.state, timestamp, episode_index");
-    }
-    for (const int c : {*ia, *is}) {
-      const auto& spec = r.columns()[static_cast<std::size_t>(c)].spec;
-      if (!spec.list || (spec.type != pq::Type::kFloat && spec.type != pq::Type::kDouble)) {
-        throw ReferenceError(where + ": " + f.string() + ": column '" + spec.name +
-                             "' is not a list of FLOAT or DOUBLE");
-      }
-    }
-    for (int g = 0; g < r.num_row_groups(); ++g) {
-      const pq::Column a = r.read_column(g, *ia), s = r.read_column(g, *is),
-                       t = r.read_column(g, *it), e = r.read_column(g, *ie);
-      if (e.type != pq::Type::kInt64) {
-        throw ReferenceError(where + ": " + f.string() + ": episode_index is not INT64");
-      }
-      for (std::size_t row = 0; row < a.rows(); ++row) {
-        const int64_t ep = e.i64[row];
-        const auto rec = recording_of.find(ep);
-        if (rec == recording_of.end()) continue;  // an episode meta/ does not list
-        Building& b = building[rec->second];
-        const auto a0 = static_cast<std::size_t>(a.offsets[row]);
-        const auto a1 = static_cast<std::size_t>(a.offsets[row + 1]);
-        const auto s0 = static_cast<std::size_t>(s.offsets[row]);
-        const auto s1 = static_cast<std::size_t>(s.offsets[row + 1]);
-        const double ts = t.type == pq::Type::kFloat    ? static_cast<double>(t.f32[row])
-                          : t.type == pq::Type::kDouble ? t.f64[row]
-                                                        : 0.0;
-        ++rows_of[ep];
-        // A new episode of this recording: its time starts after the last one's.
-        if (rows_of[ep] == 1 && b.last_t_ns >= 0) b.t_offset_ns = b.last_t_ns + 16'666'667;
-        const int64_t t_ns = b.t_offset_ns + std::llround(ts * 1e9);
-        b.last_t_ns = t_ns;
-        if (slices.scaling && *slices.scaling < s1 - s0) {
-          b.scaling.push_back(value_at(s, s0 + *slices.scaling));
-        }
-        for (std::size_t h = 0; h < 2; ++h) {
-          const Slices::Hand& sl = slices.hands[h];
-          double v[9];
-          bool ok = sl.grip < a1 - a0 && sl.engaged < s1 - s0;
-          for (std::size_t k = 0; ok && k < 7; ++k) {
-            ok = sl.pose[k] < a1 - a0;
-            if (ok) v[k] = value_at(a, a0 + sl.pose[k]);
-          }
-          if (!ok) {
-            throw ReferenceError(
-                fmt::format("{}: {}: row {} of row group {}: action[{}] / "
-                            "observation.state[{}] too short for the slices",
-                            where, f.string(), row, g, a1 - a0, s1 - s0));
-          }
-          v[7] = value_at(a, a0 + sl.grip);
-          v[8] = value_at(s, s0 + sl.engaged);
-          if (!std::all_of(v, v + 9, [](double x) { return std::isfinite(x); })) {
-            ++nonfinite;
-            continue;
-          }
-          MasterSeries& m = b.hands[h].master;
-          Eigen::Quaterniond q(v[6], v[3], v[4], v[5]);
-          if (q.norm() < 0.5) {
-            ++nonfinite;
-            continue;
-          }
-          q.normalize();
-          m.t_ns.push_back(t_ns);
-          m.publish_ns.push_back(t_ns);
-          m.seq.push_back(static_cast<uint32_t>(m.t_ns.size()));
-          m.p_W_m.emplace_back(v[0], v[1], v[2]);
-          m.q_W.push_back(q);
-          m.grasp.push_back(std::clamp(v[7], 0.0, 1.0));
-          m.engaged.push_back(v[8] > 0.5 ? 1 : 0);
-          m.flags.push_back(0x0F);
-        }
-      }
-    }
-    for (const Ep& ep : eps) {
-      if (ep.file != f) continue;
-      const std::size_t b = recording_of.at(ep.index);
-      if (--episodes_left[b] == 0) finalize(b);
+    done_[bi] = std::move(rec);
+  }
+
+  const fs::path& dir_;
+  const json& info_;
+  const ImportOptions& options_;
+  ReferenceSet& set_;
+  const std::string where_;
+  std::string group_key_;
+  const Slices* slices_ = nullptr;
+  std::vector<Ep> eps_;
+  std::vector<Building> building_;
+  std::map<int64_t, std::size_t> recording_of_;
+  std::vector<std::optional<ReferenceRecording>> done_;
+  std::vector<std::size_t> episodes_left_;
+  std::map<int64_t, int64_t> rows_of_;
+  uint64_t nonfinite_ = 0;
+};
+
+}  // namespace
+
+ReferenceSet import_versius_reference(const fs::path& dir, const ImportOptions& options) {
+  const fs::path info_path = dir / "meta/info.json";
+  if (!fs::exists(info_path)) {
+    throw ReferenceError("reference import " + dir.string() +
+                         ": no meta/info.json (not a LeRobot dataset)");
+  }
+  const json info = load_json_file(info_path);
+  const std::string where = "reference import " + dir.string();
+  const std::string version = info.value("codebase_version", "");
+  if (version != "v2.0" && version != "v2.1" && version != "v3.0") {
+    throw ReferenceError(where + ": codebase_version '" + version + "' (v2.0, v2.1 or v3.0)");
+  }
+  for (const char* f : {"action", "observation.state"}) {
+    if (!info["features"].contains(f)) {
+      throw ReferenceError(where + ": meta/info.json has no feature '" + std::string(f) + "'");
     }
   }
-  if (nonfinite > 0) {
-    set.notes.push_back(
-        fmt::format("{} hand samples with non-finite values or a zero quaternion "
-                    "left out",
-                    nonfinite));
-  }
-  for (const Ep& ep : eps) {
-    if (rows_of[ep.index] != ep.length) {
-      set.notes.push_back(fmt::format("episode {}: {} rows in the data, meta/ says {}", ep.index,
-                                      rows_of[ep.index], ep.length));
-    }
-  }
-  for (std::size_t b = 0; b < building.size(); ++b) finalize(b);  // (only what is left)
-  for (auto& r : done_recordings) set.recordings.push_back(std::move(*r));
+  ReferenceSet set;
+  set.source = dir.string();
+  set.kind = "open-h versius";
+  set.window_s = options.window_s;
+  const Slices slices = find_slices(info, dir, set.notes);
+  Importer(dir, info, options, set).run(slices);
   return set;
 }
 

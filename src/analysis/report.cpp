@@ -400,6 +400,113 @@ std::string render_table(const SessionAnalysis& analysis) {
   return out;
 }
 
+namespace {
+
+// The in-vivo panels of a hand: a representative release, the residual against tip speed, roll
+// use per engagement, grasp stability; stalls said and drawn.
+std::string render_in_vivo(const HandAnalysis& a, const HandData& d) {
+  std::string body;
+  const InVivo& iv = a.in_vivo;
+  for (const auto& st : iv.stalls) {
+    body += fmt::format(
+        "<p class=\"note\">{} hand: the follower's tip stalled for {:.2f} s at {:.1f} s while "
+        "the target moved {:.1f} mm (left out of the tracking figures)</p>\n",
+        html_escape(a.side), static_cast<double>(st.t_end_ns - st.t_begin_ns) * 1e-9,
+        static_cast<double>(st.t_begin_ns - d.master.t_ns.front()) * 1e-9,
+        st.target_motion_m * 1e3);
+  }
+  if (!iv.stalls.empty()) {
+    SvgPlot st("Follower stalls (" + a.side + "): tip frozen while the target moved", "start (s)",
+               "duration (s)");
+    std::vector<double> t, dur;
+    for (const auto& stall : iv.stalls) {
+      t.push_back(static_cast<double>(stall.t_begin_ns - d.master.t_ns.front()) * 1e-9);
+      dur.push_back(static_cast<double>(stall.t_end_ns - stall.t_begin_ns) * 1e-9);
+    }
+    st.points(t, dur, "#d62728", "stall");
+    body += st.render();
+  }
+  if (iv.representative.t_s.size() > 1) {
+    SvgPlot rel(fmt::format("Representative release ({}): {} of {} valid releases drifted < 1 mm",
+                            a.side, iv.reanchored_under_1mm, iv.valid_releases),
+                "time from release (s)", "displacement (mm)");
+    rel.line(iv.representative.t_s, iv.representative.hand_mm, kColors[0], "hand");
+    rel.line(iv.representative.t_s, iv.representative.tip_mm, kColors[3], "instrument tip");
+    body += rel.render();
+  }
+  if (!iv.residual_by_speed.empty()) {
+    SvgPlot res("Tracking residual against commanded tip speed (" + a.side + ")",
+                "tip speed bin (mm/s)", "residual (mm)");
+    std::vector<std::string> cats;
+    std::vector<double> med, p95;
+    for (const auto& b : iv.residual_by_speed) {
+      cats.push_back(b.hi_mm_s >= 1e8 ? fmt::format("{:.0f}+", b.lo_mm_s)
+                                      : fmt::format("{:.0f}-{:.0f}", b.lo_mm_s, b.hi_mm_s));
+      med.push_back(b.residual_m.median * 1e3);
+      p95.push_back(b.residual_m.p95 * 1e3);
+    }
+    res.bars(cats, p95, "#bbbbbb", "p95");
+    res.bars(cats, med, kColors[0], "median");
+    body += res.render();
+  }
+  if (!iv.roll.empty()) {
+    SvgPlot roll("Roll use per engagement (" + a.side + ")", "engagement", "roll range (deg)");
+    std::vector<std::string> cats;
+    std::vector<double> range;
+    for (std::size_t i = 0; i < iv.roll.size(); ++i) {
+      cats.push_back(std::to_string(i + 1));
+      range.push_back(iv.roll[i].range_deg);
+    }
+    roll.bars(cats, range, kColors[2], "commanded roll range");
+    body += roll.render();
+  }
+  if (iv.grasp_windows > 0) {
+    SvgPlot g("Grasp stability (" + a.side + "): 1-s engaged windows without a grip movement", "",
+              "share of windows (%)");
+    g.bars({"stable"},
+           {100.0 * static_cast<double>(iv.grasp_stable_windows) /
+            static_cast<double>(iv.grasp_windows)},
+           kColors[4], fmt::format("{} of {}", iv.grasp_stable_windows, iv.grasp_windows));
+    body += g.render();
+  }
+  return body;
+}
+
+// Hand- and tip-speed CDFs; against the reference, each reference recording thin and grey, the
+// pooled curve and the hand's own (the paper's in-vivo panels).
+std::string render_speed_cdfs(const HandAnalysis& a, const ReferenceComparison* reference) {
+  std::string body;
+  // CDFs of hand and tip speed.
+  if (reference == nullptr) {
+    SvgPlot cdf("Hand and commanded tip speed CDF (" + a.side + ")", "speed (mm/s)", "fraction");
+    cdf.y_range(0, 1);
+    add_cdf(cdf, a.operator_side.hand_speed_m_s, kColors[0], "hand");
+    add_cdf(cdf, a.operator_side.tip_speed_m_s, kColors[4], "commanded tip");
+    body += cdf.render();
+  } else {
+    // Against the reference (the paper's in-vivo panels): each reference recording's curve
+    // thin and grey, the pooled curve, this hand's.
+    SvgPlot hand_cdf("Hand speed CDF against the reference (" + a.side + ")", "speed (mm/s)",
+                     "fraction");
+    SvgPlot tip_cdf("Commanded tip speed CDF against the reference (" + a.side + ")",
+                    "speed (mm/s)", "fraction");
+    hand_cdf.y_range(0, 1);
+    tip_cdf.y_range(0, 1);
+    const auto add_to = add_cdf;
+    for (const auto& r : reference->reference_hand_speed) add_to(hand_cdf, r, "#cccccc", "");
+    for (const auto& r : reference->reference_tip_speed) add_to(tip_cdf, r, "#cccccc", "");
+    add_to(hand_cdf, reference->pooled_hand_speed, "#555555", "reference pooled");
+    add_to(tip_cdf, reference->pooled_tip_speed, "#555555", "reference pooled");
+    add_to(hand_cdf, a.operator_side.hand_speed_m_s, kColors[0], "this hand");
+    add_to(tip_cdf, a.operator_side.tip_speed_m_s, kColors[4], "this hand");
+    body += hand_cdf.render();
+    body += tip_cdf.render();
+  }
+  return body;
+}
+
+}  // namespace
+
 std::string render_hand_html(const HandAnalysis& a, const HandData& d,
                              const ReferenceComparison* reference) {
   std::string body;
@@ -488,97 +595,8 @@ std::string render_hand_html(const HandAnalysis& a, const HandData& d,
       hist.line(xs, ys, kColors[2], "samples");
     }
     body += hist.render();
-    // The in-vivo panels: a representative release, the residual against tip speed, roll use
-    // per engagement, grasp stability; stalls said.
-    const InVivo& iv = a.in_vivo;
-    for (const auto& st : iv.stalls) {
-      body += fmt::format(
-          "<p class=\"note\">{} hand: the follower's tip stalled for {:.2f} s at {:.1f} s while "
-          "the target moved {:.1f} mm (left out of the tracking figures)</p>\n",
-          html_escape(a.side), static_cast<double>(st.t_end_ns - st.t_begin_ns) * 1e-9,
-          static_cast<double>(st.t_begin_ns - d.master.t_ns.front()) * 1e-9,
-          st.target_motion_m * 1e3);
-    }
-    if (!iv.stalls.empty()) {
-      SvgPlot st("Follower stalls (" + a.side + "): tip frozen while the target moved", "start (s)",
-                 "duration (s)");
-      std::vector<double> t, dur;
-      for (const auto& stall : iv.stalls) {
-        t.push_back(static_cast<double>(stall.t_begin_ns - d.master.t_ns.front()) * 1e-9);
-        dur.push_back(static_cast<double>(stall.t_end_ns - stall.t_begin_ns) * 1e-9);
-      }
-      st.points(t, dur, "#d62728", "stall");
-      body += st.render();
-    }
-    if (iv.representative.t_s.size() > 1) {
-      SvgPlot rel(fmt::format("Representative release ({}): {} of {} valid releases drifted < 1 mm",
-                              a.side, iv.reanchored_under_1mm, iv.valid_releases),
-                  "time from release (s)", "displacement (mm)");
-      rel.line(iv.representative.t_s, iv.representative.hand_mm, kColors[0], "hand");
-      rel.line(iv.representative.t_s, iv.representative.tip_mm, kColors[3], "instrument tip");
-      body += rel.render();
-    }
-    if (!iv.residual_by_speed.empty()) {
-      SvgPlot res("Tracking residual against commanded tip speed (" + a.side + ")",
-                  "tip speed bin (mm/s)", "residual (mm)");
-      std::vector<std::string> cats;
-      std::vector<double> med, p95;
-      for (const auto& b : iv.residual_by_speed) {
-        cats.push_back(b.hi_mm_s >= 1e8 ? fmt::format("{:.0f}+", b.lo_mm_s)
-                                        : fmt::format("{:.0f}-{:.0f}", b.lo_mm_s, b.hi_mm_s));
-        med.push_back(b.residual_m.median * 1e3);
-        p95.push_back(b.residual_m.p95 * 1e3);
-      }
-      res.bars(cats, p95, "#bbbbbb", "p95");
-      res.bars(cats, med, kColors[0], "median");
-      body += res.render();
-    }
-    if (!iv.roll.empty()) {
-      SvgPlot roll("Roll use per engagement (" + a.side + ")", "engagement", "roll range (deg)");
-      std::vector<std::string> cats;
-      std::vector<double> range;
-      for (std::size_t i = 0; i < iv.roll.size(); ++i) {
-        cats.push_back(std::to_string(i + 1));
-        range.push_back(iv.roll[i].range_deg);
-      }
-      roll.bars(cats, range, kColors[2], "commanded roll range");
-      body += roll.render();
-    }
-    if (iv.grasp_windows > 0) {
-      SvgPlot g("Grasp stability (" + a.side + "): 1-s engaged windows without a grip movement", "",
-                "share of windows (%)");
-      g.bars({"stable"},
-             {100.0 * static_cast<double>(iv.grasp_stable_windows) /
-              static_cast<double>(iv.grasp_windows)},
-             kColors[4], fmt::format("{} of {}", iv.grasp_stable_windows, iv.grasp_windows));
-      body += g.render();
-    }
-    // CDFs of hand and tip speed.
-    if (reference == nullptr) {
-      SvgPlot cdf("Hand and commanded tip speed CDF (" + a.side + ")", "speed (mm/s)", "fraction");
-      cdf.y_range(0, 1);
-      add_cdf(cdf, a.operator_side.hand_speed_m_s, kColors[0], "hand");
-      add_cdf(cdf, a.operator_side.tip_speed_m_s, kColors[4], "commanded tip");
-      body += cdf.render();
-    } else {
-      // Against the reference (the paper's in-vivo panels): each reference recording's curve
-      // thin and grey, the pooled curve, this hand's.
-      SvgPlot hand_cdf("Hand speed CDF against the reference (" + a.side + ")", "speed (mm/s)",
-                       "fraction");
-      SvgPlot tip_cdf("Commanded tip speed CDF against the reference (" + a.side + ")",
-                      "speed (mm/s)", "fraction");
-      hand_cdf.y_range(0, 1);
-      tip_cdf.y_range(0, 1);
-      const auto add_to = add_cdf;
-      for (const auto& r : reference->reference_hand_speed) add_to(hand_cdf, r, "#cccccc", "");
-      for (const auto& r : reference->reference_tip_speed) add_to(tip_cdf, r, "#cccccc", "");
-      add_to(hand_cdf, reference->pooled_hand_speed, "#555555", "reference pooled");
-      add_to(tip_cdf, reference->pooled_tip_speed, "#555555", "reference pooled");
-      add_to(hand_cdf, a.operator_side.hand_speed_m_s, kColors[0], "this hand");
-      add_to(tip_cdf, a.operator_side.tip_speed_m_s, kColors[4], "this hand");
-      body += hand_cdf.render();
-      body += tip_cdf.render();
-    }
+    body += render_in_vivo(a, d);
+    body += render_speed_cdfs(a, reference);
   }
   if (a.has_wrist) {
     SvgPlot temp("Wrist motor temperature (" + a.side + ")", "time (s)", "temperature (°C)");

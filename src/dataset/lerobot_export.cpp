@@ -404,7 +404,6 @@ struct Stats {
 
 // The frames of one episode, column by column.
 struct Episode {
-  std::size_t session = 0;
   int task_index = 0;
   std::vector<float> state, action, timestamp;  // state/action: frames × width
   std::vector<int64_t> frame_index;
@@ -476,154 +475,165 @@ void write_text(const fs::path& p, const std::string& text) {
 
 }  // namespace
 
-ExportReport export_lerobot(const std::vector<fs::path>& sessions, const fs::path& out,
-                            const ExportOptions& opt) {
-  if (sessions.empty()) throw ExportError("export: no session given");
-  if (!(opt.fps > 0.0 && opt.fps <= 1000.0)) {
-    throw ExportError(fmt::format("export: fps {} (0 < fps ≤ 1000)", opt.fps));
-  }
-  if (opt.layout != "v2.1" && opt.layout != "v3.0") {
-    throw ExportError("export: layout '" + opt.layout + "' (v2.1 or v3.0)");
-  }
-  if (fs::exists(out)) throw ExportError("export: " + out.string() + " exists (not overwritten)");
-  ExportReport report;
+namespace {
 
-  // Tasks and episodes, session by session.
-  std::vector<std::string> tasks;
-  std::vector<Episode> episodes;
+// The episodes of every session, their tasks and statistics: what the layouts write.
+struct Dataset {
   std::vector<std::string> sides;
   Layout layout;
-  const int64_t frame_ns_num = 1'000'000'000;
-  for (std::size_t si = 0; si < sessions.size(); ++si) {
-    const Session s = read_session(sessions[si]);
-    std::vector<std::string> these;
-    for (const auto& h : s.hands) these.push_back(h.side);
-    if (si == 0) {
-      sides = these;
-      layout = make_layout(sides, opt.versius);
-      report.hands = sides;
-    } else if (these != sides) {
-      throw ExportError(fmt::format("export {}: hands {} where the first session has {}",
-                                    sessions[si].string(), fmt::join(these, "+"),
-                                    fmt::join(sides, "+")));
-    }
-    if (s.undecodable > 0) {
-      report.notes.push_back(fmt::format("{}: {} messages not decodable, skipped",
-                                         sessions[si].string(), s.undecodable));
-    }
-    for (const auto& h : s.hands) {
-      for (const auto& [what, st] :
-           {std::pair{"tool targets", &h.target}, std::pair{"follower states", &h.follower},
-            std::pair{"follower joints", &h.joints}}) {
-        if (st->empty()) {
-          report.notes.push_back(
-              fmt::format("{}: {} hand has no {}: zeros", sessions[si].string(), h.side, what));
-        }
-      }
-    }
-    const std::string task =
-        !opt.task.empty()
-            ? opt.task
-            : "OpenMaster " + (s.scenario.empty() ? std::string("session") : s.scenario);
-    auto tit = std::find(tasks.begin(), tasks.end(), task);
-    const int task_index = static_cast<int>(tit - tasks.begin());
-    if (tit == tasks.end()) tasks.push_back(task);
+  std::size_t sw = 0, aw = 0;  // state and action widths
+  std::vector<std::string> tasks;
+  std::vector<Episode> episodes;
+  std::vector<int64_t> first_index;     // global index of each episode's first frame
+  std::map<std::string, Stats> totals;  // over every frame
+  int64_t frames = 0;
+};
 
-    // Frame times over the span of the MasterState streams.
-    int64_t t0 = INT64_MAX, t1 = INT64_MIN;
-    for (const auto& h : s.hands) {
-      t0 = std::min(t0, h.master.t.front());
-      t1 = std::max(t1, h.master.t.back());
-    }
-    const auto n_frames =
-        static_cast<std::size_t>(std::floor(static_cast<double>(t1 - t0) * opt.fps / 1e9)) + 1;
-    const std::size_t sw = layout.state_names.size(), aw = layout.action_names.size();
-    std::vector<float> state(n_frames * sw), action(n_frames * aw);
-    std::vector<uint8_t> engaged(n_frames, 0);
-    std::vector<Resampler> rm, rp, rt, rf, rj;
-    for (const auto& h : s.hands) {
-      rm.emplace_back(h.master, kMasterInterp);
-      rp.emplace_back(h.pedal, std::vector<Interp>{Interp::kHold});
-      rt.emplace_back(h.target, kTargetInterp);
-      rf.emplace_back(h.follower, std::vector<Interp>(4, Interp::kLinear));
-      rj.emplace_back(h.joints, std::vector<Interp>(7, Interp::kLinear));
-    }
-    std::vector<HandFrame> hf(s.hands.size());
-    std::vector<int64_t> stamps(n_frames);
-    for (std::size_t k = 0; k < n_frames; ++k) {
-      const int64_t t =
-          t0 + static_cast<int64_t>(std::llround(static_cast<double>(k) *
-                                                 static_cast<double>(frame_ns_num) / opt.fps));
-      stamps[k] = t;
-      for (std::size_t h = 0; h < s.hands.size(); ++h) {
-        rm[h].at(t, hf[h].master.data());
-        rp[h].at(t, &hf[h].pedal);
-        rt[h].at(t, hf[h].target.data());
-        rf[h].at(t, hf[h].follower.data());
-        rj[h].at(t, hf[h].joints.data());
-        if (hf[h].master[10] > 0.5) engaged[k] = 1;
-      }
-      fill_frame(sides, hf, opt.versius, opt.translation_scaling, state.data() + k * sw,
-                 action.data() + k * aw);
-    }
+// A session's streams at the frame times: state and action rows, and whether any hand is engaged.
+struct Frames {
+  std::size_t n = 0;
+  std::vector<float> state, action;
+  std::vector<uint8_t> engaged;
+};
 
-    // Episodes: the session, or each engaged run.
-    std::vector<std::pair<std::size_t, std::size_t>> runs;
-    if (opt.split == EpisodeSplit::kSession) {
-      runs.emplace_back(0, n_frames);
+Frames resample(const Session& s, const Dataset& d, const ExportOptions& opt) {
+  // Frame times over the span of the MasterState streams.
+  int64_t t0 = INT64_MAX, t1 = INT64_MIN;
+  for (const auto& h : s.hands) {
+    t0 = std::min(t0, h.master.t.front());
+    t1 = std::max(t1, h.master.t.back());
+  }
+  Frames f;
+  f.n = static_cast<std::size_t>(std::floor(static_cast<double>(t1 - t0) * opt.fps / 1e9)) + 1;
+  f.state.resize(f.n * d.sw);
+  f.action.resize(f.n * d.aw);
+  f.engaged.assign(f.n, 0);
+  std::vector<Resampler> rm, rp, rt, rf, rj;
+  for (const auto& h : s.hands) {
+    rm.emplace_back(h.master, kMasterInterp);
+    rp.emplace_back(h.pedal, std::vector<Interp>{Interp::kHold});
+    rt.emplace_back(h.target, kTargetInterp);
+    rf.emplace_back(h.follower, std::vector<Interp>(4, Interp::kLinear));
+    rj.emplace_back(h.joints, std::vector<Interp>(7, Interp::kLinear));
+  }
+  std::vector<HandFrame> hf(s.hands.size());
+  for (std::size_t k = 0; k < f.n; ++k) {
+    const int64_t t =
+        t0 + static_cast<int64_t>(std::llround(static_cast<double>(k) * 1e9 / opt.fps));
+    for (std::size_t h = 0; h < s.hands.size(); ++h) {
+      rm[h].at(t, hf[h].master.data());
+      rp[h].at(t, &hf[h].pedal);
+      rt[h].at(t, hf[h].target.data());
+      rf[h].at(t, hf[h].follower.data());
+      rj[h].at(t, hf[h].joints.data());
+      if (hf[h].master[10] > 0.5) f.engaged[k] = 1;
+    }
+    fill_frame(d.sides, hf, opt.versius, opt.translation_scaling, f.state.data() + k * d.sw,
+               f.action.data() + k * d.aw);
+  }
+  return f;
+}
+
+// The frame ranges that become episodes: the session, or each engaged run long enough.
+std::vector<std::pair<std::size_t, std::size_t>> episode_runs(const Frames& f,
+                                                              const ExportOptions& opt,
+                                                              const fs::path& path,
+                                                              ExportReport& report) {
+  std::vector<std::pair<std::size_t, std::size_t>> runs;
+  if (opt.split == EpisodeSplit::kSession) {
+    runs.emplace_back(0, f.n);
+    return runs;
+  }
+  const std::size_t n_frames = f.n;
+  const std::vector<uint8_t>& engaged = f.engaged;
+  const auto min_frames = static_cast<std::size_t>(std::ceil(opt.min_engagement_s * opt.fps));
+  std::size_t dropped = 0;
+  for (std::size_t k = 0; k < n_frames;) {
+    if (!engaged[k]) {
+      ++k;
+      continue;
+    }
+    std::size_t e = k;
+    while (e < n_frames && engaged[e]) ++e;
+    if (e - k >= min_frames) {
+      runs.emplace_back(k, e);
     } else {
-      const auto min_frames = static_cast<std::size_t>(std::ceil(opt.min_engagement_s * opt.fps));
-      std::size_t dropped = 0;
-      for (std::size_t k = 0; k < n_frames;) {
-        if (!engaged[k]) {
-          ++k;
-          continue;
-        }
-        std::size_t e = k;
-        while (e < n_frames && engaged[e]) ++e;
-        if (e - k >= min_frames) {
-          runs.emplace_back(k, e);
-        } else {
-          ++dropped;
-        }
-        k = e;
-      }
-      if (dropped > 0) {
-        report.notes.push_back(fmt::format("{}: {} engagements shorter than {} s not exported",
-                                           sessions[si].string(), dropped, opt.min_engagement_s));
-      }
-      if (runs.empty()) {
-        report.notes.push_back(fmt::format("{}: no engagement: no episode", sessions[si].string()));
-      }
+      ++dropped;
     }
-    for (const auto& [k0, k1] : runs) {
-      Episode e;
-      e.session = si;
-      e.task_index = task_index;
-      e.state.assign(state.begin() + static_cast<std::ptrdiff_t>(k0 * sw),
-                     state.begin() + static_cast<std::ptrdiff_t>(k1 * sw));
-      e.action.assign(action.begin() + static_cast<std::ptrdiff_t>(k0 * aw),
-                      action.begin() + static_cast<std::ptrdiff_t>(k1 * aw));
-      for (std::size_t k = k0; k < k1; ++k) {
-        // Seconds from the episode's first frame, float32 as LeRobot stores it.
-        e.timestamp.push_back(static_cast<float>(static_cast<double>(k - k0) / opt.fps));
-        e.frame_index.push_back(static_cast<int64_t>(k - k0));
+    k = e;
+  }
+  if (dropped > 0) {
+    report.notes.push_back(fmt::format("{}: {} engagements shorter than {} s not exported",
+                                       path.string(), dropped, opt.min_engagement_s));
+  }
+  if (runs.empty()) {
+    report.notes.push_back(fmt::format("{}: no engagement: no episode", path.string()));
+  }
+  return runs;
+}
+
+// Reads a session, checks it against the first one's hands, and adds its episodes.
+void add_session(const fs::path& path, bool first, const ExportOptions& opt, Dataset& d,
+                 ExportReport& report) {
+  const Session s = read_session(path);
+  std::vector<std::string> these;
+  for (const auto& h : s.hands) these.push_back(h.side);
+  if (first) {
+    d.sides = these;
+    d.layout = make_layout(d.sides, opt.versius);
+    d.sw = d.layout.state_names.size();
+    d.aw = d.layout.action_names.size();
+    report.hands = d.sides;
+  } else if (these != d.sides) {
+    throw ExportError(fmt::format("export {}: hands {} where the first session has {}",
+                                  path.string(), fmt::join(these, "+"), fmt::join(d.sides, "+")));
+  }
+  if (s.undecodable > 0) {
+    report.notes.push_back(
+        fmt::format("{}: {} messages not decodable, skipped", path.string(), s.undecodable));
+  }
+  for (const auto& h : s.hands) {
+    for (const auto& [what, st] :
+         {std::pair{"tool targets", &h.target}, std::pair{"follower states", &h.follower},
+          std::pair{"follower joints", &h.joints}}) {
+      if (st->empty()) {
+        report.notes.push_back(
+            fmt::format("{}: {} hand has no {}: zeros", path.string(), h.side, what));
       }
-      episodes.push_back(std::move(e));
     }
   }
-  if (episodes.empty()) throw ExportError("export: no episode to write (no engagement)");
+  const std::string task =
+      !opt.task.empty()
+          ? opt.task
+          : "OpenMaster " + (s.scenario.empty() ? std::string("session") : s.scenario);
+  auto tit = std::find(d.tasks.begin(), d.tasks.end(), task);
+  const int task_index = static_cast<int>(tit - d.tasks.begin());
+  if (tit == d.tasks.end()) d.tasks.push_back(task);
 
-  // Statistics of every feature per episode (over the values as written).
-  const std::size_t sw = layout.state_names.size(), aw = layout.action_names.size();
-  report.state_width = sw;
-  report.action_width = aw;
+  const Frames f = resample(s, d, opt);
+  for (const auto& [k0, k1] : episode_runs(f, opt, path, report)) {
+    Episode e;
+    e.task_index = task_index;
+    e.state.assign(f.state.begin() + static_cast<std::ptrdiff_t>(k0 * d.sw),
+                   f.state.begin() + static_cast<std::ptrdiff_t>(k1 * d.sw));
+    e.action.assign(f.action.begin() + static_cast<std::ptrdiff_t>(k0 * d.aw),
+                    f.action.begin() + static_cast<std::ptrdiff_t>(k1 * d.aw));
+    for (std::size_t k = k0; k < k1; ++k) {
+      // Seconds from the episode's first frame, float32 as LeRobot stores it.
+      e.timestamp.push_back(static_cast<float>(static_cast<double>(k - k0) / opt.fps));
+      e.frame_index.push_back(static_cast<int64_t>(k - k0));
+    }
+    d.episodes.push_back(std::move(e));
+  }
+}
+
+// Statistics of every feature per episode and over all frames (of the values as written).
+void compute_stats(Dataset& d) {
+  const std::size_t sw = d.sw, aw = d.aw;
   int64_t index = 0;
-  std::map<std::string, Stats> totals;
-  std::vector<int64_t> first_index;
-  for (std::size_t ei = 0; ei < episodes.size(); ++ei) {
-    Episode& e = episodes[ei];
-    first_index.push_back(index);
+  for (std::size_t ei = 0; ei < d.episodes.size(); ++ei) {
+    Episode& e = d.episodes[ei];
+    d.first_index.push_back(index);
     Stats s_state(sw), s_action(aw), s_ts, s_fi, s_ei, s_ix, s_ti;
     std::vector<double> buf(std::max(sw, aw));
     for (std::size_t r = 0; r < e.frames(); ++r) {
@@ -648,13 +658,225 @@ ExportReport export_lerobot(const std::vector<fs::path>& sessions, const fs::pat
                {"index", s_ix},
                {"task_index", s_ti}};
     for (const auto& [name, st] : e.stats) {
-      auto [it, fresh] = totals.try_emplace(name, st);
+      auto [it, fresh] = d.totals.try_emplace(name, st);
       if (!fresh) it->second.merge(st);
     }
     index += static_cast<int64_t>(e.frames());
   }
-  report.episodes = static_cast<int>(episodes.size());
-  report.frames = index;
+  d.frames = index;
+}
+
+constexpr int kChunksSize = 1000;
+constexpr std::size_t kRowGroupRows = 1 << 16;
+
+// How the data files are written.
+struct DataFiles {
+  pq::WriterOptions options;
+  std::string hf;  // their "huggingface" metadata
+};
+
+void write_episode_rows(pq::Writer& w, const Dataset& d, std::size_t ei) {
+  const Episode& e = d.episodes[ei];
+  for (std::size_t r0 = 0; r0 < e.frames(); r0 += kRowGroupRows) {
+    const std::size_t r1 = std::min(e.frames(), r0 + kRowGroupRows);
+    w.write_row_group(
+        data_columns(e, r0, r1, d.sw, d.aw, static_cast<int64_t>(ei), d.first_index[ei]));
+  }
+}
+
+// v2.1: a data file per episode, meta/episodes.jsonl, episodes_stats.jsonl, tasks.jsonl.
+void write_v21(const fs::path& tmp, const Dataset& d, const DataFiles& files, json& info) {
+  info["total_chunks"] = (d.episodes.size() + kChunksSize - 1) / kChunksSize;
+  info["total_videos"] = 0;
+  info["data_path"] = "data/chunk-{episode_chunk:03d}/episode_{episode_index:06d}.parquet";
+  info["video_path"] = nullptr;
+  std::string episodes_jsonl, stats_jsonl, tasks_jsonl;
+  for (std::size_t ei = 0; ei < d.episodes.size(); ++ei) {
+    const Episode& e = d.episodes[ei];
+    const fs::path file =
+        tmp / fmt::format("data/chunk-{:03d}/episode_{:06d}.parquet", ei / kChunksSize, ei);
+    fs::create_directories(file.parent_path());
+    pq::Writer w(file.string(), kDataSchema, files.options);
+    write_episode_rows(w, d, ei);
+    w.set_metadata("huggingface", files.hf);
+    w.finish();
+    episodes_jsonl += json{{"episode_index", ei},
+                           {"tasks", {d.tasks[static_cast<std::size_t>(e.task_index)]}},
+                           {"length", e.frames()}}
+                          .dump() +
+                      "\n";
+    json st = json::object();
+    for (const auto& [name, s] : e.stats) st[name] = s.to_json();
+    stats_jsonl += json{{"episode_index", ei}, {"stats", st}}.dump() + "\n";
+  }
+  for (std::size_t t = 0; t < d.tasks.size(); ++t) {
+    tasks_jsonl += json{{"task_index", t}, {"task", d.tasks[t]}}.dump() + "\n";
+  }
+  write_text(tmp / "meta/episodes.jsonl", episodes_jsonl);
+  write_text(tmp / "meta/episodes_stats.jsonl", stats_jsonl);
+  write_text(tmp / "meta/tasks.jsonl", tasks_jsonl);
+}
+
+// v3.0 data files of whole episodes, up to file_rows rows each; returns each episode's
+// (chunk, file).
+std::vector<std::pair<int64_t, int64_t>> write_v30_data(const fs::path& tmp, const Dataset& d,
+                                                        const DataFiles& files,
+                                                        std::size_t file_rows) {
+  std::vector<std::pair<int64_t, int64_t>> file_of(d.episodes.size());
+  std::unique_ptr<pq::Writer> w;
+  std::size_t rows = 0;
+  int64_t file = -1;
+  for (std::size_t ei = 0; ei < d.episodes.size(); ++ei) {
+    if (!w || rows + d.episodes[ei].frames() > file_rows) {
+      if (w) {
+        w->set_metadata("huggingface", files.hf);
+        w->finish();
+      }
+      ++file;
+      const fs::path p = tmp / fmt::format("data/chunk-{:03d}/file-{:03d}.parquet",
+                                           file / kChunksSize, file % kChunksSize);
+      fs::create_directories(p.parent_path());
+      w = std::make_unique<pq::Writer>(p.string(), kDataSchema, files.options);
+      rows = 0;
+    }
+    write_episode_rows(*w, d, ei);
+    rows += d.episodes[ei].frames();
+    file_of[ei] = {file / kChunksSize, file % kChunksSize};
+  }
+  w->set_metadata("huggingface", files.hf);
+  w->finish();
+  return file_of;
+}
+
+// meta/tasks.parquet, as pandas writes a DataFrame indexed by the task text (LeRobot reads it
+// with pandas and looks tasks up by that index).
+void write_v30_tasks(const fs::path& tmp, const Dataset& d, const pq::WriterOptions& wopt) {
+  pq::Writer w(
+      (tmp / "meta/tasks.parquet").string(),
+      {{"task_index", pq::Type::kInt64}, {"task", pq::Type::kByteArray, false, false, true}}, wopt);
+  pq::Column ti = pq::make_column(pq::Type::kInt64), tt = pq::make_column(pq::Type::kByteArray);
+  for (std::size_t t = 0; t < d.tasks.size(); ++t) {
+    ti.i64.push_back(static_cast<int64_t>(t));
+    tt.bytes.push_back(d.tasks[t]);
+  }
+  w.write_row_group(std::vector<pq::Column>{ti, tt});
+  const json pandas = {{"index_columns", {"task"}},
+                       {"column_indexes",
+                        {{{"name", nullptr},
+                          {"field_name", nullptr},
+                          {"pandas_type", "unicode"},
+                          {"numpy_type", "object"},
+                          {"metadata", {{"encoding", "UTF-8"}}}}}},
+                       {"columns",
+                        {{{"name", "task_index"},
+                          {"field_name", "task_index"},
+                          {"pandas_type", "int64"},
+                          {"numpy_type", "int64"},
+                          {"metadata", nullptr}},
+                         {{"name", "task"},
+                          {"field_name", "task"},
+                          {"pandas_type", "unicode"},
+                          {"numpy_type", "object"},
+                          {"metadata", nullptr}}}},
+                       {"creator", {{"library", "openmaster"}, {"version", "1"}}},
+                       {"pandas_version", "2.2.3"}};
+  w.set_metadata("pandas", pandas.dump());
+  w.finish();
+}
+
+// meta/episodes/chunk-000/file-000.parquet: one row per episode (index ranges, tasks, stats).
+void write_v30_episodes(const fs::path& tmp, const Dataset& d,
+                        const std::vector<std::pair<int64_t, int64_t>>& file_of,
+                        const pq::WriterOptions& wopt) {
+  std::vector<pq::ColumnSpec> schema = {
+      {"episode_index", pq::Type::kInt64},   {"tasks", pq::Type::kByteArray, true, false, true},
+      {"length", pq::Type::kInt64},          {"data/chunk_index", pq::Type::kInt64},
+      {"data/file_index", pq::Type::kInt64}, {"dataset_from_index", pq::Type::kInt64},
+      {"dataset_to_index", pq::Type::kInt64}};
+  const std::vector<std::string> feats = {"observation.state", "action", "timestamp", "frame_index",
+                                          "episode_index",     "index",  "task_index"};
+  for (const std::string& f : feats) {
+    for (const char* k : {"min", "max", "mean", "std"}) {
+      schema.push_back({"stats/" + f + "/" + k, pq::Type::kDouble, true});
+    }
+    schema.push_back({"stats/" + f + "/count", pq::Type::kInt64, true});
+  }
+  schema.push_back({"meta/episodes/chunk_index", pq::Type::kInt64});
+  schema.push_back({"meta/episodes/file_index", pq::Type::kInt64});
+  std::vector<pq::Column> cols;
+  for (const auto& s : schema) cols.push_back(pq::make_column(s.type, s.list));
+  for (std::size_t ei = 0; ei < d.episodes.size(); ++ei) {
+    const Episode& e = d.episodes[ei];
+    std::size_t c = 0;
+    cols[c++].i64.push_back(static_cast<int64_t>(ei));
+    cols[c].bytes.push_back(d.tasks[static_cast<std::size_t>(e.task_index)]);
+    cols[c++].offsets.push_back(static_cast<int64_t>(cols[1].bytes.size()));
+    cols[c++].i64.push_back(static_cast<int64_t>(e.frames()));
+    cols[c++].i64.push_back(file_of[ei].first);
+    cols[c++].i64.push_back(file_of[ei].second);
+    cols[c++].i64.push_back(d.first_index[ei]);
+    cols[c++].i64.push_back(d.first_index[ei] + static_cast<int64_t>(e.frames()));
+    for (const std::string& f : feats) {
+      const Stats& s = e.stats.at(f);
+      for (const std::vector<double>& v : {s.min, s.max, s.mean(), s.std_dev()}) {
+        pq::append_row(cols[c++], std::span<const double>(v));
+      }
+      cols[c].i64.push_back(s.count);
+      cols[c].offsets.push_back(static_cast<int64_t>(cols[c].i64.size()));
+      ++c;
+    }
+    cols[c++].i64.push_back(0);
+    cols[c++].i64.push_back(0);
+  }
+  const fs::path p = tmp / "meta/episodes/chunk-000/file-000.parquet";
+  fs::create_directories(p.parent_path());
+  pq::Writer w(p.string(), schema, wopt);
+  w.write_row_group(cols);
+  w.finish();
+}
+
+json info_json(const Dataset& d, const ExportOptions& opt) {
+  json features = {{"observation.state", feature_json("float32", d.sw, &d.layout.state_names)},
+                   {"action", feature_json("float32", d.aw, &d.layout.action_names)},
+                   {"timestamp", feature_json("float32", 1, nullptr)},
+                   {"frame_index", feature_json("int64", 1, nullptr)},
+                   {"episode_index", feature_json("int64", 1, nullptr)},
+                   {"index", feature_json("int64", 1, nullptr)},
+                   {"task_index", feature_json("int64", 1, nullptr)}};
+  return {{"codebase_version", opt.layout},
+          {"robot_type", opt.versius ? "openmaster_versius_layout" : "openmaster"},
+          {"total_episodes", d.episodes.size()},
+          {"total_frames", d.frames},
+          {"total_tasks", d.tasks.size()},
+          {"chunks_size", kChunksSize},
+          {"fps", opt.fps},
+          {"splits", {{"train", fmt::format("0:{}", d.episodes.size())}}},
+          {"features", features}};
+}
+
+}  // namespace
+
+ExportReport export_lerobot(const std::vector<fs::path>& sessions, const fs::path& out,
+                            const ExportOptions& opt) {
+  if (sessions.empty()) throw ExportError("export: no session given");
+  if (!(opt.fps > 0.0 && opt.fps <= 1000.0)) {
+    throw ExportError(fmt::format("export: fps {} (0 < fps ≤ 1000)", opt.fps));
+  }
+  if (opt.layout != "v2.1" && opt.layout != "v3.0") {
+    throw ExportError("export: layout '" + opt.layout + "' (v2.1 or v3.0)");
+  }
+  if (fs::exists(out)) throw ExportError("export: " + out.string() + " exists (not overwritten)");
+  ExportReport report;
+  Dataset d;
+  for (std::size_t si = 0; si < sessions.size(); ++si) {
+    add_session(sessions[si], si == 0, opt, d, report);
+  }
+  if (d.episodes.empty()) throw ExportError("export: no episode to write (no engagement)");
+  compute_stats(d);
+  report.state_width = d.sw;
+  report.action_width = d.aw;
+  report.episodes = static_cast<int>(d.episodes.size());
+  report.frames = d.frames;
 
   // The dataset, in a temporary directory renamed at the end.
   const fs::path tmp = out.string() + ".tmp." + std::to_string(::getpid());
@@ -669,188 +891,26 @@ ExportReport export_lerobot(const std::vector<fs::path>& sessions, const fs::pat
     }
   } cleanup{tmp};
 
-  pq::WriterOptions wopt;
-  wopt.codec = opt.codec;
-  wopt.created_by = "OpenMaster export --lerobot";
-  const std::string hf = hf_features(sw, aw);
-  constexpr int kChunksSize = 1000;
-  json features = {{"observation.state", feature_json("float32", sw, &layout.state_names)},
-                   {"action", feature_json("float32", aw, &layout.action_names)},
-                   {"timestamp", feature_json("float32", 1, nullptr)},
-                   {"frame_index", feature_json("int64", 1, nullptr)},
-                   {"episode_index", feature_json("int64", 1, nullptr)},
-                   {"index", feature_json("int64", 1, nullptr)},
-                   {"task_index", feature_json("int64", 1, nullptr)}};
-  json info = {{"codebase_version", opt.layout},
-               {"robot_type", opt.versius ? "openmaster_versius_layout" : "openmaster"},
-               {"total_episodes", episodes.size()},
-               {"total_frames", index},
-               {"total_tasks", tasks.size()},
-               {"chunks_size", kChunksSize},
-               {"fps", opt.fps},
-               {"splits", {{"train", fmt::format("0:{}", episodes.size())}}},
-               {"features", features}};
+  DataFiles files;
+  files.options.codec = opt.codec;
+  files.options.created_by = "OpenMaster export --lerobot";
+  files.hf = hf_features(d.sw, d.aw);
+  json info = info_json(d, opt);
   json stats_all = json::object();
-  for (const auto& [name, st] : totals) stats_all[name] = st.to_json();
+  for (const auto& [name, st] : d.totals) stats_all[name] = st.to_json();
   write_text(tmp / "meta/stats.json", stats_all.dump(2) + "\n");
-  write_text(tmp / "meta/modality.json", layout.modality.dump(2) + "\n");
-
-  constexpr std::size_t kRowGroupRows = 1 << 16;
-  auto write_rows = [&](pq::Writer& w, const Episode& e, std::size_t ei) {
-    for (std::size_t r0 = 0; r0 < e.frames(); r0 += kRowGroupRows) {
-      const std::size_t r1 = std::min(e.frames(), r0 + kRowGroupRows);
-      w.write_row_group(data_columns(e, r0, r1, sw, aw, static_cast<int64_t>(ei), first_index[ei]));
-    }
-  };
-
+  write_text(tmp / "meta/modality.json", d.layout.modality.dump(2) + "\n");
   if (opt.layout == "v2.1") {
-    info["total_chunks"] = (episodes.size() + kChunksSize - 1) / kChunksSize;
-    info["total_videos"] = 0;
-    info["data_path"] = "data/chunk-{episode_chunk:03d}/episode_{episode_index:06d}.parquet";
-    info["video_path"] = nullptr;
-    std::string episodes_jsonl, stats_jsonl, tasks_jsonl;
-    for (std::size_t ei = 0; ei < episodes.size(); ++ei) {
-      const Episode& e = episodes[ei];
-      const fs::path file =
-          tmp / fmt::format("data/chunk-{:03d}/episode_{:06d}.parquet", ei / kChunksSize, ei);
-      fs::create_directories(file.parent_path());
-      pq::Writer w(file.string(), kDataSchema, wopt);
-      write_rows(w, e, ei);
-      w.set_metadata("huggingface", hf);
-      w.finish();
-      episodes_jsonl += json{{"episode_index", ei},
-                             {"tasks", {tasks[static_cast<std::size_t>(e.task_index)]}},
-                             {"length", e.frames()}}
-                            .dump() +
-                        "\n";
-      json st = json::object();
-      for (const auto& [name, s] : e.stats) st[name] = s.to_json();
-      stats_jsonl += json{{"episode_index", ei}, {"stats", st}}.dump() + "\n";
-    }
-    for (std::size_t t = 0; t < tasks.size(); ++t) {
-      tasks_jsonl += json{{"task_index", t}, {"task", tasks[t]}}.dump() + "\n";
-    }
-    write_text(tmp / "meta/episodes.jsonl", episodes_jsonl);
-    write_text(tmp / "meta/episodes_stats.jsonl", stats_jsonl);
-    write_text(tmp / "meta/tasks.jsonl", tasks_jsonl);
+    write_v21(tmp, d, files, info);
   } else {
     for (auto& [name, f] : info["features"].items()) f["fps"] = opt.fps;  // as LeRobot v3.0
     info["data_path"] = "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet";
     info["video_path"] = nullptr;
     info["data_files_size_in_mb"] = 100;
     info["video_files_size_in_mb"] = 200;
-    // Data files of whole episodes, up to file_rows rows each.
-    std::vector<std::pair<int64_t, int64_t>> file_of(episodes.size());  // chunk, file
-    {
-      std::unique_ptr<pq::Writer> w;
-      std::size_t rows = 0;
-      int64_t file = -1;
-      for (std::size_t ei = 0; ei < episodes.size(); ++ei) {
-        if (!w || rows + episodes[ei].frames() > opt.file_rows) {
-          if (w) {
-            w->set_metadata("huggingface", hf);
-            w->finish();
-          }
-          ++file;
-          const fs::path p = tmp / fmt::format("data/chunk-{:03d}/file-{:03d}.parquet",
-                                               file / kChunksSize, file % kChunksSize);
-          fs::create_directories(p.parent_path());
-          w = std::make_unique<pq::Writer>(p.string(), kDataSchema, wopt);
-          rows = 0;
-        }
-        write_rows(*w, episodes[ei], ei);
-        rows += episodes[ei].frames();
-        file_of[ei] = {file / kChunksSize, file % kChunksSize};
-      }
-      w->set_metadata("huggingface", hf);
-      w->finish();
-    }
-    // meta/tasks.parquet
-    {
-      pq::Writer w(
-          (tmp / "meta/tasks.parquet").string(),
-          {{"task_index", pq::Type::kInt64}, {"task", pq::Type::kByteArray, false, false, true}},
-          wopt);
-      pq::Column ti = pq::make_column(pq::Type::kInt64), tt = pq::make_column(pq::Type::kByteArray);
-      for (std::size_t t = 0; t < tasks.size(); ++t) {
-        ti.i64.push_back(static_cast<int64_t>(t));
-        tt.bytes.push_back(tasks[t]);
-      }
-      w.write_row_group(std::vector<pq::Column>{ti, tt});
-      // As pandas writes a DataFrame indexed by the task text (LeRobot reads tasks.parquet with
-      // pandas and looks tasks up by that index).
-      const json pandas = {{"index_columns", {"task"}},
-                           {"column_indexes",
-                            {{{"name", nullptr},
-                              {"field_name", nullptr},
-                              {"pandas_type", "unicode"},
-                              {"numpy_type", "object"},
-                              {"metadata", {{"encoding", "UTF-8"}}}}}},
-                           {"columns",
-                            {{{"name", "task_index"},
-                              {"field_name", "task_index"},
-                              {"pandas_type", "int64"},
-                              {"numpy_type", "int64"},
-                              {"metadata", nullptr}},
-                             {{"name", "task"},
-                              {"field_name", "task"},
-                              {"pandas_type", "unicode"},
-                              {"numpy_type", "object"},
-                              {"metadata", nullptr}}}},
-                           {"creator", {{"library", "openmaster"}, {"version", "1"}}},
-                           {"pandas_version", "2.2.3"}};
-      w.set_metadata("pandas", pandas.dump());
-      w.finish();
-    }
-    // meta/episodes/chunk-000/file-000.parquet: one row per episode.
-    {
-      std::vector<pq::ColumnSpec> schema = {
-          {"episode_index", pq::Type::kInt64},   {"tasks", pq::Type::kByteArray, true, false, true},
-          {"length", pq::Type::kInt64},          {"data/chunk_index", pq::Type::kInt64},
-          {"data/file_index", pq::Type::kInt64}, {"dataset_from_index", pq::Type::kInt64},
-          {"dataset_to_index", pq::Type::kInt64}};
-      const std::vector<std::string> feats = {"observation.state", "action",        "timestamp",
-                                              "frame_index",       "episode_index", "index",
-                                              "task_index"};
-      for (const std::string& f : feats) {
-        for (const char* k : {"min", "max", "mean", "std"}) {
-          schema.push_back({"stats/" + f + "/" + k, pq::Type::kDouble, true});
-        }
-        schema.push_back({"stats/" + f + "/count", pq::Type::kInt64, true});
-      }
-      schema.push_back({"meta/episodes/chunk_index", pq::Type::kInt64});
-      schema.push_back({"meta/episodes/file_index", pq::Type::kInt64});
-      std::vector<pq::Column> cols;
-      for (const auto& s : schema) cols.push_back(pq::make_column(s.type, s.list));
-      for (std::size_t ei = 0; ei < episodes.size(); ++ei) {
-        const Episode& e = episodes[ei];
-        std::size_t c = 0;
-        cols[c++].i64.push_back(static_cast<int64_t>(ei));
-        cols[c].bytes.push_back(tasks[static_cast<std::size_t>(e.task_index)]);
-        cols[c++].offsets.push_back(static_cast<int64_t>(cols[1].bytes.size()));
-        cols[c++].i64.push_back(static_cast<int64_t>(e.frames()));
-        cols[c++].i64.push_back(file_of[ei].first);
-        cols[c++].i64.push_back(file_of[ei].second);
-        cols[c++].i64.push_back(first_index[ei]);
-        cols[c++].i64.push_back(first_index[ei] + static_cast<int64_t>(e.frames()));
-        for (const std::string& f : feats) {
-          const Stats& s = e.stats.at(f);
-          for (const std::vector<double>& v : {s.min, s.max, s.mean(), s.std_dev()}) {
-            pq::append_row(cols[c++], std::span<const double>(v));
-          }
-          cols[c].i64.push_back(s.count);
-          cols[c].offsets.push_back(static_cast<int64_t>(cols[c].i64.size()));
-          ++c;
-        }
-        cols[c++].i64.push_back(0);
-        cols[c++].i64.push_back(0);
-      }
-      const fs::path p = tmp / "meta/episodes/chunk-000/file-000.parquet";
-      fs::create_directories(p.parent_path());
-      pq::Writer w(p.string(), schema, wopt);
-      w.write_row_group(cols);
-      w.finish();
-    }
+    const auto file_of = write_v30_data(tmp, d, files, opt.file_rows);
+    write_v30_tasks(tmp, d, files.options);
+    write_v30_episodes(tmp, d, file_of, files.options);
   }
   write_text(tmp / "meta/info.json", info.dump(2) + "\n");
   write_text(tmp / "meta/README.md",
@@ -861,13 +921,14 @@ ExportReport export_lerobot(const std::vector<fs::path>& sessions, const fs::pat
                          "interpolated linearly, orientations by normalised linear interpolation "
                          "of the quaternions, flags held from the last sample.\n"
                          "Units: m, rad; W = console world, F = follower base.\n",
-                         opt.layout, sessions.size(), episodes.size(), index, opt.fps,
-                         fmt::join(sides, "+")));
+                         opt.layout, sessions.size(), d.episodes.size(), d.frames, opt.fps,
+                         fmt::join(d.sides, "+")));
   std::error_code ec;
   fs::rename(tmp, out, ec);
-  if (ec)
+  if (ec) {
     throw ExportError("export: cannot rename " + tmp.string() + " to " + out.string() + ": " +
                       ec.message());
+  }
   cleanup.keep = true;
   return report;
 }
