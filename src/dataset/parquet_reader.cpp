@@ -264,6 +264,92 @@ Stats stats_of(const fmt::Statistics& s, Type type) {
   return out;
 }
 
+// A data page's `present` values in `encoding` (PLAIN, dictionary indices into `dict`, RLE
+// booleans) into `vals`.
+void decode_values(int encoding, const uint8_t* vp, std::size_t vn, std::size_t present,
+                   const Column* dict, Column& vals, std::vector<uint32_t>& indices) {
+  if (encoding == fmt::Encoding::PLAIN) {
+    append_plain(vals, vp, vn, present);
+  } else if (encoding == fmt::Encoding::RLE_DICTIONARY ||
+             encoding == fmt::Encoding::PLAIN_DICTIONARY) {
+    if (dict == nullptr) throw DecodeError("dictionary-encoded page without a dictionary page");
+    if (present > 0) {
+      if (vn < 1) throw DecodeError("no bit width for the dictionary indices");
+      const uint32_t dsize = static_cast<uint32_t>(dict->values());
+      if (dsize == 0) throw DecodeError("indices into an empty dictionary");
+      detail::rle_decode(vp + 1, vn - 1, vp[0], present, dsize - 1, indices);
+      append_indexed(vals, *dict, indices);
+    }
+  } else if (encoding == fmt::Encoding::RLE && vals.type == Type::kBoolean) {
+    if (vn < 4) throw DecodeError("RLE booleans without their length");
+    const uint32_t len = load<uint32_t>(vp);
+    if (len > vn - 4) throw DecodeError("RLE booleans run past the page");
+    detail::rle_decode(vp + 4, len, 1, present, 1, indices);
+    for (uint32_t v : indices) vals.b.push_back(static_cast<uint8_t>(v));
+  } else {
+    throw DecodeError("values in " + encoding_name(encoding) +
+                      " (PLAIN, RLE_DICTIONARY, PLAIN_DICTIONARY supported)");
+  }
+}
+
+// The null masks of a chunk being read, made only once a null appears.
+struct Nulls {
+  bool any_row_null = false, any_element_null = false;
+  std::vector<uint8_t> row_valid, element_valid;
+};
+
+// The rows a data page's levels and values make, appended to `out`.
+void place_rows(const ColumnInfo& info, const std::vector<uint32_t>& reps,
+                const std::vector<uint32_t>& defs, std::size_t n, std::size_t present,
+                const Column& vals, Column& out, Nulls& a) {
+  if (!info.spec.list) {
+    if (present == n) {
+      append_all(out, vals);
+      if (a.any_row_null) a.row_valid.insert(a.row_valid.end(), n, 1);
+    } else {
+      if (!a.any_row_null) {
+        a.row_valid.assign(out.values(), 1);
+        a.any_row_null = true;
+      }
+      std::size_t k = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        const bool here = defs[i] == static_cast<uint32_t>(info.max_definition);
+        push_from(out, vals, here ? k++ : static_cast<std::size_t>(-1));
+        a.row_valid.push_back(here ? 1 : 0);
+      }
+    }
+  } else {
+    if (!reps.empty() && reps[0] != 0 && out.offsets.empty()) {
+      throw DecodeError("the first value continues a row");
+    }
+    std::size_t k = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const uint32_t d = defs.empty() ? static_cast<uint32_t>(info.max_definition) : defs[i];
+      if (reps.empty() || reps[i] == 0) {
+        out.offsets.push_back(static_cast<int64_t>(out.values()));
+        const bool row_null =
+            info.spec.optional && d < static_cast<uint32_t>(info.list_definition - 1);
+        if (row_null && !a.any_row_null) {
+          a.row_valid.assign(out.offsets.size() - 1, 1);
+          a.any_row_null = true;
+        }
+        if (a.any_row_null) a.row_valid.push_back(row_null ? 0 : 1);
+      }
+      if (d == static_cast<uint32_t>(info.max_definition)) {
+        push_from(out, vals, k++);
+        if (a.any_element_null) a.element_valid.push_back(1);
+      } else if (info.element_optional && d == static_cast<uint32_t>(info.list_definition)) {
+        if (!a.any_element_null) {
+          a.element_valid.assign(out.values(), 1);
+          a.any_element_null = true;
+        }
+        push_from(out, vals, static_cast<std::size_t>(-1));
+        a.element_valid.push_back(0);
+      }
+    }
+  }
+}
+
 }  // namespace
 
 struct Reader::Impl {
@@ -538,8 +624,7 @@ Column Reader::Impl::read_chunk(int rg, int column) const {
   std::vector<uint32_t> reps, defs, indices;
   const int rep_width = detail::bit_width(static_cast<uint32_t>(info.max_repetition));
   const int def_width = detail::bit_width(static_cast<uint32_t>(info.max_definition));
-  bool any_row_null = false, any_element_null = false;
-  std::vector<uint8_t> row_valid, element_valid;
+  Nulls nulls;
 
   int64_t levels = 0;
   std::size_t pos = 0;
@@ -662,76 +747,9 @@ Column Reader::Impl::read_chunk(int rg, int column) const {
             std::count(defs.begin(), defs.end(), static_cast<uint32_t>(info.max_definition)));
       }
       vals = make_column(info.spec.type);
-      if (encoding == fmt::Encoding::PLAIN) {
-        append_plain(vals, vp, vn, present);
-      } else if (encoding == fmt::Encoding::RLE_DICTIONARY ||
-                 encoding == fmt::Encoding::PLAIN_DICTIONARY) {
-        if (!have_dict) throw DecodeError("dictionary-encoded page without a dictionary page");
-        if (present > 0) {
-          if (vn < 1) throw DecodeError("no bit width for the dictionary indices");
-          const uint32_t dsize = static_cast<uint32_t>(dict.values());
-          if (dsize == 0) throw DecodeError("indices into an empty dictionary");
-          detail::rle_decode(vp + 1, vn - 1, vp[0], present, dsize - 1, indices);
-          append_indexed(vals, dict, indices);
-        }
-      } else if (encoding == fmt::Encoding::RLE && info.spec.type == Type::kBoolean) {
-        if (vn < 4) throw DecodeError("RLE booleans without their length");
-        const uint32_t len = load<uint32_t>(vp);
-        if (len > vn - 4) throw DecodeError("RLE booleans run past the page");
-        detail::rle_decode(vp + 4, len, 1, present, 1, indices);
-        for (uint32_t v : indices) vals.b.push_back(static_cast<uint8_t>(v));
-      } else {
-        throw DecodeError("values in " + encoding_name(encoding) +
-                          " (PLAIN, RLE_DICTIONARY, PLAIN_DICTIONARY supported)");
-      }
+      decode_values(encoding, vp, vn, present, have_dict ? &dict : nullptr, vals, indices);
 
-      // Rows from the levels.
-      if (!info.spec.list) {
-        if (present == n) {
-          append_all(out, vals);
-          if (any_row_null) row_valid.insert(row_valid.end(), n, 1);
-        } else {
-          if (!any_row_null) {
-            row_valid.assign(out.values(), 1);
-            any_row_null = true;
-          }
-          std::size_t k = 0;
-          for (std::size_t i = 0; i < n; ++i) {
-            const bool here = defs[i] == static_cast<uint32_t>(info.max_definition);
-            push_from(out, vals, here ? k++ : static_cast<std::size_t>(-1));
-            row_valid.push_back(here ? 1 : 0);
-          }
-        }
-      } else {
-        if (!reps.empty() && reps[0] != 0 && out.offsets.empty()) {
-          throw DecodeError("the first value continues a row");
-        }
-        std::size_t k = 0;
-        for (std::size_t i = 0; i < n; ++i) {
-          const uint32_t d = defs.empty() ? static_cast<uint32_t>(info.max_definition) : defs[i];
-          if (reps.empty() || reps[i] == 0) {
-            out.offsets.push_back(static_cast<int64_t>(out.values()));
-            const bool row_null =
-                info.spec.optional && d < static_cast<uint32_t>(info.list_definition - 1);
-            if (row_null && !any_row_null) {
-              row_valid.assign(out.offsets.size() - 1, 1);
-              any_row_null = true;
-            }
-            if (any_row_null) row_valid.push_back(row_null ? 0 : 1);
-          }
-          if (d == static_cast<uint32_t>(info.max_definition)) {
-            push_from(out, vals, k++);
-            if (any_element_null) element_valid.push_back(1);
-          } else if (info.element_optional && d == static_cast<uint32_t>(info.list_definition)) {
-            if (!any_element_null) {
-              element_valid.assign(out.values(), 1);
-              any_element_null = true;
-            }
-            push_from(out, vals, static_cast<std::size_t>(-1));
-            element_valid.push_back(0);
-          }
-        }
-      }
+      place_rows(info, reps, defs, n, present, vals, out, nulls);
       levels += static_cast<int64_t>(n);
     } catch (const DecodeError& e) {
       throw Error(pat + ": " + e.what());
@@ -742,8 +760,8 @@ Column Reader::Impl::read_chunk(int rg, int column) const {
     throw Error(at + ": " + std::to_string(out.rows()) + " rows decoded, the row group has " +
                 std::to_string(rows));
   }
-  out.row_valid = std::move(row_valid);
-  out.element_valid = std::move(element_valid);
+  out.row_valid = std::move(nulls.row_valid);
+  out.element_valid = std::move(nulls.element_valid);
   return out;
 }
 

@@ -170,6 +170,96 @@ bool min_max(const Column& c, std::span<const std::size_t> ks, std::string& mn, 
   return false;
 }
 
+// A chunk's levels (one per value slot: a value, a null or an empty list) and the values they
+// place.
+struct Levels {
+  int max_def = 0, max_rep = 0;
+  std::vector<uint32_t> reps, defs;
+  std::vector<std::size_t> present;    // value indices, in level order
+  std::vector<std::size_t> row_start;  // level index at which row r starts (rows + 1)
+  std::size_t count = 0;
+};
+
+Levels make_levels(const ColumnSpec& spec, const Column& c, const std::string& at) {
+  Levels l;
+  l.max_def = spec.list ? (spec.optional ? 2 : 1) : (spec.optional ? 1 : 0);
+  l.max_rep = spec.list ? 1 : 0;
+  const int max_def = l.max_def;
+  const std::size_t rows = c.rows();
+  std::vector<uint32_t>& reps = l.reps;
+  std::vector<uint32_t>& defs = l.defs;
+  std::vector<std::size_t>& present = l.present;
+  std::vector<std::size_t>& row_start = l.row_start;
+  row_start.reserve(rows + 1);
+  auto row_null = [&](std::size_t r) { return !c.row_valid.empty() && c.row_valid[r] == 0; };
+  if (!c.element_valid.empty()) {
+    throw Error(at + ": null list elements are not written (the schema's elements are required)");
+  }
+  for (std::size_t r = 0; r < rows; ++r) {
+    row_start.push_back(max_def > 0 ? defs.size() : present.size());
+    if (!spec.list) {
+      if (max_def > 0) defs.push_back(row_null(r) ? 0 : 1);
+      if (!row_null(r)) present.push_back(r);
+      continue;
+    }
+    const auto b = static_cast<std::size_t>(c.offsets[r]);
+    const auto e = static_cast<std::size_t>(c.offsets[r + 1]);
+    if (row_null(r) || b == e) {
+      reps.push_back(0);
+      defs.push_back(row_null(r) ? 0 : static_cast<uint32_t>(max_def - 1));
+      continue;
+    }
+    for (std::size_t k = b; k < e; ++k) {
+      reps.push_back(k == b ? 0 : 1);
+      defs.push_back(static_cast<uint32_t>(max_def));
+      present.push_back(k);
+    }
+  }
+  l.count = max_def > 0 ? defs.size() : present.size();
+  row_start.push_back(l.count);
+  return l;
+}
+
+// A chunk's dictionary: used when its page and the indices take fewer bytes than PLAIN would.
+struct Dictionary {
+  bool used = false;
+  std::vector<std::size_t> values;  // the value index of each entry
+  std::vector<uint32_t> index_of;   // per present value, its entry
+};
+
+Dictionary choose_dictionary(const Column& c, const std::vector<std::size_t>& present,
+                             const WriterOptions& opt) {
+  Dictionary d;
+  std::vector<uint32_t>& index_of = d.index_of;
+  std::vector<std::size_t>& dict_values = d.values;
+  if (opt.dictionary && c.type != Type::kBoolean && !present.empty()) {
+    std::unordered_map<std::string, uint32_t> seen;
+    std::size_t dict_bytes = 0, plain_bytes = 0;
+    index_of.reserve(present.size());
+    bool over = false;
+    for (std::size_t k : present) {
+      std::string key = key_of(c, k);
+      plain_bytes += key.size() + (c.type == Type::kByteArray ? 4 : 0);
+      auto [it, fresh] = seen.try_emplace(std::move(key), static_cast<uint32_t>(seen.size()));
+      if (fresh) {
+        dict_values.push_back(k);
+        dict_bytes += it->first.size() + (c.type == Type::kByteArray ? 4 : 0);
+        if (dict_bytes > opt.dictionary_max_bytes) {
+          over = true;
+          break;
+        }
+      }
+      index_of.push_back(it->second);
+    }
+    if (!over) {
+      const int w = detail::bit_width(static_cast<uint32_t>(dict_values.size() - 1));
+      const std::size_t index_bytes = (present.size() * static_cast<std::size_t>(w) + 7) / 8;
+      d.used = dict_bytes + index_bytes < plain_bytes;
+    }
+  }
+  return d;
+}
+
 }  // namespace
 
 struct Writer::Impl {
@@ -197,71 +287,16 @@ struct Writer::Impl {
 fmt::ColumnChunk Writer::Impl::write_chunk(const ColumnSpec& spec, const Column& c) {
   const std::string at = where() + ": row group " + std::to_string(meta.row_groups.size()) +
                          ", column '" + spec.name + "'";
-  // Levels (one per value slot: a value, a null or an empty list) and the values they place.
-  const int max_def = spec.list ? (spec.optional ? 2 : 1) : (spec.optional ? 1 : 0);
-  const int max_rep = spec.list ? 1 : 0;
-  const std::size_t rows = c.rows();
-  std::vector<uint32_t> reps, defs;
-  std::vector<std::size_t> present;    // value indices, in level order
-  std::vector<std::size_t> row_start;  // level index at which row r starts
-  row_start.reserve(rows + 1);
-  auto row_null = [&](std::size_t r) { return !c.row_valid.empty() && c.row_valid[r] == 0; };
-  if (!c.element_valid.empty()) {
-    throw Error(at + ": null list elements are not written (the schema's elements are required)");
-  }
-  for (std::size_t r = 0; r < rows; ++r) {
-    row_start.push_back(max_def > 0 ? defs.size() : present.size());
-    if (!spec.list) {
-      if (max_def > 0) defs.push_back(row_null(r) ? 0 : 1);
-      if (!row_null(r)) present.push_back(r);
-      continue;
-    }
-    const auto b = static_cast<std::size_t>(c.offsets[r]);
-    const auto e = static_cast<std::size_t>(c.offsets[r + 1]);
-    if (row_null(r) || b == e) {
-      reps.push_back(0);
-      defs.push_back(row_null(r) ? 0 : static_cast<uint32_t>(max_def - 1));
-      continue;
-    }
-    for (std::size_t k = b; k < e; ++k) {
-      reps.push_back(k == b ? 0 : 1);
-      defs.push_back(static_cast<uint32_t>(max_def));
-      present.push_back(k);
-    }
-  }
-  const std::size_t nlevels = max_def > 0 ? defs.size() : present.size();
-  row_start.push_back(nlevels);
+  const Levels lv = make_levels(spec, c, at);
+  const int max_def = lv.max_def, max_rep = lv.max_rep;
+  const std::vector<uint32_t>&reps = lv.reps, &defs = lv.defs;
+  const std::vector<std::size_t>&present = lv.present, &row_start = lv.row_start;
+  const std::size_t rows = c.rows(), nlevels = lv.count;
   const std::size_t null_count = nlevels - present.size();
-
-  // Dictionary: when its page and the indices take fewer bytes than PLAIN would.
-  std::vector<uint32_t> index_of;  // per level with a value (present order)
-  std::vector<std::size_t> dict_values;
-  bool use_dict = false;
-  if (opt.dictionary && c.type != Type::kBoolean && !present.empty()) {
-    std::unordered_map<std::string, uint32_t> seen;
-    std::size_t dict_bytes = 0, plain_bytes = 0;
-    index_of.reserve(present.size());
-    bool over = false;
-    for (std::size_t k : present) {
-      std::string key = key_of(c, k);
-      plain_bytes += key.size() + (c.type == Type::kByteArray ? 4 : 0);
-      auto [it, fresh] = seen.try_emplace(std::move(key), static_cast<uint32_t>(seen.size()));
-      if (fresh) {
-        dict_values.push_back(k);
-        dict_bytes += it->first.size() + (c.type == Type::kByteArray ? 4 : 0);
-        if (dict_bytes > opt.dictionary_max_bytes) {
-          over = true;
-          break;
-        }
-      }
-      index_of.push_back(it->second);
-    }
-    if (!over) {
-      const int w = detail::bit_width(static_cast<uint32_t>(dict_values.size() - 1));
-      const std::size_t index_bytes = (present.size() * static_cast<std::size_t>(w) + 7) / 8;
-      use_dict = dict_bytes + index_bytes < plain_bytes;
-    }
-  }
+  const Dictionary dict = choose_dictionary(c, present, opt);
+  const bool use_dict = dict.used;
+  const std::vector<std::size_t>& dict_values = dict.values;
+  const std::vector<uint32_t>& index_of = dict.index_of;
 
   fmt::ColumnMetaData m;
   m.type = format_type(spec.type);
