@@ -368,6 +368,7 @@ let frames = 0;
 let lastT = performance.now();
 let rateT = lastT;
 let rateCount = 0;
+let panelsT = -Infinity;
 function frame(now) {
   const dt = Math.min(0.1, (now - lastT) / 1000);
   lastT = now;
@@ -388,7 +389,12 @@ function frame(now) {
     body.dataset[`handleScreen${cap(side)}`] =
       `${(rect.left + ((p.x + 1) / 2) * rect.width).toFixed(1)},${(rect.top + ((1 - p.y) / 2) * rect.height).toFixed(1)}`;
   }
-  if (frames % 10 === 0) updatePanels();
+  // The panels at ≤ 10 Hz of wall time, not every N frames: a page that draws at 1 fps (software
+  // WebGL on a loaded machine) still shows the engagement state within a frame.
+  if (now - panelsT >= 100) {
+    updatePanels();
+    panelsT = now;
+  }
   renderer.render(scene, camera);
   frames += 1;
   rateCount += 1;

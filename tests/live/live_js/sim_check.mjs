@@ -38,7 +38,7 @@ try {
   page.on("request", (r) => {
     if (!r.url().startsWith(new URL(url).origin) && !r.url().startsWith("data:")) external.push(r.url());
   });
-  await page.goto(url, { waitUntil: "load", timeout: 20000 });
+  await page.goto(url, { waitUntil: "load", timeout: 60000 });
   await page.waitForFunction(
     () => {
       const d = document.body.dataset;
@@ -46,7 +46,7 @@ try {
         Number(d.urdfJoints ?? 0) > 0 && d.stateRight && d.handleScreenRight;
     },
     null,
-    { timeout: 30000 },
+    { timeout: 60000 },
   );
   step("stream");
   const read = () => page.evaluate(() => ({ ...document.body.dataset }));
@@ -73,7 +73,8 @@ try {
     return { width: c.width, height: c.height, mean, variance: sum2 / n - mean * mean, blue, orange };
   });
   await page.click('button[data-cmd="engage"][data-side="right"]');
-  await page.waitForFunction(() => document.body.dataset.stateRight === "engaged", null, { timeout: 15000 });
+  // Generous bounds: software WebGL under a loaded machine draws about one frame a second.
+  await page.waitForFunction(() => document.body.dataset.stateRight === "engaged", null, { timeout: 60000 });
   step("engaged");
   out.engaged = await read();
   await page.check("#handson");
