@@ -68,6 +68,39 @@ BENCHMARK(BM_FollowerWorldStep)
     ->ArgNames({"trocar", "physics"})
     ->Unit(benchmark::kMicrosecond);
 
+// The practice scene (articulated instruments with jaws, pieces on a board, the soft sac) under
+// the same motion, the jaws opening and closing at 0.5 Hz; tissue 0 leaves the sac out, so the
+// two rows and the bench scene's row above (trocar:1/physics:0) say what each part costs.
+void BM_PracticeSceneStep(benchmark::State& state) {
+  openmaster::sim::FollowerWorldConfig cfg;
+  cfg.practice.enabled = true;
+  cfg.practice.tissue.enabled = state.range(0) != 0;
+  openmaster::sim::FollowerWorld world(cfg);
+  int64_t k = 0;
+  for (auto _ : state) {
+    for (int a = 0; a < openmaster::sim::FollowerWorld::kArms; ++a) {
+      openmaster::sim::Fr3Vector q = world.start_q(a);
+      q[6] += 0.2 * std::sin(1e-3 * static_cast<double>(k));
+      benchmark::DoNotOptimize(world.robot(a).write(q, openmaster::sim::Fr3Vector::Zero()));
+      if (k % 1000 == 0) {
+        openmaster::sim::InstrumentCommand c;
+        c.jaw_rad = (k / 1000) % 2 == 0 ? 0.5 : 0.0;
+        world.set_instrument_command(a, c);
+      }
+    }
+    benchmark::DoNotOptimize(world.step(0.001));
+    ++k;
+  }
+  state.counters["real_time_factor"] =
+      benchmark::Counter(static_cast<double>(k) * 1e-3, benchmark::Counter::kIsRate);
+  state.counters["tissue_elements"] = world.tissue().elements;
+}
+BENCHMARK(BM_PracticeSceneStep)
+    ->Arg(1)
+    ->Arg(0)
+    ->ArgNames({"tissue"})
+    ->Unit(benchmark::kMicrosecond);
+
 }  // namespace
 
 BENCHMARK_MAIN();

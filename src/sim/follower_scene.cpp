@@ -11,24 +11,14 @@
 
 #include "sim/follower_fr3.hpp"
 #include "sim/follower_world.hpp"
+#include "sim/mjcf_text.hpp"
+#include "sim/practice_mjcf.hpp"
 
 namespace openmaster::sim {
 namespace {
 
-// Shortest decimal text that reads back as the same double.
-std::string num(double x) {
-  std::array<char, 32> buf{};
-  const auto res = std::to_chars(buf.data(), buf.data() + buf.size(), x);
-  if (res.ec != std::errc()) throw std::runtime_error("follower scene: cannot format a number");
-  return std::string(buf.data(), res.ptr);
-}
-
-template <std::size_t N>
-std::string nums(const std::array<double, N>& a) {
-  std::string s;
-  for (std::size_t i = 0; i < N; ++i) s += (i == 0 ? "" : " ") + num(a[i]);
-  return s;
-}
+using mjcf::num;
+using mjcf::nums;
 
 void require(bool ok, const std::string& key, const std::string& expected, double got) {
   if (!ok) {
@@ -101,6 +91,7 @@ void validate(const FollowerWorldConfig& c) {
     require(arm.insertion_depth_m > 0.0 && arm.insertion_depth_m < ins.shaft_length_m - 0.05,
             key + ".insertion_depth_m", "in (0, shaft_length_m − 0.05) m", arm.insertion_depth_m);
   }
+  if (c.practice.enabled) practice_mjcf::validate(c.practice, ins.shaft_radius_m);
   for (int k = 0; k < 3; ++k) {
     require(c.scene.phantom_radii_m[k] > 0.0, "scene.phantom_radii_m", "> 0 m",
             c.scene.phantom_radii_m[k]);
@@ -163,8 +154,9 @@ void write_arm(std::ostringstream& x, const FollowerWorldConfig& c, int a) {
     << "<geom name=\"" << p << "adapter\" type=\"cylinder\" fromto=\"0 0 0 0 0 0.04\" size=\"0.02\""
     << " rgba=\"0.2 0.2 0.2 1\"/>\n"
     << "<geom name=\"" << p << "shaft\" type=\"capsule\" fromto=\"0 0 0.04 0 0 " << num(L - r)
-    << "\" size=\"" << num(r) << "\" contype=\"1\" conaffinity=\"3\" rgba=\"0.6 0.6 0.65 1\"/>\n"
-    << "</body>\n";
+    << "\" size=\"" << num(r) << "\" contype=\"1\" conaffinity=\"3\" rgba=\"0.6 0.6 0.65 1\"/>\n";
+  if (c.practice.enabled) x << practice_mjcf::distal(c.practice, p, L, r);
+  x << "</body>\n";
   for (int j = 0; j < fr3::kJoints; ++j) x << "</body>\n";
   x << "</body>\n";
 
@@ -200,20 +192,28 @@ std::string follower_scene_xml(const FollowerWorldConfig& c) {
     << c.physics.iterations << "\" tolerance=\"" << num(c.physics.tolerance)
     << "\""
     // The pairs that can touch are listed below (<contact>): no broadphase over every body.
-    << " collision=\"predefined\">\n";
+    << " collision=\"predefined\""
+    // A held piece: soft pyramidal friction lets it creep out of the jaws (mm/s); the elliptic
+    // cone with noslip iterations holds it.
+    << (c.practice.enabled ? " cone=\"elliptic\" noslip_iterations=\"10\"" : "") << ">\n";
   if (!c.scene.contacts) x << "<flag contact=\"disable\"/>\n";
   x << "</option>\n"
-    << "<size njmax=\"400\" nconmax=\"60\"/>\n"
+    << (c.practice.enabled ? "<size njmax=\"3000\" nconmax=\"400\"/>\n"
+                           : "<size njmax=\"400\" nconmax=\"60\"/>\n")
     << "<default><geom contype=\"0\" conaffinity=\"0\"/></default>\n"
     << "<worldbody>\n"
     << "<light name=\"top\" pos=\"0 0 3\" dir=\"0 0 -1\" directional=\"true\"/>\n"
     << "<geom name=\"floor\" type=\"plane\" size=\"3 3 0.1\" rgba=\"0.5 0.55 0.6 1\"/>\n"
     << "<geom name=\"table\" type=\"box\" pos=\"" << nums(c.scene.table_center_m) << "\" size=\""
     << nums(c.scene.table_half_size_m)
-    << "\" contype=\"2\" conaffinity=\"1\" rgba=\"0.35 0.45 0.4 1\"/>\n"
-    << "<geom name=\"phantom\" type=\"ellipsoid\" pos=\"" << nums(c.scene.phantom_center_m)
-    << "\" size=\"" << nums(c.scene.phantom_radii_m)
-    << "\" contype=\"2\" conaffinity=\"1\" rgba=\"0.8 0.45 0.4 1\"/>\n";
+    << "\" contype=\"2\" conaffinity=\"1\" rgba=\"0.35 0.45 0.4 1\"/>\n";
+  if (c.practice.enabled) {
+    x << practice_mjcf::world(c.practice);
+  } else {
+    x << "<geom name=\"phantom\" type=\"ellipsoid\" pos=\"" << nums(c.scene.phantom_center_m)
+      << "\" size=\"" << nums(c.scene.phantom_radii_m)
+      << "\" contype=\"2\" conaffinity=\"1\" rgba=\"0.8 0.45 0.4 1\"/>\n";
+  }
   for (int a = 0; a < FollowerWorld::kArms; ++a) write_arm(x, c, a);
   x << "</worldbody>\n<equality>\n";
   for (int a = 0; a < FollowerWorld::kArms; ++a) {
@@ -235,10 +235,11 @@ std::string follower_scene_xml(const FollowerWorldConfig& c) {
   x << "</equality>\n<contact>\n";
   for (int a = 0; a < FollowerWorld::kArms; ++a) {
     const std::string p = prefix(a);
-    x << "<pair geom1=\"table\" geom2=\"" << p << "shaft\"/>\n"
-      << "<pair geom1=\"phantom\" geom2=\"" << p << "shaft\"/>\n";
+    x << "<pair geom1=\"table\" geom2=\"" << p << "shaft\"/>\n";
+    if (!c.practice.enabled) x << "<pair geom1=\"phantom\" geom2=\"" << p << "shaft\"/>\n";
   }
   x << "<pair geom1=\"" << prefix(0) << "shaft\" geom2=\"" << prefix(1) << "shaft\"/>\n";
+  if (c.practice.enabled) x << practice_mjcf::contacts(c.practice);
   x << "</contact>\n<actuator>\n";
   for (int a = 0; a < FollowerWorld::kArms; ++a) {
     const std::string p = prefix(a);
@@ -251,6 +252,10 @@ std::string follower_scene_xml(const FollowerWorldConfig& c) {
         << num(-kp) << " " << num(-kv) << "\" ctrllimited=\"false\" forcelimited=\"true\""
         << " forcerange=\"" << num(-tmax) << " " << num(tmax) << "\"/>\n";
     }
+  }
+  if (c.practice.enabled) {
+    for (int a = 0; a < FollowerWorld::kArms; ++a)
+      x << practice_mjcf::actuators(c.practice, prefix(a));
   }
   x << "</actuator>\n</mujoco>\n";
   return x.str();

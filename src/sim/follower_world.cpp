@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "sim/practice_world.hpp"
+
 namespace openmaster::sim {
 namespace {
 
@@ -82,6 +84,7 @@ struct FollowerWorld::Impl {
   std::array<ArmIds, kArms> ids;
   std::array<ArmState, kArms> arms;
   std::array<std::unique_ptr<Robot>, kArms> robots;
+  std::unique_ptr<PracticeWorld> practice;  // the practice scene's drives and contacts
   int64_t steps = 0;
   int64_t timestep_ns = 0;
   mutable bool kinematics_fresh = false;
@@ -150,6 +153,10 @@ struct FollowerWorld::Impl {
       const auto& ac = config.arms[static_cast<std::size_t>(a)];
       st.p_SP = Vec3(ac.trocar_position_m[0], ac.trocar_position_m[1], ac.trocar_position_m[2]);
       st.s0 = config.instrument.shaft_length_m - ac.insertion_depth_m;
+    }
+    if (config.practice.enabled) {
+      practice = std::make_unique<PracticeWorld>(config.practice);
+      practice->resolve(m, {ids[0].instrument, ids[1].instrument});
     }
     mj_kinematics(m, d);
     for (int a = 0; a < kArms; ++a) {
@@ -296,6 +303,7 @@ struct FollowerWorld::Impl {
     mj_forward(m, d);
     kinematics_fresh = true;
     stage1_fresh = false;
+    if (practice) practice->reset(m, d);
     capture_last_step_forces();
     steps = 0;
     bad_qacc_warnings = d->warning[mjWARN_BADQACC].number;
@@ -315,6 +323,7 @@ struct FollowerWorld::Impl {
             config.servo.bias_compensation ? d->qfrc_bias[id.dadr[ju]] : 0.0;
       }
     }
+    if (practice) practice->apply(d);
     mj_step2(m, d);
     ++steps;
     capture_last_step_forces();
@@ -421,6 +430,7 @@ struct FollowerWorld::Impl {
       }
       last_contact_force_n[static_cast<std::size_t>(a)] = fn;
     }
+    if (practice) practice->capture(m, d);
   }
 };
 
@@ -506,6 +516,65 @@ void FollowerWorld::set_trocar_active(int arm, bool active) {
   if (active) impl_->reseat_trocar(arm);
   impl_->m->eq_active[impl_->ids[a].weld] = active ? 1 : 0;
   impl_->stage1_fresh = false;  // the weld's rows come and go in mj_step1
+}
+
+bool FollowerWorld::practice() const { return impl_->practice != nullptr; }
+
+namespace {
+PracticeWorld& practice_of(const std::unique_ptr<PracticeWorld>& p) {
+  if (!p) throw std::logic_error("FollowerWorld: not a practice scene (practice.enabled is false)");
+  return *p;
+}
+}  // namespace
+
+void FollowerWorld::set_instrument_command(int arm, const InstrumentCommand& cmd) {
+  practice_of(impl_->practice).set_command(static_cast<int>(arm_index(arm)), cmd);
+}
+
+InstrumentTruth FollowerWorld::instrument_truth(int arm) const {
+  const auto a = arm_index(arm);
+  const PracticeWorld& p = practice_of(impl_->practice);
+  impl_->ensure_kinematics();
+  return p.instrument(impl_->d, arm, impl_->arms[a].X_SF);
+}
+
+int FollowerWorld::piece_count() const { return practice_of(impl_->practice).pieces(); }
+
+PieceTruth FollowerWorld::piece(int k) const {
+  const PracticeWorld& p = practice_of(impl_->practice);
+  if (k < 0 || k >= p.pieces()) {
+    throw std::out_of_range("FollowerWorld: piece " + std::to_string(k) + " (the scene has " +
+                            std::to_string(p.pieces()) + ")");
+  }
+  impl_->ensure_kinematics();
+  return p.piece(impl_->d, k);
+}
+
+TissueTruth FollowerWorld::tissue() const {
+  const PracticeWorld& p = practice_of(impl_->practice);
+  impl_->ensure_kinematics();
+  return p.tissue(impl_->d);
+}
+
+namespace {
+int element_index(const PracticeWorld& p, int i) {
+  if (i < 0 || i >= p.elements()) {
+    throw std::out_of_range("FollowerWorld: tissue element " + std::to_string(i) +
+                            " (the sac has " + std::to_string(p.elements()) + ")");
+  }
+  return i;
+}
+}  // namespace
+
+Vec3 FollowerWorld::tissue_element_S(int i) const {
+  const PracticeWorld& p = practice_of(impl_->practice);
+  impl_->ensure_kinematics();
+  return p.element(impl_->d, element_index(p, i));
+}
+
+Vec3 FollowerWorld::tissue_element_rest_S(int i) const {
+  const PracticeWorld& p = practice_of(impl_->practice);
+  return p.element_rest(element_index(p, i));
 }
 
 int FollowerWorld::position_size() const { return impl_->m->nq; }

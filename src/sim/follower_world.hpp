@@ -27,6 +27,7 @@
 
 #include "follower/follower_robot.hpp"
 #include "sim/follower_fr3.hpp"
+#include "sim/practice_scene.hpp"
 
 namespace openmaster::sim {
 
@@ -161,6 +162,7 @@ struct FollowerWorldConfig {
   ServoConfig servo;
   JointDynamicsConfig joints;
   SceneConfig scene;
+  PracticeConfig practice;  // off: the bench scene (straight instruments, rigid phantom)
   template <class V>
   void visit(V& v) {
     v("timestep_s", timestep_s);
@@ -171,6 +173,7 @@ struct FollowerWorldConfig {
     v("servo", servo);
     v("joints", joints);
     v("scene", scene);
+    v("practice", practice);
   }
   // Right arm at y = −0.6 m facing +y, left arm mirrored; trocars 0.2 m apart, 0.25 m above the
   // table top; both instruments aim at the phantom.
@@ -196,6 +199,35 @@ struct FollowerTruth {
   Vec3 port_force_F = Vec3::Zero();   // force of the port on the instrument, N (last step)
   double port_lateral_force_n = 0.0;  // its component ⟂ to the shaft, N
   double contact_force_n = 0.0;       // sum of contact normal forces on the shaft, N (last step)
+};
+
+// The practice scene's instrument of one arm (config().practice.enabled), of the last step.
+struct InstrumentTruth {
+  double wrist_pitch_rad = 0.0;
+  double wrist_yaw_rad = 0.0;
+  double jaw_a_rad = 0.0;  // jaw openings (both positive when open), rad
+  double jaw_b_rad = 0.0;
+  Vec3 grip_F = Vec3::Zero();       // the point between the jaws, 60 % along them, F, m
+  Vec3 jaw_axis_F = Vec3::UnitZ();  // along the closed jaws (yaw axis → jaw tips), F
+  Vec3 jaw_open_F = Vec3::UnitX();  // the direction jaw a opens to, F
+  double pinch_force_n = 0.0;       // normal forces of the jaws on pieces and tissue, N
+  double tissue_force_n = 0.0;      // normal forces of any of this instrument's geoms on tissue
+  int held_piece = -1;              // a piece both jaws touch (−1: none)
+  bool touches_other_instrument = false;
+};
+
+// A piece of the practice scene, in S.
+struct PieceTruth {
+  Vec3 p_S = Vec3::Zero();  // centre, m
+  Eigen::Quaterniond q_S = Eigen::Quaterniond::Identity();
+  bool in_target = false;  // centre over the target zone and resting on the board
+};
+
+// The practice scene's soft sac, in S.
+struct TissueTruth {
+  int elements = 0;
+  double max_displacement_m = 0.0;              // largest element displacement from rest, m
+  Vec3 centroid_displacement_S = Vec3::Zero();  // mean element displacement, m
 };
 
 class FollowerWorld {
@@ -239,6 +271,19 @@ class FollowerWorld {
   // Engages or releases the trocar weld of one arm. On engaging, the sleeve is aligned with the
   // current shaft; the pivot stays where it is, so a shaft that misses it is pulled in.
   void set_trocar_active(int arm, bool active);
+
+  // The practice scene (config().practice.enabled); each throws std::logic_error otherwise.
+  // Instrument commands are held between calls, like the arm's (reset: wrist 0, jaws at 0).
+  [[nodiscard]] bool practice() const;
+  void set_instrument_command(int arm, const InstrumentCommand& cmd);
+  [[nodiscard]] InstrumentTruth instrument_truth(int arm) const;
+  [[nodiscard]] int piece_count() const;
+  [[nodiscard]] PieceTruth piece(int k) const;
+  [[nodiscard]] TissueTruth tissue() const;
+  // Tissue element i (0 … tissue().elements − 1) in S, m, and where it rested at reset: the
+  // element's body, on the sac's outer surface (its sphere is inset by its radius).
+  [[nodiscard]] Vec3 tissue_element_S(int i) const;
+  [[nodiscard]] Vec3 tissue_element_rest_S(int i) const;
 
   // Full simulator position state (MuJoCo qpos), e.g. for determinism checks.
   [[nodiscard]] int position_size() const;
