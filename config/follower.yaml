@@ -14,6 +14,15 @@ adapter:                        # one per hand, Eq. 4 of the paper
   jaw_rate_per_s: 12.0          # jaw command rate limit (0..1 per s) once caught up
   jaw_rate_engage_per_s: 0.6    # slower rate right after engagement (no jaw snap)
   jaw_catch_up: 0.033           # |jaw - grasp| below this ends the slow phase
+  instrument_wrist:             # an articulated instrument's 2-DoF wrist (the practice scene's)
+    pitch_from: 0               # 0: pitch from the console wrist's q7, yaw from q8; 1: swapped
+    pitch_sign: 1.0             # instrument pitch = sign * q + offset, rad
+    yaw_sign: 1.0
+    pitch_offset_rad: 0.0
+    yaw_offset_rad: 0.0
+    pitch_max_rad: 1.2          # command limits, rad
+    yaw_max_rad: 1.2
+    rate_rad_s: 3.0             # command rate limit, rad/s
 
 rcm:                            # 1 kHz RCM controller
   response: lag                 # lag: dead time + first-order lag (paper platform); fast: neither

@@ -140,6 +140,19 @@ void EndpointAdapter::update_jaw(const link::MasterState& s, double dt_s) {
   if (std::abs(g - jaw_) < cfg_.jaw_catch_up) jaw_slow_ = false;
 }
 
+void EndpointAdapter::update_wrist(const link::MasterState& s, double dt_s) {
+  if (!s.has(link::master_flags::kWristOk)) return;  // keep the last wrist command
+  const InstrumentWristMap& m = cfg_.instrument_wrist;
+  const double q_p = s.wrist_rad[m.pitch_from == 0 ? 0 : 1];
+  const double q_y = s.wrist_rad[m.pitch_from == 0 ? 1 : 0];
+  const std::array<double, 2> want{
+      std::clamp(m.pitch_sign * q_p + m.pitch_offset_rad, -m.pitch_max_rad, m.pitch_max_rad),
+      std::clamp(m.yaw_sign * q_y + m.yaw_offset_rad, -m.yaw_max_rad, m.yaw_max_rad)};
+  const double step = m.rate_rad_s * dt_s;
+  // (A non-finite wrist angle never gets here: check_stream holds on it.)
+  for (std::size_t k = 0; k < 2; ++k) wrist_[k] += std::clamp(want[k] - wrist_[k], -step, step);
+}
+
 AdapterEvent EndpointAdapter::on_decode_error(int64_t now_ns) {
   if (state_ == AdapterState::kDisabled) return AdapterEvent::kNone;
   if (estop_) return AdapterEvent::kNone;
@@ -294,6 +307,7 @@ AdapterEvent EndpointAdapter::on_master_state(const link::MasterState& s, int64_
 
   update_roll(R_m, wrist_ok);
   update_jaw(s, dt_s);
+  update_wrist(s, dt_s);
   target_.stamp_ns = now_ns;
   target_.hold = false;
   target_.tip_F_m = {p_s.x(), p_s.y(), p_s.z()};

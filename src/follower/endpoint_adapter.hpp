@@ -31,6 +31,7 @@
 // jump). Isolated duplicates or reordered samples never form such a run and are only dropped.
 // Event-driven; no allocation; not thread-safe.
 
+#include <array>
 #include <cstdint>
 
 #include "core/se3.hpp"
@@ -75,6 +76,9 @@ class EndpointAdapter {
   AdapterEvent tick(int64_t now_ns);
 
   [[nodiscard]] const link::ToolTarget& target() const { return target_; }
+  // The articulated instrument's wrist command (pitch, yaw), rad (AdapterConfig::instrument_wrist):
+  // follows the master's wrist angles while engaged with a healthy wrist, holds otherwise.
+  [[nodiscard]] const std::array<double, 2>& instrument_wrist_rad() const { return wrist_; }
   [[nodiscard]] link::AdapterState state() const { return state_; }
   [[nodiscard]] link::HoldReason reason() const { return reason_; }
   [[nodiscard]] double scale() const { return scale_; }
@@ -96,6 +100,7 @@ class EndpointAdapter {
   void hold_at_measured(int64_t now_ns);
   [[nodiscard]] link::HoldReason check_stream(const link::MasterState& s) const;
   void update_jaw(const link::MasterState& s, double dt_s);
+  void update_wrist(const link::MasterState& s, double dt_s);
   // The roll target's twist accumulator from the master's orientation (frozen while the wrist
   // is not ok, re-anchored when it returns).
   void update_roll(const core::Quat& R_m, bool wrist_ok);
@@ -144,6 +149,7 @@ class EndpointAdapter {
   // Jaw ghost.
   double jaw_ = 0.0;
   bool jaw_slow_ = true;
+  std::array<double, 2> wrist_{};  // instrument wrist command (pitch, yaw), rad
 
   link::ToolTarget target_;
 };

@@ -137,6 +137,7 @@ bool FollowerArm::step(int64_t now_ns) {
     rcm_.set_target(adapter_.target());
   }
   robot_.set_jaw(adapter_.target().jaw);
+  robot_.set_instrument_wrist(adapter_.instrument_wrist_rad());
   ok = robot_.write(out.q_cmd_rad, out.qd_cmd_rad_s) && ok;
   if (!ok) adapter_.set_follower_fault(true, now_ns);
   adapter_.set_measured(out.tip_measured_F_m, out.roll_measured_rad);

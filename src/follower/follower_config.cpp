@@ -65,6 +65,22 @@ void validate(const FollowerConfig& c, const char* source) {
   require(a.jaw_rate_per_s > 0.0, source, "adapter.jaw_rate_per_s", "> 0", a.jaw_rate_per_s);
   require(a.jaw_rate_engage_per_s > 0.0 && a.jaw_rate_engage_per_s <= a.jaw_rate_per_s, source,
           "adapter.jaw_rate_engage_per_s", "in (0, jaw_rate_per_s]", a.jaw_rate_engage_per_s);
+  const InstrumentWristMap& w = a.instrument_wrist;
+  require(w.pitch_from == 0 || w.pitch_from == 1, source, "adapter.instrument_wrist.pitch_from",
+          "0 or 1", w.pitch_from);
+  require(std::abs(w.pitch_sign) == 1.0, source, "adapter.instrument_wrist.pitch_sign", "+1 or -1",
+          w.pitch_sign);
+  require(std::abs(w.yaw_sign) == 1.0, source, "adapter.instrument_wrist.yaw_sign", "+1 or -1",
+          w.yaw_sign);
+  require(w.pitch_max_rad > 0.0 && w.pitch_max_rad <= 1.6, source,
+          "adapter.instrument_wrist.pitch_max_rad", "in (0, 1.6]", w.pitch_max_rad);
+  require(w.yaw_max_rad > 0.0 && w.yaw_max_rad <= 1.6, source,
+          "adapter.instrument_wrist.yaw_max_rad", "in (0, 1.6]", w.yaw_max_rad);
+  require(std::abs(w.pitch_offset_rad) <= w.pitch_max_rad, source,
+          "adapter.instrument_wrist.pitch_offset_rad", "within ±pitch_max_rad", w.pitch_offset_rad);
+  require(std::abs(w.yaw_offset_rad) <= w.yaw_max_rad, source,
+          "adapter.instrument_wrist.yaw_offset_rad", "within ±yaw_max_rad", w.yaw_offset_rad);
+  require(w.rate_rad_s > 0.0, source, "adapter.instrument_wrist.rate_rad_s", "> 0", w.rate_rad_s);
   const RcmConfig& r = c.rcm;
   require(r.dt_s > 0.0 && r.dt_s <= 0.01, source, "rcm.dt_s", "in (0, 0.01] s", r.dt_s);
   require(r.dead_time_s >= 0.0 && r.dead_time_s <= 0.5, source, "rcm.dead_time_s", "in [0, 0.5] s",

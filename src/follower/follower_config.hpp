@@ -11,6 +11,33 @@
 
 namespace openmaster::follower {
 
+// How the master's wrist angles (MasterState.wrist_rad: q7, q8 with the console's signs) drive
+// the 2-DoF distal wrist of an articulated instrument (the practice scene's; an endpoint without
+// one ignores it): pitch = pitch_sign·q[pitch_from] + pitch_offset_rad, yaw likewise from the
+// other angle, each clamped to ±max and rate limited. Absolute, like the jaw: the instrument's
+// wrist takes the console wrist's posture (at the rate limit after an engagement).
+struct InstrumentWristMap {
+  int pitch_from = 0;  // 0: pitch from q7 and yaw from q8; 1: the other way round
+  double pitch_sign = 1.0;
+  double yaw_sign = 1.0;
+  double pitch_offset_rad = 0.0;
+  double yaw_offset_rad = 0.0;
+  double pitch_max_rad = 1.2;  // |pitch| command limit, rad
+  double yaw_max_rad = 1.2;    // |yaw| command limit, rad
+  double rate_rad_s = 3.0;     // command rate limit, rad/s
+  template <class V>
+  void visit(V& v) {
+    v("pitch_from", pitch_from);
+    v("pitch_sign", pitch_sign);
+    v("yaw_sign", yaw_sign);
+    v("pitch_offset_rad", pitch_offset_rad);
+    v("yaw_offset_rad", yaw_offset_rad);
+    v("pitch_max_rad", pitch_max_rad);
+    v("yaw_max_rad", yaw_max_rad);
+    v("rate_rad_s", rate_rad_s);
+  }
+};
+
 // Endpoint adapter (Eq. 4, validity checks, jaw). Shared by both hands.
 struct AdapterConfig {
   double scale = 1.0 / 3.0;  // motion scale s (paper: 1/3), follower m per console m
@@ -29,6 +56,7 @@ struct AdapterConfig {
   double jaw_rate_per_s = 12.0;        // jaw command rate limit while caught up, 1/s (0…1 per s)
   double jaw_rate_engage_per_s = 0.6;  // slower limit right after engagement, 1/s
   double jaw_catch_up = 0.033;         // |ghost − grasp| below this ends the slow phase, −
+  InstrumentWristMap instrument_wrist;
   template <class V>
   void visit(V& v) {
     v("scale", scale);
@@ -42,6 +70,7 @@ struct AdapterConfig {
     v("jaw_rate_per_s", jaw_rate_per_s);
     v("jaw_rate_engage_per_s", jaw_rate_engage_per_s);
     v("jaw_catch_up", jaw_catch_up);
+    v("instrument_wrist", instrument_wrist);
   }
 };
 

@@ -9,6 +9,7 @@
 // MuJoCo, DDS or vendor types here.
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 
 #include "core/se3.hpp"
@@ -58,6 +59,9 @@ class FollowerRobot {
   // The jaw command of the same cycle, 0 open … 1 closed (called before write()). An endpoint
   // without a jaw channel ignores it (the built-in simulated FR3 has no jaw).
   virtual void set_jaw(double /*jaw*/) noexcept {}
+  // The articulated instrument's wrist command (pitch, yaw) of the same cycle, rad
+  // (EndpointAdapter::instrument_wrist_rad); an endpoint whose instrument is straight ignores it.
+  virtual void set_instrument_wrist(const std::array<double, 2>& /*pitch_yaw_rad*/) noexcept {}
   // Why the last read() failed, or kNone (an endpoint that only fails by read()'s result
   // reports kNoFeedback then). RT-safe.
   [[nodiscard]] virtual EndpointFault endpoint_fault() const noexcept {

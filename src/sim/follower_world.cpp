@@ -71,10 +71,29 @@ struct FollowerWorld::Impl {
     bool write(const Fr3Vector& q_cmd, const Fr3Vector& qd_cmd) noexcept override {
       return world_->write(arm_, q_cmd, qd_cmd);
     }
+    // The practice scene's instrument: jaw 0 open … 1 closed → each jaw's angle from
+    // jaw_open_max_rad to 0 (closed: pinching what is between); the wrist as commanded. The
+    // bench scene's straight instrument has neither.
+    void set_jaw(double jaw) noexcept override {
+      if (!world_->practice || !std::isfinite(jaw)) return;
+      cmd_.jaw_rad =
+          (1.0 - std::clamp(jaw, 0.0, 1.0)) * world_->config.practice.instrument.jaw_open_max_rad;
+      world_->practice->set_command(arm_, cmd_);
+    }
+    void set_instrument_wrist(const std::array<double, 2>& pitch_yaw_rad) noexcept override {
+      if (!world_->practice || !std::isfinite(pitch_yaw_rad[0]) ||
+          !std::isfinite(pitch_yaw_rad[1])) {
+        return;
+      }
+      cmd_.wrist_pitch_rad = pitch_yaw_rad[0];
+      cmd_.wrist_yaw_rad = pitch_yaw_rad[1];
+      world_->practice->set_command(arm_, cmd_);
+    }
 
    private:
     Impl* world_;
     int arm_;
+    InstrumentCommand cmd_;
   };
 
   FollowerWorldConfig config;

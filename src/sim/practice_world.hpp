@@ -21,7 +21,9 @@ class PracticeWorld {
   // centre sphere out of its collisions; call once.
   void resolve(mjModel* m, const std::array<int, kArms>& instrument_bodies);
   void reset(const mjModel* m, const mjData* d);
-  void set_command(int arm, const InstrumentCommand& cmd) noexcept { cmd_[arm] = cmd; }
+  void set_command(int arm, const InstrumentCommand& cmd) noexcept {
+    cmd_[static_cast<std::size_t>(arm)] = cmd;
+  }
   // Writes the drives' ctrl (before mj_step2).
   void apply(mjData* d) const noexcept;
   // Contact accounting of the step just taken (after mj_step2, before the next mj_step1).

@@ -32,6 +32,7 @@ class AdapterTest : public ::testing::Test {
   Vec3 p_m{0.1, 0.2, 0.3};
   core::Quat R_m = core::Quat::Identity();
   double grasp = 0.0;
+  std::array<double, 2> wrist{};  // q7, q8
   uint8_t flags = link::master_flags::kAll;
 
   EndpointAdapter make() {
@@ -50,6 +51,7 @@ class AdapterTest : public ::testing::Test {
     s.position_W_m = {p_m.x(), p_m.y(), p_m.z()};
     s.orientation_W_xyzw = {R_m.x(), R_m.y(), R_m.z(), R_m.w()};
     s.grasp = grasp;
+    s.wrist_rad = wrist;
     return s;
   }
   // Advances 5 ms and delivers the next sample.
@@ -480,6 +482,40 @@ TEST_F(AdapterTest, JawIsRateLimitedAndSlowerRightAfterEngagement) {
   send(a, 0);
   send(a, 1);
   EXPECT_NEAR(a.target().jaw, cfg.jaw_rate_engage_per_s * 0.005, 1e-9);
+}
+
+// The articulated instrument's wrist: the master's wrist angles through the configured map
+// (which angle, sign, offset), clamped, at the rate limit; held while released or with the wrist
+// not ok.
+TEST_F(AdapterTest, InstrumentWristFollowsTheMappedMasterWristAtItsRateLimit) {
+  cfg.instrument_wrist.pitch_from = 1;  // pitch from q8, yaw from q7
+  cfg.instrument_wrist.yaw_sign = -1.0;
+  cfg.instrument_wrist.pitch_offset_rad = 0.1;
+  cfg.instrument_wrist.yaw_max_rad = 0.5;
+  cfg.instrument_wrist.rate_rad_s = 2.0;
+  EndpointAdapter a = make();
+  wrist = {0.8, 0.3};  // q7, q8
+  send(a, 0);          // released: nothing moves
+  EXPECT_EQ(a.instrument_wrist_rad()[0], 0.0);
+  engage(a);
+  const double step = 2.0 * 0.005;
+  EXPECT_NEAR(a.instrument_wrist_rad()[0], step, 1e-12);   // towards 0.3 + 0.1
+  EXPECT_NEAR(a.instrument_wrist_rad()[1], -step, 1e-12);  // towards −0.8, clamped to −0.5
+  for (int i = 0; i < 100; ++i) send(a, 1);
+  EXPECT_NEAR(a.instrument_wrist_rad()[0], 0.4, 1e-12);
+  EXPECT_NEAR(a.instrument_wrist_rad()[1], -0.5, 1e-12);
+  // Wrist not ok: the command holds; released: it holds too.
+  flags = link::master_flags::kAll & ~link::master_flags::kWristOk;
+  wrist = {0.0, 0.0};
+  send(a, 1);
+  EXPECT_NEAR(a.instrument_wrist_rad()[0], 0.4, 1e-12);
+  flags = link::master_flags::kAll;
+  send(a, 0);
+  send(a, 0);
+  EXPECT_NEAR(a.instrument_wrist_rad()[0], 0.4, 1e-12);
+  // Re-engaged with the wrist at 0: back towards the offset at the rate limit.
+  send(a, 1);
+  EXPECT_NEAR(a.instrument_wrist_rad()[0], 0.4 - step, 1e-12);
 }
 
 TEST_F(AdapterTest, ReportFillsTheFollowerState) {

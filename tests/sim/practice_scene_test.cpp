@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "follower/follower_arm.hpp"
 #include "follower/rcm_controller.hpp"
 #include "sim/follower_platform.hpp"
 #include "sim/follower_world.hpp"
@@ -253,6 +254,55 @@ TEST(PracticeScene, StepCommandsAndQueriesAllocateNothing) {
     EXPECT_EQ(guard.allocations(), 0);
   }
   EXPECT_GT(sink, 0.0);
+}
+
+// Through the patient side's own path: a master-state stream into a FollowerArm (adapter, RCM
+// controller) on the practice scene's simulated FR3. The grasp closes the jaws and the console
+// wrist's angles turn the instrument's wrist, each within its rate limits.
+TEST(PracticeScene, TheAdapterDrivesTheJawsFromTheGraspAndTheWristFromTheConsoleWrist) {
+  FollowerWorld world(practice_config());
+  follower::FollowerConfig base;
+  const follower::FollowerConfig cfg = follower_config_for(base, world);
+  follower::FollowerArm arm(link::Side::kRight, cfg, world.robot(0));
+  ASSERT_TRUE(arm.start(0));
+  uint32_t seq = 0;
+  const auto& ic = world.config().practice.instrument;
+  double jaw_fastest = 0.0, prev_jaw = 0.0;
+  for (int k = 0; k < 4000; ++k) {
+    const int64_t now = static_cast<int64_t>(k) * 1'000'000;
+    if (k % 5 == 0) {
+      link::MasterState s;
+      s.stamp_ns = now;
+      s.seq = ++seq;
+      s.clutch = k < 100 ? 0 : 1;
+      s.flags = link::master_flags::kAll;
+      s.position_W_m = {0.0, 0.0, 0.0};
+      s.grasp = k < 1000 ? 0.0 : k < 2500 ? 1.0 : 0.0;  // open, closed, open again
+      s.wrist_rad = {k < 1000 ? 0.0 : 0.4, k < 1000 ? 0.0 : -0.3};
+      arm.on_master_state(s, now);
+    }
+    ASSERT_TRUE(arm.step(now));
+    ASSERT_TRUE(world.step(0.001));
+    const InstrumentTruth it = world.instrument_truth(0);
+    jaw_fastest = std::max(jaw_fastest, std::abs(it.jaw_a_rad - prev_jaw) / 0.001);
+    prev_jaw = it.jaw_a_rad;
+    if (k == 999) {
+      // Engaged with the grasp open: the jaws are open (jaw 0 → jaw_open_max_rad).
+      EXPECT_NEAR(it.jaw_a_rad, ic.jaw_open_max_rad, 0.02);
+      EXPECT_NEAR(it.wrist_pitch_rad, 0.0, 0.01);
+    }
+    if (k == 2499) {
+      EXPECT_NEAR(it.jaw_a_rad, 0.0, 0.02);  // closed on nothing
+      EXPECT_NEAR(it.jaw_b_rad, 0.0, 0.02);
+      EXPECT_NEAR(it.wrist_pitch_rad, 0.4, 0.02);
+      EXPECT_NEAR(it.wrist_yaw_rad, -0.3, 0.02);
+    }
+  }
+  EXPECT_NEAR(world.instrument_truth(0).jaw_a_rad, ic.jaw_open_max_rad, 0.02);
+  // The jaw command's rate limits (0.6/s after engaging, then 12/s of the 0.52-rad range) are
+  // faster than the drive (2.5 rad/s): the drive's top speed bounds the blades.
+  std::printf("adapter-driven jaw: fastest %.2f rad/s\n", jaw_fastest);
+  EXPECT_LE(jaw_fastest, 1.05 * ic.jaw_tau_max_nm / ic.jaw_damping_nms);
 }
 
 // The same commands give the same scene, bit for bit.
