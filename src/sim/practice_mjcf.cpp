@@ -82,7 +82,7 @@ void validate(const PracticeConfig& c, double shaft_radius_m) {
           t.smooth_timeconst_s);
   require(t.fix_timeconst_s > 0.002, "tissue.fix_timeconst_s", "> 0.002 s (2 steps)",
           t.fix_timeconst_s);
-  require(t.friction > 0.0, "tissue.friction", "> 0", t.friction);
+  require(t.friction >= 0.0, "tissue.friction", ">= 0", t.friction);
   require(t.force_threshold_n > 0.0, "tissue.force_threshold_n", "> 0 N", t.force_threshold_n);
 }
 
@@ -226,7 +226,9 @@ std::string contacts(const PracticeConfig& c) {
       for (int k = 0; k < c.objects.count; ++k) {
         pair(piece_body(k), inst[g], blade ? 4 : 3, std::max(mu, mu_piece), stiff);
       }
-      for (const auto& e : tissue) pair(e, inst[g], 3, std::max(mu, mu_tissue), soft);
+      for (const auto& e : tissue) {
+        pair(e, inst[g], mu_tissue > 0.0 ? 3 : 1, mu_tissue > 0.0 ? mu_tissue : 1.0, soft);
+      }
     }
   }
   // Instrument against instrument (the shafts' pair is the bench scene's).

@@ -104,7 +104,10 @@ struct PracticeTissueConfig {
   double damping_ns_per_m = 0.5;
   double smooth_timeconst_s = 0.02;  // neighbour coupling (composite solrefsmooth), s
   double fix_timeconst_s = 0.02;     // each slide's pull to rest (joint solreffix), s
-  double friction = 1.0;
+  // Instrument–tissue friction; 0: frictionless (condim 1), the default. With friction, the
+  // noslip pass the pieces' grasps need makes it stick exactly, and as an element slides only
+  // radially, blades pressed into the gap between elements lock there (5-130 N for 2-8 mm).
+  double friction = 0.0;
   double force_threshold_n = 3.0;  // the task's "too much force on tissue", N
   template <class V>
   void visit(V& v) {

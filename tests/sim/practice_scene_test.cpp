@@ -230,6 +230,41 @@ TEST(PracticeScene, SlipperyBladesDoNotLiftThePiece) {
   EXPECT_LT(lifted, 0.01);
 }
 
+// The sac is soft: pressing it with the closed jaws indents it, the pressed element following the
+// blades, with a force that grows with the depth (frictionless wet tissue: with friction and the
+// noslip pass the blades locked between elements, which slide only radially).
+TEST(PracticeScene, PressingTheSacIndentsItWithAForceGrowingWithDepth) {
+  PracticeRig rig;
+  auto& w = rig.world();
+  rig.hold(1.0);  // the sac settles under its weight
+  int e_top = 0;
+  for (int i = 0; i < w.tissue().elements; ++i) {
+    if (w.tissue_element_S(i).z() > w.tissue_element_S(e_top).z()) e_top = i;
+  }
+  const Vec3 top = w.tissue_element_S(e_top);  // on the outer surface (the sphere is inset)
+  const Vec3 settled = top;
+  rig.command(1, rig.pointing(1, Vec3(0, 0, -1), 0.0));
+  // The blade tips (8 mm past the grip point) 4 mm above the top.
+  rig.move_grip(1, top + Vec3(0, 0, 0.012), 0.05, 3.0);
+  const double f_above = w.instrument_truth(1).tissue_force_n;
+  std::vector<double> force, moved;
+  for (double depth : {0.002, 0.004, 0.006}) {
+    rig.move_grip(1, top + Vec3(0, 0, 0.008 - depth), 0.01, 1.5);
+    force.push_back(w.instrument_truth(1).tissue_force_n);
+    moved.push_back(settled.z() - w.tissue_element_S(e_top).z());
+    std::printf("sac: pressed %.0f mm: force %.2f N, the element pushed in %.1f mm\n", depth * 1e3,
+                force.back(), moved.back() * 1e3);
+  }
+  EXPECT_LT(f_above, 0.05);
+  EXPECT_GT(force[0], 0.1);
+  EXPECT_GT(force[1], force[0]);
+  EXPECT_GT(force[2], force[1]);
+  EXPECT_LT(force[2], 10.0);  // soft: the 3-N threshold is a few mm in, not a wall
+  EXPECT_GT(moved[0], 0.001);
+  EXPECT_GT(moved[2], moved[1]);
+  EXPECT_GT(moved[1], moved[0]);
+}
+
 // The 1-kHz path of the practice scene: step with a held piece, the instrument command and every
 // practice query, without an allocation.
 TEST(PracticeScene, StepCommandsAndQueriesAllocateNothing) {
