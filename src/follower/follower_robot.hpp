@@ -57,7 +57,8 @@ class FollowerRobot {
   [[nodiscard]] virtual bool write(const Fr3Vector& q_cmd_rad,
                                    const Fr3Vector& qd_cmd_rad_s) noexcept = 0;
   // The jaw command of the same cycle, 0 open … 1 closed (called before write()). An endpoint
-  // without a jaw channel ignores it (the built-in simulated FR3 has no jaw).
+  // without a jaw channel ignores it (the built-in simulated FR3 has jaws in its practice scene
+  // only).
   virtual void set_jaw(double /*jaw*/) noexcept {}
   // The articulated instrument's wrist command (pitch, yaw) of the same cycle, rad
   // (EndpointAdapter::instrument_wrist_rad); an endpoint whose instrument is straight ignores it.

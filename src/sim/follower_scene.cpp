@@ -91,7 +91,10 @@ void validate(const FollowerWorldConfig& c) {
     require(arm.insertion_depth_m > 0.0 && arm.insertion_depth_m < ins.shaft_length_m - 0.05,
             key + ".insertion_depth_m", "in (0, shaft_length_m − 0.05) m", arm.insertion_depth_m);
   }
-  if (c.practice.enabled) practice_mjcf::validate(c.practice, ins.shaft_radius_m);
+  if (c.practice.enabled) {
+    practice_mjcf::validate(c.practice, ins.shaft_radius_m,
+                            c.scene.table_center_m[2] + c.scene.table_half_size_m[2]);
+  }
   for (int k = 0; k < 3; ++k) {
     require(c.scene.phantom_radii_m[k] > 0.0, "scene.phantom_radii_m", "> 0 m",
             c.scene.phantom_radii_m[k]);
@@ -208,7 +211,7 @@ std::string follower_scene_xml(const FollowerWorldConfig& c) {
     << nums(c.scene.table_half_size_m)
     << "\" contype=\"2\" conaffinity=\"1\" rgba=\"0.35 0.45 0.4 1\"/>\n";
   if (c.practice.enabled) {
-    x << practice_mjcf::world(c.practice);
+    x << practice_mjcf::world(c.practice, c.scene.table_center_m[2] + c.scene.table_half_size_m[2]);
   } else {
     x << "<geom name=\"phantom\" type=\"ellipsoid\" pos=\"" << nums(c.scene.phantom_center_m)
       << "\" size=\"" << nums(c.scene.phantom_radii_m)

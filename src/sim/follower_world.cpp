@@ -76,24 +76,25 @@ struct FollowerWorld::Impl {
     // bench scene's straight instrument has neither.
     void set_jaw(double jaw) noexcept override {
       if (!world_->practice || !std::isfinite(jaw)) return;
-      cmd_.jaw_rad =
+      InstrumentCommand c = world_->practice->command(arm_);
+      c.jaw_rad =
           (1.0 - std::clamp(jaw, 0.0, 1.0)) * world_->config.practice.instrument.jaw_open_max_rad;
-      world_->practice->set_command(arm_, cmd_);
+      world_->practice->set_command(arm_, c);
     }
     void set_instrument_wrist(const std::array<double, 2>& pitch_yaw_rad) noexcept override {
       if (!world_->practice || !std::isfinite(pitch_yaw_rad[0]) ||
           !std::isfinite(pitch_yaw_rad[1])) {
         return;
       }
-      cmd_.wrist_pitch_rad = pitch_yaw_rad[0];
-      cmd_.wrist_yaw_rad = pitch_yaw_rad[1];
-      world_->practice->set_command(arm_, cmd_);
+      InstrumentCommand c = world_->practice->command(arm_);
+      c.wrist_pitch_rad = pitch_yaw_rad[0];
+      c.wrist_yaw_rad = pitch_yaw_rad[1];
+      world_->practice->set_command(arm_, c);
     }
 
    private:
     Impl* world_;
     int arm_;
-    InstrumentCommand cmd_;
   };
 
   FollowerWorldConfig config;

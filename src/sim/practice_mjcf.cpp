@@ -32,7 +32,7 @@ std::string hinge(const std::string& name, const char* axis, double lo, double h
 
 }  // namespace
 
-void validate(const PracticeConfig& c, double shaft_radius_m) {
+void validate(const PracticeConfig& c, double shaft_radius_m, double table_top_m) {
   const auto& i = c.instrument;
   require(i.wrist_link_m > shaft_radius_m && i.wrist_link_m < 0.05, "instrument.wrist_link_m",
           "in (shaft radius, 0.05) m", i.wrist_link_m);
@@ -65,6 +65,8 @@ void validate(const PracticeConfig& c, double shaft_radius_m) {
   require(o.board_half_size_m[0] > 0.0 && o.board_half_size_m[1] > 0.0, "objects.board_half_size_m",
           "> 0 m", std::min(o.board_half_size_m[0], o.board_half_size_m[1]));
   require(o.target_radius_m > 0.0, "objects.target_radius_m", "> 0 m", o.target_radius_m);
+  require(o.board_center_m[2] > table_top_m + 0.005, "objects.board_center_m[2]",
+          "5 mm or more above the table top (" + num(table_top_m) + " m)", o.board_center_m[2]);
   const auto& t = c.tissue;
   for (int k = 0; k < 3; ++k) {
     require(t.count[k] >= 3 && t.count[k] <= 8, "tissue.count", "in [3, 8] per axis", t.count[k]);
@@ -133,11 +135,11 @@ std::string distal(const PracticeConfig& c, const std::string& p, double shaft_l
   return x.str();
 }
 
-std::string world(const PracticeConfig& c) {
+std::string world(const PracticeConfig& c, double table_top_m) {
   std::ostringstream x;
   const auto& o = c.objects;
   const double top = o.board_center_m[2];
-  const double h = 0.5 * (top - 0.75);  // the board stands on the table top (0.75 m)
+  const double h = 0.5 * (top - table_top_m);  // the board stands on the table
   x << "<geom name=\"board\" type=\"box\" pos=\"" << num(o.board_center_m[0]) << " "
     << num(o.board_center_m[1]) << " " << num(top - h) << "\" size=\""
     << num(o.board_half_size_m[0]) << " " << num(o.board_half_size_m[1]) << " " << num(h)

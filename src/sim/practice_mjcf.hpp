@@ -14,14 +14,14 @@
 namespace openmaster::sim::practice_mjcf {
 
 // Throws std::runtime_error naming the key for a value outside its range.
-void validate(const PracticeConfig& c, double shaft_radius_m);
+void validate(const PracticeConfig& c, double shaft_radius_m, double table_top_m);
 
 // The wrist and jaw bodies, to be written inside the instrument body (frame E, shaft along z,
 // its end at z = shaft_length_m). p: the arm's name prefix ("r_" or "l_").
 std::string distal(const PracticeConfig& c, const std::string& p, double shaft_length_m,
                    double shaft_radius_m);
 // The board, pieces, target zone, liver bed and sac (inside <worldbody>).
-std::string world(const PracticeConfig& c);
+std::string world(const PracticeConfig& c, double table_top_m);
 // The <pair> lines of the practice scene's contacts (inside <contact>), besides the bench
 // scene's shaft–table and shaft–shaft pairs.
 std::string contacts(const PracticeConfig& c);

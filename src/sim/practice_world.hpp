@@ -21,6 +21,9 @@ class PracticeWorld {
   // centre sphere out of its collisions; call once.
   void resolve(mjModel* m, const std::array<int, kArms>& instrument_bodies);
   void reset(const mjModel* m, const mjData* d);
+  [[nodiscard]] const InstrumentCommand& command(int arm) const noexcept {
+    return cmd_[static_cast<std::size_t>(arm)];
+  }
   void set_command(int arm, const InstrumentCommand& cmd) noexcept {
     cmd_[static_cast<std::size_t>(arm)] = cmd;
   }
