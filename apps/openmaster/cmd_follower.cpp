@@ -511,6 +511,7 @@ void setup(CLI::App& app) {
     std::string follower_id;
     std::string commands;
     std::string endpoint;
+    std::string scene;
   };
   auto args = std::make_shared<Args>();
   app.add_option("--config", args->config, "YAML overrides (see --dump-config)");
@@ -536,6 +537,10 @@ void setup(CLI::App& app) {
                  "what drives the arms: sim (built-in simulated FR3), ros2_joint (joint targets "
                  "over ROS 2), crtk (default: config `endpoint`)")
       ->check(CLI::IsMember({"sim", "ros2_joint", "crtk"}));
+  app.add_option("--scene", args->scene,
+                 "the simulated FR3s' scene (endpoint sim): bench | practice (instruments with a "
+                 "wrist and jaws, pieces, a soft sac; default: config follower_world.practice)")
+      ->check(CLI::IsMember({"bench", "practice"}));
   app.add_flag("--dump-config", args->dump_config, "print the effective configuration and exit");
   CLI::Option* ui = app::add_live_ui_options(app, args->ui);
   app.callback([args, ui] {
@@ -558,6 +563,15 @@ void setup(CLI::App& app) {
     if (o.rt_priority > 0) o.config.dds.realtime_priority = o.rt_priority;
     if (!args->follower_id.empty()) o.config.dds.identity = args->follower_id;
     for (const auto& name : args->allow_console) o.config.allow_consoles.push_back(name);
+    if (!args->scene.empty()) o.config.follower_world.practice.enabled = args->scene == "practice";
+    if (o.config.follower_world.practice.enabled &&
+        o.config.endpoint != follower::EndpointKind::kSim) {
+      fmt::print(stderr,
+                 "openmaster follower: the practice scene is the simulated FR3s' (endpoint sim); "
+                 "endpoint {} drives other arms\n",
+                 follower::endpoint_kind_name(o.config.endpoint));
+      throw cli::ExitCode{2};
+    }
     o.unsafe_overrides = app::enforce_envelope_or_exit(o.config, named_overrides, args->config,
                                                        "openmaster follower");
     if (args->dump_config) {

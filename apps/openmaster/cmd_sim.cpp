@@ -30,6 +30,7 @@ using namespace openmaster;
 
 struct SimArgs {
   std::string scenario = "bench";
+  std::string scene = "bench";  // the simulated patient side: bench | practice
   double duration_s = 0.0;
   uint64_t seed = 1;
   std::string out;
@@ -64,6 +65,7 @@ nlohmann::json summary_json(const SimArgs& args, const session::SimSessionOption
                             const live::LiveUiStats& page_stats) {
   nlohmann::json doc = analysis::to_json(result);
   doc["scenario"] = args.scenario;
+  doc["scene"] = o.config.follower_world.practice.enabled ? "practice" : "bench";
   doc["seed"] = args.seed;
   doc["realtime_factor"] = r.realtime_factor;
   doc["simulated_s"] = r.simulated_s;
@@ -161,6 +163,7 @@ int run(const SimArgs& args) {
   o.source_dir = OPENMASTER_SOURCE_DIR;
   std::vector<std::string> named_overrides;  // the file's `unsafe_overrides:`
   if (!args.config.empty()) core::apply_file(o.config, args.config, &named_overrides);
+  if (args.scene == "practice") o.config.follower_world.practice.enabled = true;
   if (!args.inject.empty()) {
     try {
       o.config.link_fault = link::parse_fault_spec(args.inject);
@@ -253,6 +256,12 @@ const openmaster::cli::Registration kRegistration{
       sub.add_option("--scenario", args->scenario,
                      "bench | clutch | procedure | hands-on (held still, pedals up: drive it "
                      "from the --ui page)")
+          ->capture_default_str();
+      sub.add_option("--scene", args->scene,
+                     "the simulated patient side: bench (straight instruments, a rigid phantom) "
+                     "| practice (instruments with a wrist and jaws, pieces, a soft sac; "
+                     "follower_world.practice)")
+          ->check(CLI::IsMember({"bench", "practice"}))
           ->capture_default_str();
       sub.add_option(
           "--duration", args->duration_s,

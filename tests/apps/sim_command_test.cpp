@@ -115,6 +115,31 @@ TEST_F(SimCommand, AnalyzeFindsTheFollowersTrueLagForTwoLags) {
   EXPECT_NEAR(delay_for(0.200, "lag200"), intrinsic + 200.0, 5.0);
 }
 
+// The practice scene (instruments with a wrist and jaws, pieces, a soft sac) under a whole
+// session: the adapters and RCM controllers track as in the bench scene, and the summary says
+// which scene it was. The follower command takes the scene for its simulated FR3s only.
+TEST_F(SimCommand, PracticeSceneRunsAWholeSessionAndOnlyOnTheSimulatedFollower) {
+  const fs::path out = dir("practice");
+  const Result r = sim("--scene practice --scenario bench --duration 4 --seed 2", out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json s = load(out / "summary.json");
+  EXPECT_EQ(s["scene"], "practice");
+  for (const char* side : {"right", "left"}) {
+    const double delay = s[side]["delay_ms"].get<double>();
+    EXPECT_GT(delay, 150.0) << side;
+    EXPECT_LT(delay, 300.0) << side;
+    EXPECT_LT(s[side]["rcm_deviation_mm"]["p99"].get<double>(), 0.5) << side;
+  }
+  const Result bad = sim("--scene surgery", dir("practice_bad"));
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.output.find("--scene"), std::string::npos) << bad.output;
+  const Result f =
+      run(std::string(OPENMASTER_EXE) + " follower --scene practice --endpoint crtk --dump-config");
+  EXPECT_EQ(f.exit_code, 2) << f.output;
+  EXPECT_NE(f.output.find("the practice scene is the simulated FR3s'"), std::string::npos)
+      << f.output;
+}
+
 TEST_F(SimCommand, BadArgumentsAreClearErrors) {
   const Result r = sim("--scenario surgery", dir("bad"));
   EXPECT_NE(r.exit_code, 0);
