@@ -10,10 +10,10 @@
 // jaw b towards −x. A jaw's angle is 0 where the two inner faces meet; a command of 0 (closed)
 // pinches whatever is between them with the jaw drive's torque limit (the grasp is held by contact
 // friction only, nothing is welded). Every instrument joint is a position servo with a torque
-// limit and damping, so its speed is bounded (the rate limits below are what the drive reaches
-// at its torque limit against its damping).
+// limit and damping, so its speed is bounded: its top speed is the torque limit over the damping.
 //
-// Units SI, angles rad; positions in the scene frame S (z up; the table top at 0.75 m).
+// Units SI, angles rad; positions in the scene frame S (z up; the bench scene's table top at
+// 0.75 m, and the board stands on the table).
 #include <array>
 #include <string>
 
@@ -35,7 +35,7 @@ struct PracticeInstrumentConfig {
   double wrist_damping_nms = 0.06;
   double wrist_armature = 2e-4;  // kg·m²
   double jaw_kp_nm_per_rad = 1.0;
-  double jaw_tau_max_nm = 0.04;    // ≈ 3 N of pinch 13 mm from the hinge
+  double jaw_tau_max_nm = 0.04;    // ≈ 2.5-3 N of pinch per blade 13-16 mm from the hinge
   double jaw_damping_nms = 0.016;  // top speed tau_max / damping = 2.5 rad/s
   double jaw_armature = 1e-4;      // kg·m²
   double jaw_friction = 1.0;       // sliding friction of the blades' faces
