@@ -160,16 +160,30 @@ TEST_F(Sides, SimConsoleAndFollowerRecordTheSameChannelsWithTheSameMeaning) {
       EXPECT_EQ(fol.at(topic).messages, 0) << topic << ": a console channel";
     }
   }
-  // Both follower recordings analyse the same way: tracking for both hands.
+  // Both follower recordings analyse the same way: tracking for both hands. The DDS follower runs
+  // on the wall clock without real-time priority here: beside the suite's fuzzers its stream went
+  // stale once in a CI run, and a hand held from then on leaves a target that is the measured tip
+  // (fitted delay 5 ms). The follower's event log says so (reason=stale_stream); then that
+  // recording's delay is not a tracking figure. The stale hold itself is DdsSession's subject
+  // (with the machine-stall proof); everything else is checked here either way.
+  const std::string follower_log = follower.log();
+  const bool stale_hold = follower_log.find("reason=stale_stream") != std::string::npos;
+  if (stale_hold) {
+    std::printf("the DDS follower held a hand on a stale stream (its log):\n%s\n",
+                follower_log.c_str());
+  }
   for (const fs::path& rec : {sim_dir / "session.mcap", fol_dir / "session.mcap"}) {
     const fs::path out = dir_ / ("analysis_" + rec.parent_path().filename().string());
     const Result r = openmaster("analyze '" + rec.string() + "' --out '" + out.string() + "'");
     ASSERT_EQ(r.exit_code, 0) << r.output;
     const auto j = load(out / "summary.json");
+    const bool tracked = rec.parent_path() != fol_dir || !stale_hold;
     for (const char* side : {"right", "left"}) {
       EXPECT_TRUE(j[side]["has_master"].get<bool>()) << rec << " " << side;
       EXPECT_TRUE(j[side]["has_follower"].get<bool>()) << rec << " " << side;
-      EXPECT_GT(j[side]["delay_ms"].get<double>(), 100.0) << rec << " " << side;
+      if (tracked) {
+        EXPECT_GT(j[side]["delay_ms"].get<double>(), 100.0) << rec << " " << side;
+      }
       EXPECT_LT(j[side]["rcm_deviation_mm"]["max"].get<double>(), 1.0) << rec << " " << side;
     }
   }
