@@ -350,6 +350,83 @@ void place_rows(const ColumnInfo& info, const std::vector<uint32_t>& reps,
   }
 }
 
+// One data page (v1 or v2) of a chunk: its repetition and definition levels into reps and defs,
+// and where its values' bytes are (in `page`, decompressed, or in `data` for an uncompressed v2).
+struct DataPage {
+  std::size_t n = 0;  // levels (values including nulls)
+  int encoding = 0;   // of the values
+  const uint8_t* values = nullptr;
+  std::size_t values_size = 0;
+};
+
+DataPage read_data_page(const fmt::PageHeader& h, const ColumnInfo& info, Codec codec,
+                        const uint8_t* data, std::size_t csize, std::size_t usize, int rep_width,
+                        int def_width, std::vector<uint8_t>& page, std::vector<uint32_t>& reps,
+                        std::vector<uint32_t>& defs) {
+  DataPage out;
+  reps.clear();
+  defs.clear();
+  if (h.type == fmt::PageType::DATA_PAGE) {
+    if (!h.__isset.data_page_header) throw DecodeError("no data page header");
+    const auto& dh = h.data_page_header;
+    if (dh.num_values < 0) throw DecodeError("negative value count");
+    const auto n = static_cast<std::size_t>(dh.num_values);
+    out.n = n;
+    out.encoding = dh.encoding;
+    detail::decompress(codec, data, csize, usize, page);
+    std::size_t p = 0;
+    auto levels_v1 = [&](int width, int max, int enc, std::vector<uint32_t>& dst,
+                         const char* what) {
+      if (width == 0) return;
+      if (enc != fmt::Encoding::RLE) {
+        throw DecodeError(std::string(what) + " levels in " + encoding_name(enc) +
+                          " (RLE expected)");
+      }
+      if (page.size() - p < 4) throw DecodeError(std::string(what) + " levels cut off");
+      const uint32_t len = load<uint32_t>(page.data() + p);
+      p += 4;
+      if (len > page.size() - p) {
+        throw DecodeError(std::string(what) + " levels of " + std::to_string(len) +
+                          " bytes run past the page");
+      }
+      detail::rle_decode(page.data() + p, len, width, n, static_cast<uint32_t>(max), dst);
+      p += len;
+    };
+    levels_v1(rep_width, info.max_repetition, dh.repetition_level_encoding, reps, "repetition");
+    levels_v1(def_width, info.max_definition, dh.definition_level_encoding, defs, "definition");
+    out.values = page.data() + p;
+    out.values_size = page.size() - p;
+    return out;
+  }
+  if (!h.__isset.data_page_header_v2) throw DecodeError("no data page v2 header");
+  const auto& dh = h.data_page_header_v2;
+  if (dh.num_values < 0 || dh.repetition_levels_byte_length < 0 ||
+      dh.definition_levels_byte_length < 0) {
+    throw DecodeError("negative count or level length");
+  }
+  const auto n = static_cast<std::size_t>(dh.num_values);
+  out.n = n;
+  out.encoding = dh.encoding;
+  const auto rl = static_cast<std::size_t>(dh.repetition_levels_byte_length);
+  const auto dl = static_cast<std::size_t>(dh.definition_levels_byte_length);
+  if (rl + dl > csize || rl + dl > usize) {
+    throw DecodeError("levels of " + std::to_string(rl + dl) + " bytes exceed the page");
+  }
+  if (rep_width > 0) {
+    detail::rle_decode(data, rl, rep_width, n, static_cast<uint32_t>(info.max_repetition), reps);
+  }
+  if (def_width > 0) {
+    detail::rle_decode(data + rl, dl, def_width, n, static_cast<uint32_t>(info.max_definition),
+                       defs);
+  }
+  const bool compressed = !dh.__isset.is_compressed || dh.is_compressed;
+  detail::decompress(compressed ? codec : Codec::kUncompressed, data + rl + dl, csize - rl - dl,
+                     usize - rl - dl, page);
+  out.values = page.data();
+  out.values_size = page.size();
+  return out;
+}
+
 }  // namespace
 
 struct Reader::Impl {
@@ -670,73 +747,9 @@ Column Reader::Impl::read_chunk(int rg, int column) const {
       }
 
       // Levels, then the values' bytes.
-      std::size_t n = 0;
-      const uint8_t* vp = nullptr;
-      std::size_t vn = 0;
-      int encoding = 0;
-      reps.clear();
-      defs.clear();
-      if (h.type == fmt::PageType::DATA_PAGE) {
-        if (!h.__isset.data_page_header) throw DecodeError("no data page header");
-        const auto& dh = h.data_page_header;
-        if (dh.num_values < 0) throw DecodeError("negative value count");
-        n = static_cast<std::size_t>(dh.num_values);
-        encoding = dh.encoding;
-        detail::decompress(codec, data, csize, usize, page);
-        std::size_t p = 0;
-        auto levels_v1 = [&](int width, int max, int enc, std::vector<uint32_t>& dst,
-                             const char* what) {
-          if (width == 0) return;
-          if (enc != fmt::Encoding::RLE) {
-            throw DecodeError(std::string(what) + " levels in " + encoding_name(enc) +
-                              " (RLE expected)");
-          }
-          if (page.size() - p < 4) throw DecodeError(std::string(what) + " levels cut off");
-          const uint32_t len = load<uint32_t>(page.data() + p);
-          p += 4;
-          if (len > page.size() - p) {
-            throw DecodeError(std::string(what) + " levels of " + std::to_string(len) +
-                              " bytes run past the page");
-          }
-          detail::rle_decode(page.data() + p, len, width, n, static_cast<uint32_t>(max), dst);
-          p += len;
-        };
-        levels_v1(rep_width, info.max_repetition, dh.repetition_level_encoding, reps, "repetition");
-        levels_v1(def_width, info.max_definition, dh.definition_level_encoding, defs, "definition");
-        vp = page.data() + p;
-        vn = page.size() - p;
-      } else {
-        if (!h.__isset.data_page_header_v2) throw DecodeError("no data page v2 header");
-        const auto& dh = h.data_page_header_v2;
-        if (dh.num_values < 0 || dh.repetition_levels_byte_length < 0 ||
-            dh.definition_levels_byte_length < 0) {
-          throw DecodeError("negative count or level length");
-        }
-        n = static_cast<std::size_t>(dh.num_values);
-        encoding = dh.encoding;
-        const auto rl = static_cast<std::size_t>(dh.repetition_levels_byte_length);
-        const auto dl = static_cast<std::size_t>(dh.definition_levels_byte_length);
-        if (rl + dl > csize || rl + dl > usize) {
-          throw DecodeError("levels of " + std::to_string(rl + dl) + " bytes exceed the page");
-        }
-        if (rep_width > 0) {
-          detail::rle_decode(data, rl, rep_width, n, static_cast<uint32_t>(info.max_repetition),
-                             reps);
-        }
-        if (def_width > 0) {
-          detail::rle_decode(data + rl, dl, def_width, n,
-                             static_cast<uint32_t>(info.max_definition), defs);
-        }
-        const bool compressed = !dh.__isset.is_compressed || dh.is_compressed;
-        if (compressed && codec != Codec::kUncompressed) {
-          detail::decompress(codec, data + rl + dl, csize - rl - dl, usize - rl - dl, page);
-        } else {
-          detail::decompress(Codec::kUncompressed, data + rl + dl, csize - rl - dl, usize - rl - dl,
-                             page);
-        }
-        vp = page.data();
-        vn = page.size();
-      }
+      const DataPage dp = read_data_page(h, info, codec, data, csize, usize, rep_width, def_width,
+                                         page, reps, defs);
+      const std::size_t n = dp.n;
       if (static_cast<int64_t>(n) > m.num_values - levels) {
         throw DecodeError("the page holds more values than the chunk");
       }
@@ -747,7 +760,8 @@ Column Reader::Impl::read_chunk(int rg, int column) const {
             std::count(defs.begin(), defs.end(), static_cast<uint32_t>(info.max_definition)));
       }
       vals = make_column(info.spec.type);
-      decode_values(encoding, vp, vn, present, have_dict ? &dict : nullptr, vals, indices);
+      decode_values(dp.encoding, dp.values, dp.values_size, present, have_dict ? &dict : nullptr,
+                    vals, indices);
 
       place_rows(info, reps, defs, n, present, vals, out, nulls);
       levels += static_cast<int64_t>(n);

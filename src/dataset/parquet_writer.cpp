@@ -260,6 +260,65 @@ Dictionary choose_dictionary(const Column& c, const std::vector<std::size_t>& pr
   return d;
 }
 
+// Levels, nulls and rows of one data page.
+struct PageCounts {
+  std::size_t levels = 0;
+  std::size_t nulls = 0;
+  std::size_t rows = 0;
+};
+
+// One data page's header and payload (v1: length-prefixed levels and the values, compressed
+// together; v2: the levels as they are, then the compressed values), per opt.data_page_version.
+// Returns the payload to write after the header (body or packed).
+const std::string& frame_data_page(const WriterOptions& opt, const PageCounts& k,
+                                   fmt::Encoding::type enc, const fmt::Statistics* stats,
+                                   bool has_reps, bool has_defs, const std::string& rep_bytes,
+                                   const std::string& def_bytes, const std::string& values,
+                                   std::string& body, std::string& packed, fmt::PageHeader& h) {
+  if (opt.data_page_version == 2) {
+    detail::compress(opt.codec, values, packed, opt.zstd_level);
+    body.clear();
+    body.append(rep_bytes).append(def_bytes).append(packed);
+    h.type = fmt::PageType::DATA_PAGE_V2;
+    h.uncompressed_page_size =
+        static_cast<int32_t>(rep_bytes.size() + def_bytes.size() + values.size());
+    h.compressed_page_size = static_cast<int32_t>(body.size());
+    fmt::DataPageHeaderV2 dh;
+    dh.num_values = static_cast<int32_t>(k.levels);
+    dh.num_nulls = static_cast<int32_t>(k.nulls);
+    dh.num_rows = static_cast<int32_t>(k.rows);
+    dh.encoding = enc;
+    dh.definition_levels_byte_length = static_cast<int32_t>(def_bytes.size());
+    dh.repetition_levels_byte_length = static_cast<int32_t>(rep_bytes.size());
+    dh.__set_is_compressed(opt.codec != Codec::kUncompressed);
+    if (stats != nullptr) dh.__set_statistics(*stats);
+    h.__set_data_page_header_v2(dh);
+    return body;
+  }
+  body.clear();
+  if (has_reps) {
+    detail::put_le(static_cast<uint32_t>(rep_bytes.size()), body);
+    body.append(rep_bytes);
+  }
+  if (has_defs) {
+    detail::put_le(static_cast<uint32_t>(def_bytes.size()), body);
+    body.append(def_bytes);
+  }
+  body.append(values);
+  detail::compress(opt.codec, body, packed, opt.zstd_level);
+  h.type = fmt::PageType::DATA_PAGE;
+  h.uncompressed_page_size = static_cast<int32_t>(body.size());
+  h.compressed_page_size = static_cast<int32_t>(packed.size());
+  fmt::DataPageHeader dh;
+  dh.num_values = static_cast<int32_t>(k.levels);
+  dh.encoding = enc;
+  dh.definition_level_encoding = fmt::Encoding::RLE;
+  dh.repetition_level_encoding = fmt::Encoding::RLE;
+  if (stats != nullptr) dh.__set_statistics(*stats);
+  h.__set_data_page_header(dh);
+  return packed;
+}
+
 }  // namespace
 
 struct Writer::Impl {
@@ -377,51 +436,13 @@ fmt::ColumnChunk Writer::Impl::write_chunk(const ColumnSpec& spec, const Column&
         ps.__set_max_value(mx);
       }
     }
-    fmt::PageHeader h;
     const fmt::Encoding::type enc = use_dict ? fmt::Encoding::RLE_DICTIONARY : fmt::Encoding::PLAIN;
-    if (opt.data_page_version == 2) {
-      detail::compress(opt.codec, values, packed, opt.zstd_level);
-      body.clear();
-      body.append(rep_bytes).append(def_bytes).append(packed);
-      h.type = fmt::PageType::DATA_PAGE_V2;
-      h.uncompressed_page_size =
-          static_cast<int32_t>(rep_bytes.size() + def_bytes.size() + values.size());
-      h.compressed_page_size = static_cast<int32_t>(body.size());
-      fmt::DataPageHeaderV2 dh;
-      dh.num_values = static_cast<int32_t>(n);
-      dh.num_nulls = static_cast<int32_t>(n - (v1 - v0));
-      dh.num_rows = static_cast<int32_t>(r1 - r0);
-      dh.encoding = enc;
-      dh.definition_levels_byte_length = static_cast<int32_t>(def_bytes.size());
-      dh.repetition_levels_byte_length = static_cast<int32_t>(rep_bytes.size());
-      dh.__set_is_compressed(opt.codec != Codec::kUncompressed);
-      if (opt.statistics) dh.__set_statistics(ps);
-      h.__set_data_page_header_v2(dh);
-      emit(h, body);
-    } else {
-      body.clear();
-      if (max_rep > 0) {
-        detail::put_le(static_cast<uint32_t>(rep_bytes.size()), body);
-        body.append(rep_bytes);
-      }
-      if (max_def > 0) {
-        detail::put_le(static_cast<uint32_t>(def_bytes.size()), body);
-        body.append(def_bytes);
-      }
-      body.append(values);
-      detail::compress(opt.codec, body, packed, opt.zstd_level);
-      h.type = fmt::PageType::DATA_PAGE;
-      h.uncompressed_page_size = static_cast<int32_t>(body.size());
-      h.compressed_page_size = static_cast<int32_t>(packed.size());
-      fmt::DataPageHeader dh;
-      dh.num_values = static_cast<int32_t>(n);
-      dh.encoding = enc;
-      dh.definition_level_encoding = fmt::Encoding::RLE;
-      dh.repetition_level_encoding = fmt::Encoding::RLE;
-      if (opt.statistics) dh.__set_statistics(ps);
-      h.__set_data_page_header(dh);
-      emit(h, packed);
-    }
+    const PageCounts counts{n, n - (v1 - v0), r1 - r0};
+    fmt::PageHeader h;
+    const std::string& payload =
+        frame_data_page(opt, counts, enc, opt.statistics ? &ps : nullptr, max_rep > 0, max_def > 0,
+                        rep_bytes, def_bytes, values, body, packed, h);
+    emit(h, payload);
     r0 = r1;
     v0 = v1;
   }
