@@ -592,11 +592,6 @@ Vec3 FollowerWorld::tissue_element_S(int i) const {
   return p.element(impl_->d, element_index(p, i));
 }
 
-Vec3 FollowerWorld::tissue_element_rest_S(int i) const {
-  const PracticeWorld& p = practice_of(impl_->practice);
-  return p.element_rest(element_index(p, i));
-}
-
 int FollowerWorld::position_size() const { return impl_->m->nq; }
 void FollowerWorld::copy_positions(double* out) const {
   std::memcpy(out, impl_->d->qpos, sizeof(double) * static_cast<std::size_t>(impl_->m->nq));

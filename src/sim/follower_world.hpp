@@ -280,10 +280,9 @@ class FollowerWorld {
   [[nodiscard]] int piece_count() const;
   [[nodiscard]] PieceTruth piece(int k) const;
   [[nodiscard]] TissueTruth tissue() const;
-  // Tissue element i (0 … tissue().elements − 1) in S, m, and where it rested at reset: the
-  // element's body, on the sac's outer surface (its sphere is inset by its radius).
+  // Tissue element i (0 … tissue().elements − 1) in S, m: the element's body, on the sac's outer
+  // surface (its sphere is inset by its radius).
   [[nodiscard]] Vec3 tissue_element_S(int i) const;
-  [[nodiscard]] Vec3 tissue_element_rest_S(int i) const;
 
   // Full simulator position state (MuJoCo qpos), e.g. for determinism checks.
   [[nodiscard]] int position_size() const;

@@ -42,9 +42,6 @@ class PracticeWorld {
     const mjtNum* p = d->xpos + 3 * tissue_body_[static_cast<std::size_t>(i)];
     return {p[0], p[1], p[2]};
   }
-  [[nodiscard]] const Vec3& element_rest(int i) const {
-    return tissue_rest_S_[static_cast<std::size_t>(i)];
-  }
 
  private:
   struct ArmIds {
