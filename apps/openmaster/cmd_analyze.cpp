@@ -60,6 +60,10 @@ analysis::SessionAnalysis analyze_streamed(
       sections->push_back(analysis::render_hand_html(result.hands.back(), hand, reference));
     }
   }
+  if (stream.session().practice.any()) {
+    result.has_task = true;
+    result.task = analysis::analyze_task(stream.session().practice);
+  }
   return result;
 }
 

@@ -121,6 +121,11 @@ void run(const Options& o) {
     if (!session::parse_scenario(o.scenario, ro.scenario)) {
       throw std::invalid_argument("emulate: unknown --scenario " + o.scenario);
     }
+    if (ro.scenario == session::Scenario::kPractice) {
+      throw std::invalid_argument(
+          "emulate: --scenario practice needs the practice scene's truth, which only `sim` has "
+          "(drive a practice follower from this console with hands-on instead)");
+    }
     ro.seed = o.seed;
     ro.duration_s = o.duration_s > 0 ? o.duration_s : 600.0;
     ro.truth_path = o.truth;

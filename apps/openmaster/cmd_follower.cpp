@@ -431,7 +431,9 @@ int run_follower(const Options& o) {
       meta["endpoint"] = follower::endpoint_kind_name(cfg.endpoint);
       meta["devices"] = "external";
     }
-    rec.emplace(fs::path(o.out) / "session.mcap", source_dir, meta, /*lossless=*/false);
+    rec.emplace(
+        fs::path(o.out) / "session.mcap", source_dir, meta, /*lossless=*/false,
+        /*practice=*/side.world().practice() && side.endpoint() == follower::EndpointKind::kSim);
     side.record_to(&*rec, 0, /*record_master=*/true);
   }
   if (live) {

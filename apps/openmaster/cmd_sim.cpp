@@ -152,7 +152,8 @@ int run(const SimArgs& args) {
   session::SimSessionOptions o;
   if (!session::parse_scenario(args.scenario, o.scenario)) {
     fmt::print(stderr,
-               "openmaster sim: --scenario {}: expected bench, clutch, procedure or hands-on\n",
+               "openmaster sim: --scenario {}: expected bench, clutch, procedure, hands-on or "
+               "practice\n",
                args.scenario);
     return 2;
   }
@@ -163,7 +164,9 @@ int run(const SimArgs& args) {
   o.source_dir = OPENMASTER_SOURCE_DIR;
   std::vector<std::string> named_overrides;  // the file's `unsafe_overrides:`
   if (!args.config.empty()) core::apply_file(o.config, args.config, &named_overrides);
-  if (args.scene == "practice") o.config.follower_world.practice.enabled = true;
+  if (args.scene == "practice" || o.scenario == session::Scenario::kPractice) {
+    o.config.follower_world.practice.enabled = true;
+  }
   if (!args.inject.empty()) {
     try {
       o.config.link_fault = link::parse_fault_spec(args.inject);
@@ -255,7 +258,8 @@ const openmaster::cli::Registration kRegistration{
       auto args = std::make_shared<SimArgs>();
       sub.add_option("--scenario", args->scenario,
                      "bench | clutch | procedure | hands-on (held still, pedals up: drive it "
-                     "from the --ui page)")
+                     "from the --ui page) | practice (the practice scene's pick-and-place and "
+                     "retraction by a scripted operator; with --ui, by you)")
           ->capture_default_str();
       sub.add_option("--scene", args->scene,
                      "the simulated patient side: bench (straight instruments, a rigid phantom) "

@@ -132,8 +132,56 @@ SessionAnalysis analyze_session(const SessionData& data, const AnalysisOptions& 
   out.notes = data.notes;
   out.true_follower_lag_s = data.true_follower_lag_s;
   for (const HandData& hand : data.hands) out.hands.push_back(analyze_hand(hand, options));
+  if (data.practice.any()) {
+    out.has_task = true;
+    out.task = analyze_task(data.practice);
+  }
   return out;
 }
+
+namespace {
+
+nlohmann::json task_json(const TaskMetrics& t) {
+  nlohmann::json j;
+  nlohmann::json tasks = nlohmann::json::array();
+  for (const TaskRecord& r : t.tasks) {
+    nlohmann::json k{{"name", r.name},
+                     {"arm", r.arm},
+                     {"completed", r.completed},
+                     {"started_s", r.started_s},
+                     {"completed_s", r.completed_s},
+                     {"time_s", r.time_s()}};
+    if (r.name == "pick_and_place") {
+      k["piece"] = r.piece;
+      k["attempts"] = r.attempts;
+      k["max_lift_mm"] = r.max_lift_m * 1e3;
+    } else {
+      k["max_displacement_mm"] = r.max_displacement_m * 1e3;
+      k["peak_force_n"] = r.peak_force_n;
+      k["force_ok"] = r.force_ok;
+    }
+    tasks.push_back(k);
+  }
+  j["tasks"] = tasks;
+  j["completed"] = t.completed;
+  j["grasp_attempts"] = t.grasp_attempts;
+  j["grasp_successes"] = t.grasp_successes;
+  j["objects_dropped"] = t.objects_dropped;
+  j["tissue_force_n"] = {{"peak", t.tissue_force_peak_n},
+                         {"mean_in_contact", t.tissue_force_mean_n}};
+  j["force_threshold_n"] = t.force_threshold_n;
+  j["time_over_force_threshold_s"] = t.time_over_threshold_s;
+  j["retraction_target_mm"] = t.retraction_target_m * 1e3;
+  j["instrument_collisions"] = t.instrument_collisions;
+  nlohmann::json closures = nlohmann::json::object();
+  for (std::size_t a = 0; a < t.arms.size() && a < t.jaw_closures.size(); ++a) {
+    closures[t.arms[a]] = t.jaw_closures[a];
+  }
+  j["jaw_closures"] = closures;
+  return j;
+}
+
+}  // namespace
 
 nlohmann::json in_vivo_json(const HandAnalysis& a) {
   const InVivo& v = a.in_vivo;
@@ -338,6 +386,7 @@ nlohmann::json to_json(const SessionAnalysis& analysis, const ReferenceCompariso
     }
     doc["reference"] = r;
   }
+  if (analysis.has_task) doc["task"] = task_json(analysis.task);
   return doc;
 }
 
@@ -395,6 +444,27 @@ std::string render_table(const SessionAnalysis& analysis) {
           "protection events {}\n",
           a.wrist.duty * 100, a.wrist.copper_loss_w, a.wrist.max_temp_c, a.wrist.protection_events);
     }
+  }
+  if (analysis.has_task) {
+    const TaskMetrics& t = analysis.task;
+    out += fmt::format("── practice tasks: {} of {} completed ──\n", t.completed, t.tasks.size());
+    for (const TaskRecord& r : t.tasks) {
+      const std::string what =
+          r.name == "pick_and_place"
+              ? fmt::format("pick-and-place piece {} ({}): lifted {:.1f} mm, {} attempt(s)",
+                            r.piece, r.arm, r.max_lift_m * 1e3, r.attempts)
+              : fmt::format("retraction ({}): displaced {:.1f} mm, peak force {:.2f} N{}", r.arm,
+                            r.max_displacement_m * 1e3, r.peak_force_n,
+                            r.force_ok ? "" : " (over the threshold)");
+      out += r.completed ? fmt::format("  {:<66} done in {:5.1f} s\n", what, r.time_s())
+                         : fmt::format("  {:<66} not completed\n", what);
+    }
+    out += fmt::format(
+        "  grasps {}/{}   dropped {}   tissue force peak {:.2f} N mean {:.2f} N, {:.2f} s over "
+        "{:.1f} N   instrument collisions {}\n",
+        t.grasp_successes, t.grasp_attempts, t.objects_dropped, t.tissue_force_peak_n,
+        t.tissue_force_mean_n, t.time_over_threshold_s, t.force_threshold_n,
+        t.instrument_collisions);
   }
   for (const auto& n : analysis.notes) out += "note: " + n + "\n";
   return out;
@@ -636,6 +706,20 @@ std::string assemble_html(const SessionAnalysis& analysis, const std::vector<std
   };
   for (const auto& n : analysis.notes) body += "<p class=\"note\">" + html_escape(n) + "</p>\n";
   for (const std::string& h : hands) body += h;
+  if (analysis.has_task && !analysis.task.plot_t_s.empty()) {
+    const TaskMetrics& t = analysis.task;
+    section("Practice tasks");
+    SvgPlot f("Tissue contact force (the larger of the instruments')", "time (s)", "force (N)");
+    f.line(t.plot_t_s, t.plot_force_n, kColors[0], "force");
+    if (t.force_threshold_n > 0.0) f.hline(t.force_threshold_n, "#c00", "threshold");
+    body += f.render();
+    std::vector<double> mm;
+    for (double d : t.plot_displacement_m) mm.push_back(d * 1e3);
+    SvgPlot d("Sac displacement (largest element)", "time (s)", "displacement (mm)");
+    d.line(t.plot_t_s, mm, kColors[4], "displacement");
+    if (t.retraction_target_m > 0.0) d.hline(t.retraction_target_m * 1e3, "#080", "target");
+    body += d.render();
+  }
   if (reference != nullptr && !reference->hands.empty()) {
     section("Operator-side metrics against the reference");
     for (std::size_t hi = 0; hi < reference->hands.size(); ++hi) {

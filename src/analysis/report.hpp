@@ -10,6 +10,7 @@
 #include "analysis/invivo.hpp"
 #include "analysis/metrics.hpp"
 #include "analysis/series.hpp"
+#include "analysis/task.hpp"
 #include "analysis/tracking.hpp"
 
 namespace openmaster::analysis {
@@ -54,6 +55,8 @@ struct SessionAnalysis {
   std::vector<HandAnalysis> hands;
   std::vector<std::string> notes;
   double true_follower_lag_s = -1.0;
+  bool has_task = false;  // a practice-scene recording: task metrics (analysis/task.hpp)
+  TaskMetrics task;
 };
 
 SessionAnalysis analyze_session(const SessionData& data, const AnalysisOptions& options = {});

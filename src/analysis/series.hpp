@@ -132,9 +132,38 @@ struct HandData {
   [[nodiscard]] bool has_wrist() const { return wrist.t_ns.size() > 1; }
 };
 
+// The practice scene (recorded only when the follower ran it), frame S = the follower scene.
+struct InstrumentSeries {  // per arm, 100 Hz
+  std::vector<int64_t> t_ns;
+  std::vector<double> jaw_command_rad;
+  std::vector<double> jaw_rad;  // mean opening of the two jaws
+  std::vector<Eigen::Vector3d> grip_S_m;
+  std::vector<double> pinch_force_n;
+  std::vector<double> tissue_force_n;
+  std::vector<int8_t> held_piece;  // −1 none
+  std::vector<uint8_t> touches_other;
+  [[nodiscard]] std::size_t size() const { return t_ns.size(); }
+};
+struct PracticeData {
+  std::vector<std::string> arms;             // "right", "left": sides with an instrument channel
+  std::vector<InstrumentSeries> instrument;  // per arm, same order
+  // Pieces (50 Hz): per sample, every piece's centre and in-target flag.
+  std::vector<int64_t> objects_t_ns;
+  std::vector<std::vector<Eigen::Vector3d>> piece_S_m;  // [sample][piece]
+  std::vector<std::vector<uint8_t>> piece_in_target;    // [sample][piece]
+  double board_top_m = 0.0, piece_half_size_m = 0.0, target_radius_m = 0.0;
+  Eigen::Vector2d target_center_m = Eigen::Vector2d::Zero();
+  // Tissue (50 Hz).
+  std::vector<int64_t> tissue_t_ns;
+  std::vector<double> tissue_max_displacement_m;
+  double force_threshold_n = 0.0, retraction_target_m = 0.0;
+  [[nodiscard]] bool any() const { return !instrument.empty() || !objects_t_ns.empty(); }
+};
+
 struct SessionData {
   std::vector<HandData> hands;
-  std::vector<std::string> notes;     // what was missing or cut (truncated file, absent channels)
+  PracticeData practice;           // empty unless the recording has the practice scene's channels
+  std::vector<std::string> notes;  // what was missing or cut (truncated file, absent channels)
   double true_follower_lag_s = -1.0;  // simulation ground truth if known (metadata)
 };
 

@@ -25,7 +25,20 @@ namespace {
 
 namespace ses = record::session;
 
-enum class Kind { kIgnored, kMaster, kTarget, kReceived, kFollower, kWrist, kClutch, kTruth };
+enum class Kind {
+  kIgnored,
+  kMaster,
+  kTarget,
+  kReceived,
+  kFollower,
+  kWrist,
+  kClutch,
+  kTruth,
+  // The practice scene's (into SessionData::practice; Route::hand = the arm's index there).
+  kInstrument,
+  kSceneObjects,
+  kSceneTissue,
+};
 
 struct Route {
   std::size_t hand = 0;
@@ -55,6 +68,9 @@ void reserve_series(HandData& hand, Kind kind, std::size_t n) {
       break;
     case Kind::kClutch:  // pedal transitions only: a handful
     case Kind::kIgnored:
+    case Kind::kInstrument:  // into SessionData::practice
+    case Kind::kSceneObjects:
+    case Kind::kSceneTissue:
       break;
   }
 }
@@ -185,6 +201,9 @@ bool append_message(HandData& hand, Kind kind, const record::McapMessageView& ms
                     bool analysis_only) {
   switch (kind) {
     case Kind::kIgnored:
+    case Kind::kInstrument:  // append_practice()
+    case Kind::kSceneObjects:
+    case Kind::kSceneTissue:
       return true;
     case Kind::kMaster: {
       link::MasterState s;
@@ -275,6 +294,58 @@ bool append_message(HandData& hand, Kind kind, const record::McapMessageView& ms
   return true;
 }
 
+// Appends one practice-scene message; false when its payload does not decode.
+bool append_practice(PracticeData& p, const Route& route, const record::McapMessageView& msg) {
+  switch (route.kind) {
+    case Kind::kInstrument: {
+      record::InstrumentStateMsg m;
+      if (!decode_cdr(msg.data, m)) return false;
+      InstrumentSeries& s = p.instrument[route.hand];
+      s.t_ns.push_back(m.stamp_ns);
+      s.jaw_command_rad.push_back(m.jaw_command_rad);
+      s.jaw_rad.push_back(0.5 * (m.jaw_a_rad + m.jaw_b_rad));
+      s.grip_S_m.emplace_back(m.grip_position_m[0], m.grip_position_m[1], m.grip_position_m[2]);
+      s.pinch_force_n.push_back(m.pinch_force_n);
+      s.tissue_force_n.push_back(m.tissue_force_n);
+      s.held_piece.push_back(m.held_piece);
+      s.touches_other.push_back(m.touches_other_instrument ? 1 : 0);
+      return true;
+    }
+    case Kind::kSceneObjects: {
+      record::PracticeObjectsMsg m;
+      if (!decode_cdr(msg.data, m)) return false;
+      p.objects_t_ns.push_back(m.stamp_ns);
+      auto& pos = p.piece_S_m.emplace_back();
+      auto& in = p.piece_in_target.emplace_back();
+      for (std::size_t k = 0; k < m.pieces; ++k) {
+        const auto& x = m.piece_position_m[k];
+        pos.emplace_back(x[0], x[1], x[2]);
+        in.push_back(m.piece_in_target[k] ? 1 : 0);
+      }
+      p.board_top_m = m.board_center_m[2];
+      p.piece_half_size_m = m.piece_half_size_m;
+      p.target_radius_m = m.target_radius_m;
+      p.target_center_m = {m.target_center_m[0], m.target_center_m[1]};
+      return true;
+    }
+    case Kind::kSceneTissue: {
+      record::TissueStateMsg m;
+      if (!decode_cdr(msg.data, m)) return false;
+      p.tissue_t_ns.push_back(m.stamp_ns);
+      p.tissue_max_displacement_m.push_back(m.max_displacement_m);
+      p.force_threshold_n = m.force_threshold_n;
+      p.retraction_target_m = m.retraction_target_m;
+      return true;
+    }
+    default:
+      return true;
+  }
+}
+
+bool is_practice(Kind k) {
+  return k == Kind::kInstrument || k == Kind::kSceneObjects || k == Kind::kSceneTissue;
+}
+
 }  // namespace
 
 namespace {
@@ -282,6 +353,7 @@ namespace {
 // Channel id → where its messages go (a vector: one look-up per message).
 struct Routing {
   std::vector<HandData> hands;
+  PracticeData practice;
   std::vector<Route> by_channel;  // index = channel id
   [[nodiscard]] const Route* find(uint16_t id) const {
     return id < by_channel.size() && by_channel[id].kind != Kind::kIgnored ? &by_channel[id]
@@ -306,8 +378,22 @@ Routing route_channels(const record::McapReader& reader) {
   }
   for (const auto& [id, ch] : reader.channels()) {
     std::string_view side, suffix;
+    Route r;
+    if (ch.topic == ses::scene_topic(ses::kSceneObjects)) r.kind = Kind::kSceneObjects;
+    if (ch.topic == ses::scene_topic(ses::kSceneTissue)) r.kind = Kind::kSceneTissue;
+    if (r.kind == Kind::kIgnored && ses::split_topic(ch.topic, side, suffix) &&
+        suffix == ses::kInstrument.suffix) {
+      r = {out.practice.arms.size(), Kind::kInstrument};
+      out.practice.arms.emplace_back(side);
+      out.practice.instrument.emplace_back();
+    }
+    if (r.kind != Kind::kIgnored) {
+      if (out.by_channel.size() <= id) out.by_channel.resize(std::size_t{id} + 1);
+      out.by_channel[id] = r;
+      continue;
+    }
     if (!ses::split_topic(ch.topic, side, suffix)) continue;
-    Route r{hand_index.find(side)->second, Kind::kIgnored};
+    r = Route{hand_index.find(side)->second, Kind::kIgnored};
     if (suffix == ses::kMasterState.suffix) r.kind = Kind::kMaster;
     if (suffix == ses::kToolTarget.suffix) r.kind = Kind::kTarget;
     if (suffix == ses::kTiming.suffix) r.kind = Kind::kReceived;
@@ -377,6 +463,10 @@ SessionData read_into(const std::filesystem::path& path, SessionFileInfo* info, 
       reader.read_messages([&](const record::McapMessageView& msg) {
         const Route* r = routing.find(msg.channel_id);
         if (r == nullptr) return;
+        if (is_practice(r->kind)) {
+          if (!append_practice(routing.practice, *r, msg)) ++undecodable;
+          return;
+        }
         if (!append_message(routing.hands[r->hand], r->kind, msg, analysis_only)) {
           ++undecodable;
           return;
@@ -387,6 +477,7 @@ SessionData read_into(const std::filesystem::path& path, SessionFileInfo* info, 
         }
       });
   data.hands = std::move(routing.hands);
+  data.practice = std::move(routing.practice);
   if (spill != nullptr) {
     for (std::size_t h = 1; h < data.hands.size(); ++h) spill->put(h, data.hands[h]);
   }

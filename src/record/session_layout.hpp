@@ -47,6 +47,20 @@ inline constexpr std::array<ChannelSpec, 11> kAllChannels{
     kMasterState,   kLeaderJoints, kLeaderTorque,   kWrist,  kGrasp, kClutch,
     kFollowerState, kToolTarget,   kFollowerJoints, kTiming, kTruth};
 
+// The practice scene's channels (recorded only when the follower runs the practice scene): one
+// per hand, and two for the scene itself on "/openmaster/scene/<suffix>".
+inline constexpr ChannelSpec kInstrument{
+    "follower/instrument", "openmaster_msgs/msg/InstrumentState",
+    "the practice instrument: wrist and jaw angles, grip point, jaw frame, contact forces (S)"};
+inline constexpr ChannelSpec kSceneObjects{"objects", "openmaster_msgs/msg/PracticeObjects",
+                                           "the practice pieces' poses, their board and zone (S)"};
+inline constexpr ChannelSpec kSceneTissue{"tissue", "openmaster_msgs/msg/TissueState",
+                                          "the soft sac's surface elements and its bed (S)"};
+
+inline std::string scene_topic(const ChannelSpec& spec) {
+  return "/openmaster/scene/" + std::string(spec.suffix);
+}
+
 inline std::string topic(std::string_view side, const ChannelSpec& spec) {
   return "/openmaster/" + std::string(side) + "/" + std::string(spec.suffix);
 }

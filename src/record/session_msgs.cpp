@@ -104,6 +104,88 @@ bool decode(CdrReader& r, OperatorTruthMsg& m) noexcept {
   return true;
 }
 
+void encode(CdrWriter& w, const InstrumentStateMsg& m) noexcept {
+  w.write(m.stamp_ns);
+  w.write(m.side);
+  w.write(m.held_piece);
+  w.write(m.touches_other_instrument);
+  w.write(m.wrist_pitch_rad);
+  w.write(m.wrist_yaw_rad);
+  w.write(m.jaw_a_rad);
+  w.write(m.jaw_b_rad);
+  w.write(m.jaw_command_rad);
+  put(w, m.shaft_end_m);
+  put(w, m.grip_position_m);
+  put(w, m.jaw_orientation_xyzw);
+  w.write(m.pinch_force_n);
+  w.write(m.tissue_force_n);
+}
+bool decode(CdrReader& r, InstrumentStateMsg& m) noexcept {
+  return r.read(m.stamp_ns) && r.read(m.side) && r.read(m.held_piece) &&
+         r.read(m.touches_other_instrument) && r.read(m.wrist_pitch_rad) &&
+         r.read(m.wrist_yaw_rad) && r.read(m.jaw_a_rad) && r.read(m.jaw_b_rad) &&
+         r.read(m.jaw_command_rad) && get(r, m.shaft_end_m) && get(r, m.grip_position_m) &&
+         get(r, m.jaw_orientation_xyzw) && r.read(m.pinch_force_n) && r.read(m.tissue_force_n);
+}
+
+void encode(CdrWriter& w, const PracticeObjectsMsg& m) noexcept {
+  const std::size_t n = std::min<std::size_t>(m.pieces, PracticeObjectsMsg::kMaxPieces);
+  w.write(m.stamp_ns);
+  put(w, m.board_center_m);
+  put(w, m.board_half_size_m);
+  put(w, m.target_center_m);
+  w.write(m.target_radius_m);
+  w.write(m.piece_half_size_m);
+  w.write(static_cast<uint32_t>(3 * n));
+  for (std::size_t k = 0; k < n; ++k) put(w, m.piece_position_m[k]);
+  w.write(static_cast<uint32_t>(4 * n));
+  for (std::size_t k = 0; k < n; ++k) put(w, m.piece_orientation_xyzw[k]);
+  w.write_sequence(std::span<const bool>(m.piece_in_target.data(), n));
+}
+bool decode(CdrReader& r, PracticeObjectsMsg& m) noexcept {
+  uint32_t n3 = 0, n4 = 0, n1 = 0;
+  if (!(r.read(m.stamp_ns) && get(r, m.board_center_m) && get(r, m.board_half_size_m) &&
+        get(r, m.target_center_m) && r.read(m.target_radius_m) && r.read(m.piece_half_size_m) &&
+        r.read_count(n3, sizeof(double)))) {
+    return false;
+  }
+  if (n3 % 3 != 0 || n3 / 3 > PracticeObjectsMsg::kMaxPieces) return false;
+  m.pieces = n3 / 3;
+  for (std::size_t k = 0; k < m.pieces; ++k) {
+    if (!get(r, m.piece_position_m[k])) return false;
+  }
+  if (!r.read_count(n4, sizeof(double)) || n4 != 4 * m.pieces) return false;
+  for (std::size_t k = 0; k < m.pieces; ++k) {
+    if (!get(r, m.piece_orientation_xyzw[k])) return false;
+  }
+  if (!r.read_count(n1, 1) || n1 != m.pieces) return false;
+  return r.read_array(std::span<bool>(m.piece_in_target.data(), m.pieces));
+}
+
+void encode(CdrWriter& w, const TissueStateMsg& m) noexcept {
+  const std::size_t n = std::min<std::size_t>(m.elements, TissueStateMsg::kMaxElements);
+  w.write(m.stamp_ns);
+  put(w, m.bed_center_m);
+  put(w, m.bed_radii_m);
+  w.write(m.element_radius_m);
+  w.write(m.force_threshold_n);
+  w.write(m.retraction_target_m);
+  w.write(m.max_displacement_m);
+  w.write_sequence(std::span<const float>(m.element_position_m.data(), 3 * n));
+}
+bool decode(CdrReader& r, TissueStateMsg& m) noexcept {
+  uint32_t n3 = 0;
+  if (!(r.read(m.stamp_ns) && get(r, m.bed_center_m) && get(r, m.bed_radii_m) &&
+        r.read(m.element_radius_m) && r.read(m.force_threshold_n) &&
+        r.read(m.retraction_target_m) && r.read(m.max_displacement_m) &&
+        r.read_count(n3, sizeof(float)))) {
+    return false;
+  }
+  if (n3 % 3 != 0 || n3 / 3 > TissueStateMsg::kMaxElements) return false;
+  m.elements = n3 / 3;
+  return r.read_array(std::span<float>(m.element_position_m.data(), n3));
+}
+
 void encode(CdrWriter& w, const link::ToolTarget& m) noexcept {
   w.write(m.stamp_ns);
   w.write(m.source_stamp_ns);

@@ -79,11 +79,65 @@ struct OperatorTruthMsg {
   bool operator==(const OperatorTruthMsg&) const = default;
 };
 
+// openmaster_msgs/msg/InstrumentState (the practice scene's instrument of one arm, frame S).
+struct InstrumentStateMsg {
+  int64_t stamp_ns = 0;
+  uint8_t side = 0;
+  int8_t held_piece = -1;
+  bool touches_other_instrument = false;
+  double wrist_pitch_rad = 0.0;
+  double wrist_yaw_rad = 0.0;
+  double jaw_a_rad = 0.0;
+  double jaw_b_rad = 0.0;
+  double jaw_command_rad = 0.0;
+  std::array<double, 3> shaft_end_m{};
+  std::array<double, 3> grip_position_m{};
+  std::array<double, 4> jaw_orientation_xyzw{0, 0, 0, 1};
+  double pinch_force_n = 0.0;
+  double tissue_force_n = 0.0;
+  bool operator==(const InstrumentStateMsg&) const = default;
+};
+
+// openmaster_msgs/msg/PracticeObjects (frame S). At most kMaxPieces pieces (fixed storage, so
+// encoding never allocates; one message fits a recording slot).
+struct PracticeObjectsMsg {
+  static constexpr std::size_t kMaxPieces = 16;
+  int64_t stamp_ns = 0;
+  std::array<double, 3> board_center_m{};
+  std::array<double, 2> board_half_size_m{};
+  std::array<double, 2> target_center_m{};
+  double target_radius_m = 0.0;
+  double piece_half_size_m = 0.0;
+  uint32_t pieces = 0;  // used entries below
+  std::array<std::array<double, 3>, kMaxPieces> piece_position_m{};
+  std::array<std::array<double, 4>, kMaxPieces> piece_orientation_xyzw{};
+  std::array<bool, kMaxPieces> piece_in_target{};
+  bool operator==(const PracticeObjectsMsg&) const = default;
+};
+
+// openmaster_msgs/msg/TissueState (frame S). At most kMaxElements surface elements.
+struct TissueStateMsg {
+  static constexpr std::size_t kMaxElements = 72;
+  int64_t stamp_ns = 0;
+  std::array<double, 3> bed_center_m{};
+  std::array<double, 3> bed_radii_m{};
+  double element_radius_m = 0.0;
+  double force_threshold_n = 0.0;
+  double retraction_target_m = 0.0;
+  double max_displacement_m = 0.0;
+  uint32_t elements = 0;                                     // used entries below
+  std::array<float, 3 * kMaxElements> element_position_m{};  // x y z per element
+  bool operator==(const TissueStateMsg&) const = default;
+};
+
 void encode(CdrWriter& w, const WristStateMsg& m) noexcept;
 void encode(CdrWriter& w, const GraspStateMsg& m) noexcept;
 void encode(CdrWriter& w, const ClutchStateMsg& m) noexcept;
 void encode(CdrWriter& w, const TimingMsg& m) noexcept;
 void encode(CdrWriter& w, const OperatorTruthMsg& m) noexcept;
+void encode(CdrWriter& w, const InstrumentStateMsg& m) noexcept;
+void encode(CdrWriter& w, const PracticeObjectsMsg& m) noexcept;
+void encode(CdrWriter& w, const TissueStateMsg& m) noexcept;
 // openmaster_msgs/msg/ToolTarget and FollowerState (msg/msg/*.msg field order).
 void encode(CdrWriter& w, const link::ToolTarget& m) noexcept;
 void encode(CdrWriter& w, const link::FollowerState& m) noexcept;
@@ -93,6 +147,10 @@ bool decode(CdrReader& r, GraspStateMsg& m) noexcept;
 bool decode(CdrReader& r, ClutchStateMsg& m) noexcept;
 bool decode(CdrReader& r, TimingMsg& m) noexcept;
 bool decode(CdrReader& r, OperatorTruthMsg& m) noexcept;
+// Sequences longer than the fixed storage are refused (false).
+bool decode(CdrReader& r, InstrumentStateMsg& m) noexcept;
+bool decode(CdrReader& r, PracticeObjectsMsg& m) noexcept;
+bool decode(CdrReader& r, TissueStateMsg& m) noexcept;
 bool decode(CdrReader& r, link::ToolTarget& m) noexcept;
 bool decode(CdrReader& r, link::FollowerState& m) noexcept;
 

@@ -3,6 +3,7 @@
 #include <fmt/core.h>
 
 #include <algorithm>
+#include <stdexcept>
 
 namespace openmaster::session {
 
@@ -152,6 +153,96 @@ void FollowerArmRecord::record_cycle(SessionRecorder& rec, record::RecordLane& l
       js_.effort[j] = 0.0;
     }
     rec.push(lane, ch.follower_js, static_cast<uint32_t>(cycle), now, now, js_);
+  }
+}
+
+namespace {
+template <std::size_t N>
+void copy_to(std::array<double, N>& out, const Eigen::Ref<const Eigen::VectorXd>& v) {
+  for (std::size_t i = 0; i < N; ++i) out[i] = v[static_cast<Eigen::Index>(i)];
+}
+}  // namespace
+
+PracticeRecord::PracticeRecord(const sim::FollowerWorld& world) {
+  const sim::PracticeConfig& pc = world.config().practice;
+  const int pieces = world.piece_count();
+  const int elements = world.tissue().elements;
+  if (pieces < 0 || static_cast<std::size_t>(pieces) > record::PracticeObjectsMsg::kMaxPieces) {
+    throw std::invalid_argument(fmt::format(
+        "follower_world.practice.objects.count: {} pieces, the recording holds at most {}", pieces,
+        record::PracticeObjectsMsg::kMaxPieces));
+  }
+  if (static_cast<std::size_t>(elements) > record::TissueStateMsg::kMaxElements) {
+    throw std::invalid_argument(fmt::format(
+        "follower_world.practice.tissue.count: {} surface elements, the recording holds at most {}",
+        elements, record::TissueStateMsg::kMaxElements));
+  }
+  for (std::size_t a = 0; a < 2; ++a) instrument_[a].side = static_cast<uint8_t>(a);
+  const auto& o = pc.objects;
+  objects_.board_center_m = o.board_center_m;
+  objects_.board_half_size_m = o.board_half_size_m;
+  objects_.target_center_m = o.target_center_m;
+  objects_.target_radius_m = o.target_radius_m;
+  objects_.piece_half_size_m = o.half_size_m;
+  objects_.pieces = static_cast<uint32_t>(pieces);
+  const auto& t = pc.tissue;
+  tissue_.bed_center_m = t.bed_center_m;
+  tissue_.bed_radii_m = t.bed_radii_m;
+  tissue_.element_radius_m = t.element_radius_m;
+  tissue_.force_threshold_n = t.force_threshold_n;
+  tissue_.retraction_target_m = t.retraction_m;
+  tissue_.elements = static_cast<uint32_t>(elements);
+}
+
+void PracticeRecord::record_cycle(SessionRecorder& rec, record::RecordLane& lane,
+                                  const sim::FollowerWorld& world, int64_t cycle,
+                                  int64_t now) noexcept {
+  if (cycle % 10 == 0) {
+    for (int a = 0; a < 2; ++a) {
+      record::InstrumentStateMsg& m = instrument_[static_cast<std::size_t>(a)];
+      const sim::InstrumentTruth it = world.instrument_truth(a);
+      const sim::Pose X_SF = world.X_SF(a);
+      m.stamp_ns = now;
+      m.held_piece = static_cast<int8_t>(it.held_piece);
+      m.touches_other_instrument = it.touches_other_instrument;
+      m.wrist_pitch_rad = it.wrist_pitch_rad;
+      m.wrist_yaw_rad = it.wrist_yaw_rad;
+      m.jaw_a_rad = it.jaw_a_rad;
+      m.jaw_b_rad = it.jaw_b_rad;
+      m.jaw_command_rad = it.jaw_command_rad;
+      copy_to(m.shaft_end_m, X_SF * world.truth(a).p_FI);
+      copy_to(m.grip_position_m, X_SF * it.grip_F);
+      const core::Vec3 z = (X_SF.linear() * it.jaw_axis_F).normalized();
+      const core::Vec3 x = (X_SF.linear() * it.jaw_open_F).normalized();
+      Eigen::Matrix3d R;
+      R.col(0) = x;
+      R.col(1) = z.cross(x);
+      R.col(2) = z;
+      const Eigen::Quaterniond q(R);
+      m.jaw_orientation_xyzw = {q.x(), q.y(), q.z(), q.w()};
+      m.pinch_force_n = it.pinch_force_n;
+      m.tissue_force_n = it.tissue_force_n;
+      rec.push(lane, rec.channels(a).instrument, static_cast<uint32_t>(cycle), now, now, m);
+    }
+  }
+  if (cycle % 20 == 0) {
+    objects_.stamp_ns = now;
+    for (std::size_t k = 0; k < objects_.pieces; ++k) {
+      const sim::PieceTruth p = world.piece(static_cast<int>(k));
+      copy_to(objects_.piece_position_m[k], p.p_S);
+      objects_.piece_orientation_xyzw[k] = {p.q_S.x(), p.q_S.y(), p.q_S.z(), p.q_S.w()};
+      objects_.piece_in_target[k] = p.in_target;
+    }
+    rec.push(lane, rec.scene_objects(), static_cast<uint32_t>(cycle), now, now, objects_);
+    tissue_.stamp_ns = now;
+    tissue_.max_displacement_m = world.tissue().max_displacement_m;
+    for (std::size_t i = 0; i < tissue_.elements; ++i) {
+      const core::Vec3 e = world.tissue_element_S(static_cast<int>(i));
+      for (std::size_t j = 0; j < 3; ++j) {
+        tissue_.element_position_m[3 * i + j] = static_cast<float>(e[static_cast<Eigen::Index>(j)]);
+      }
+    }
+    rec.push(lane, rec.scene_tissue(), static_cast<uint32_t>(cycle), now, now, tissue_);
   }
 }
 

@@ -19,6 +19,11 @@
 //   tool_target       the adapter's target after each sample
 //   follower_state    at record_rate_hz; rcm_deviation_m is the platform's measured truth
 //   follower/measured_js at 100 Hz: FR3 joint positions, velocities (effort 0: not measured)
+// Practice scene (simulated follower, follower_world.practice.enabled), from the platform's truth:
+//   follower/instrument  per arm at 100 Hz: wrist and jaw angles, jaw command, shaft end, grip
+//                        point, jaw frame, pinch and tissue forces, held piece, instrument contact
+//   /openmaster/scene/objects at 50 Hz: piece poses, in-target flags, board and zone geometry
+//   /openmaster/scene/tissue  at 50 Hz: the sac's surface elements, largest displacement, bed
 
 #include <array>
 #include <cstdint>
@@ -76,6 +81,21 @@ class FollowerArmRecord {
   int64_t record_every_;
   int64_t last_master_log_ns_ = 0;
   record::ros::JointState js_;  // fr3_joint1..7
+};
+
+// The practice scene's channels (above), written on the follower's lane after each cycle's arms.
+// The constructor takes the static geometry from the world and checks that the scene fits the
+// messages (throws std::invalid_argument naming the config key otherwise).
+class PracticeRecord {
+ public:
+  explicit PracticeRecord(const sim::FollowerWorld& world);
+  void record_cycle(SessionRecorder& rec, record::RecordLane& lane, const sim::FollowerWorld& world,
+                    int64_t cycle, int64_t now_ns) noexcept;
+
+ private:
+  std::array<record::InstrumentStateMsg, 2> instrument_{};
+  record::PracticeObjectsMsg objects_;
+  record::TissueStateMsg tissue_;
 };
 
 }  // namespace openmaster::session

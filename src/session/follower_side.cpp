@@ -85,6 +85,7 @@ FollowerSide::FollowerSide(const sim::FollowerWorldConfig& world_config,
     publish_every_ = std::max<int64_t>(1, std::llround(1000.0 / options.state_rate_hz));
   }
   step_s_ = world_->timestep_s() * std::round(1e-3 / world_->timestep_s());
+  if (world_->practice()) practice_record_ = std::make_unique<PracticeRecord>(*world_);
 }
 
 FollowerSide::FollowerSide(const sim::FollowerWorldConfig& world_config,
@@ -284,6 +285,11 @@ void FollowerSide::step(int64_t now, int64_t woke_ns) noexcept {
                               now);
     }
     if (recorder_ != nullptr && external_) record_external(a, now);
+  }
+  // The practice scene's channels, when the recording has them (SessionRecorder's practice).
+  if (practice_record_ && recorder_ != nullptr && recorder_->channels(0).instrument != 0) {
+    practice_record_->record_cycle(*recorder_, recorder_->lane(record_lane_), *world_, cycles_,
+                                   now);
   }
   ++cycles_;
   if (!external_) (void)world_->step(step_s_ * static_cast<double>(slots));

@@ -237,6 +237,7 @@ class FollowerSide {
   std::array<std::array<uint64_t, 8>, 2> endpoint_holds_{};
   std::array<follower::EndpointFault, 2> last_endpoint_{};
   std::array<record::ros::JointState, 2> external_js_;
+  std::unique_ptr<PracticeRecord> practice_record_;  // the practice scene's channels
   follower::FollowerConfig config_;
   std::array<std::unique_ptr<follower::FollowerArm>, 2> arms_;
   std::array<FollowerArmRecord, 2> record_;

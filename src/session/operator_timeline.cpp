@@ -16,13 +16,15 @@ const char* scenario_name(Scenario s) {
       return "procedure";
     case Scenario::kHandsOn:
       return "hands-on";
+    case Scenario::kPractice:
+      return "practice";
   }
   return "?";
 }
 
 bool parse_scenario(const std::string& name, Scenario& out) {
-  for (const Scenario s :
-       {Scenario::kBench, Scenario::kClutch, Scenario::kProcedure, Scenario::kHandsOn}) {
+  for (const Scenario s : {Scenario::kBench, Scenario::kClutch, Scenario::kProcedure,
+                           Scenario::kHandsOn, Scenario::kPractice}) {
     if (name == scenario_name(s)) {
       out = s;
       return true;
@@ -63,6 +65,14 @@ std::vector<OperatorSegment> plan_operator_segments(Scenario scenario, double du
     case Scenario::kHandsOn:
       make("hands-on", sim::OperatorScript::kHold, duration_s > 0 ? duration_s : 3600.0);
       plan.back().config.pedal_press_at_s = 1e9;  // pedals up: the page presses them
+      plan.back().config.hold_twist_interval_s = 0.0;
+      plan.back().config.bench_grip_period_s = 0.0;
+      break;
+    case Scenario::kPractice:
+      // The hands rest where they are; the practice operator (or the page) moves them, presses
+      // the pedals and the levers through the hands-on input.
+      make("practice", sim::OperatorScript::kHold, duration_s > 0 ? duration_s : 60.0);
+      plan.back().config.pedal_press_at_s = 1e9;
       plan.back().config.hold_twist_interval_s = 0.0;
       plan.back().config.bench_grip_period_s = 0.0;
       break;

@@ -16,10 +16,12 @@
 namespace openmaster::session {
 
 // kHandsOn: the simulated operator holds both handles still with the pedals up; the live page
-// (--ui) drives them: drag, wrist twist, grasp and pedal (engage/release).
-enum class Scenario { kBench, kClutch, kProcedure, kHandsOn };
+// (--ui) drives them: drag, wrist twist, grasp and pedal (engage/release). kPractice: the same
+// still hands, moved by the practice operator (session/practice_operator.hpp) in the practice
+// scene, or by the page with --ui.
+enum class Scenario { kBench, kClutch, kProcedure, kHandsOn, kPractice };
 
-// "bench", "clutch", "procedure", "hands-on".
+// "bench", "clutch", "procedure", "hands-on", "practice".
 const char* scenario_name(Scenario s);
 // The inverse; false on an unknown name.
 bool parse_scenario(const std::string& name, Scenario& out);
@@ -36,7 +38,8 @@ struct OperatorSegment {
 // engaged across the boundary). bench = line, circle, free, clutch trials, each duration_s / 4
 // (bench_segment_s when duration_s <= 0); clutch = clutch trials (40 s); procedure = the base's
 // script (the sessions' configs default it to the procedure script; 600 s); hands-on = the operator
-// holds the handles still, pedals up (3600 s). `base` is the rest of the operator's configuration.
+// holds the handles still, pedals up (3600 s); practice = the same, 60 s. `base` is the rest of the
+// operator's configuration.
 std::vector<OperatorSegment> plan_operator_segments(Scenario scenario, double duration_s,
                                                     uint64_t seed, const sim::OperatorConfig& base,
                                                     double bench_segment_s);

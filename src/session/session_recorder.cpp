@@ -7,7 +7,7 @@ namespace openmaster::session {
 namespace ses = record::session;
 
 SessionRecorder::SessionRecorder(const std::filesystem::path& path, const std::string& source_dir,
-                                 const record::StringMap& metadata, bool lossless)
+                                 const record::StringMap& metadata, bool lossless, bool practice)
     : path_(path), lossless_(lossless) {
   record::SchemaCatalogue catalogue = record::SchemaCatalogue::standard();
   catalogue.load_directory("openmaster_msgs", std::filesystem::path(source_dir) / "msg" / "msg");
@@ -38,6 +38,15 @@ SessionRecorder::SessionRecorder(const std::filesystem::path& path, const std::s
     c.follower_js = add(ses::kFollowerJoints);
     c.timing = add(ses::kTiming);
     c.truth = add(ses::kTruth);
+    if (practice) c.instrument = add(ses::kInstrument);
+  }
+  if (practice) {
+    for (const ses::ChannelSpec* spec : {&ses::kSceneObjects, &ses::kSceneTissue}) {
+      Topic t{ses::scene_topic(*spec), std::string(spec->type), 0};
+      t.id = recorder_->add_ros2_channel(t.topic, spec->type);
+      topics_.push_back(t);
+      (spec == &ses::kSceneObjects ? scene_objects_ : scene_tissue_) = t.id;
+    }
   }
   lanes_[0] = &recorder_->add_lane();
   lanes_[1] = &recorder_->add_lane();

@@ -23,18 +23,23 @@ namespace openmaster::session {
 struct HandChannels {
   uint16_t master = 0, leader_js = 0, leader_jf = 0, wrist = 0, grasp = 0, clutch = 0,
            follower_state = 0, tool_target = 0, follower_js = 0, timing = 0, truth = 0;
+  uint16_t instrument = 0;  // practice scene only (0: not registered)
 };
 
 class SessionRecorder {
  public:
-  // Opens `path` and registers every channel for the given hands ("right", "left").
+  // Opens `path` and registers every channel for both hands ("right", "left"); with `practice`,
+  // the practice scene's channels too (record/session_layout.hpp).
   SessionRecorder(const std::filesystem::path& path, const std::string& source_dir,
-                  const record::StringMap& metadata, bool lossless);
+                  const record::StringMap& metadata, bool lossless, bool practice = false);
   ~SessionRecorder();
 
   [[nodiscard]] const HandChannels& channels(int hand) const {
     return channels_[static_cast<std::size_t>(hand)];
   }
+  // The practice scene's channels (0 unless constructed with practice).
+  [[nodiscard]] uint16_t scene_objects() const { return scene_objects_; }
+  [[nodiscard]] uint16_t scene_tissue() const { return scene_tissue_; }
   // One lane per producer thread.
   record::RecordLane& lane(int index) { return *lanes_[static_cast<std::size_t>(index)]; }
 
@@ -68,6 +73,7 @@ class SessionRecorder {
   bool lossless_;
   std::unique_ptr<record::Recorder> recorder_;
   std::array<HandChannels, 2> channels_{};
+  uint16_t scene_objects_ = 0, scene_tissue_ = 0;
   std::array<record::RecordLane*, 2> lanes_{};
   std::array<record::RecordLane*, 2> live_lanes_{};
   struct Topic {

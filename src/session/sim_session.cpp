@@ -78,6 +78,8 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
   const bool realtime = o.realtime || o.live != nullptr;
   if (realtime) cfg.console.scheduler.pacing = sim::Pacing::kWallClock;
   apply_follower_tau(cfg.follower, o.follower_tau_s);
+  // The practice scenario plays in the practice scene.
+  if (o.scenario == Scenario::kPractice) cfg.follower_world.practice.enabled = true;
   cfg.link_fault.validate();
 
   // Console side: simulated rig + devices, real controllers.
@@ -108,7 +110,8 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
                        {"transport", "inproc"},
                        {"link_fault", link::to_fault_spec(cfg.link_fault)},
                        {"unsafe_overrides", overrides_metadata(o.unsafe_overrides)}},
-                      /*lossless=*/!realtime);
+                      /*lossless=*/!realtime,
+                      /*practice=*/cfg.follower_world.practice.enabled);
   follower_side.record_to(&rec, 1, /*record_master=*/false);
   if (o.live != nullptr) {
     rec.attach_live(o.live->server());
@@ -136,6 +139,30 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
   HandsOnLimits limits;
   limits.lever_travel_deg = cfg.operator_model.lever_travel_deg;
   std::array<HandsOnDriver, 2> hands_on{HandsOnDriver(limits), HandsOnDriver(limits)};
+  // The practice scenario, headless: the scripted operator watching the scene (with --ui a person
+  // does the tasks through the page instead).
+  std::unique_ptr<PracticeOperator> practice;
+  if (o.scenario == Scenario::kPractice && o.live == nullptr) {
+    PracticeOperatorConfig pc = cfg.practice_operator;
+    pc.lever_closed_deg = cfg.operator_model.lever_travel_deg;
+    practice =
+        std::make_unique<PracticeOperator>(follower_side.world(), follower_side.config(), pc);
+  }
+  std::array<sim::HandsOnInput, 2> practice_in{};
+  auto apply_practice = [&](int64_t now) {
+    std::array<bool, 2> engaged{};
+    std::array<std::array<double, 2>, 2> wrist{};
+    for (std::size_t a = 0; a < 2; ++a) {
+      const int h = static_cast<int>(a);
+      engaged[a] = follower_side.arm(h).adapter().state() == link::AdapterState::kEngaged;
+      wrist[a] = console_side.master_state(h).wrist_rad;
+    }
+    practice->update(core::ns_to_s(now - sim_start), core::ns_to_s(kConsolePeriodNs), engaged,
+                     wrist, practice_in);
+    for (std::size_t a = 0; a < 2; ++a) {
+      timeline.current().set_hands_on(static_cast<int>(a), practice_in[a]);
+    }
+  };
 
   // Live page commands (--ui), at the console rate: the adapters' commands, and the pedal and
   // handle of the simulated operator.
@@ -157,6 +184,7 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
   scheduler.add_node("console", kConsolePeriodNs, [&](int64_t now) {
     slots[0].cycle(now);
     if (o.live != nullptr) apply_live(now);
+    if (practice) apply_practice(now);
     console_side.cycle(now);
     for (std::size_t a = 0; a < 2; ++a) {
       const int h = static_cast<int>(a);
@@ -219,6 +247,10 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
   }
   link.account(r);
   r.follower_lag_s = follower_side.lag_s();
+  if (practice) {
+    r.practice_ran = true;
+    r.practice = {practice->truth(0), practice->truth(1)};
+  }
   return r;
 }
 

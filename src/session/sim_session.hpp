@@ -22,6 +22,7 @@
 #include "session/console_side.hpp"
 #include "session/operator_timeline.hpp"
 #include "session/page_control.hpp"
+#include "session/practice_operator.hpp"
 #include "session/slot_monitor.hpp"
 #include "sim/follower_world.hpp"
 #include "sim/operator_model.hpp"
@@ -46,6 +47,7 @@ struct SimSessionConfig {
   leader::LeaderConfig right = leader::default_leader_config(leader::Side::kRight);
   leader::LeaderConfig left = leader::default_leader_config(leader::Side::kLeft);
   sim::OperatorConfig operator_model = procedure_operator();  // base of every scripted segment
+  PracticeOperatorConfig practice_operator;  // the practice scenario's scripted operator
   ArmCalibration calibration = ArmCalibration::kOracle;  // Eq. 1 parameters: of this simulated unit
                                                          // (oracle) or as given in right/left.arm
   double link_latency_s = 0.0002;                        // one-way console → follower latency, s
@@ -63,6 +65,7 @@ struct SimSessionConfig {
     v("right", right);
     v("left", left);
     v("operator", operator_model);
+    v("practice_operator", practice_operator);
     v.choice("calibration", calibration,
              {{"oracle", ArmCalibration::kOracle}, {"config", ArmCalibration::kConfig}});
     v("link_latency_s", link_latency_s);
@@ -119,6 +122,10 @@ struct SimSessionResult {
   std::array<std::array<double, 9>, 2> alignment_F_W{};
   std::array<double, 2> scale{};
   std::array<LiveHandStats, 2> live{};
+  // The practice scenario's scripted operator, per hand (what it did; practice_ran false when it
+  // did not run).
+  bool practice_ran = false;
+  std::array<PracticeOperatorTruth, 2> practice{};
 };
 
 SimSessionResult run_sim_session(const SimSessionOptions& options);

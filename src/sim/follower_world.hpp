@@ -207,6 +207,7 @@ struct InstrumentTruth {
   double wrist_yaw_rad = 0.0;
   double jaw_a_rad = 0.0;  // jaw openings (both positive when open), rad
   double jaw_b_rad = 0.0;
+  double jaw_command_rad = 0.0;     // the jaws' commanded opening, rad
   Vec3 grip_F = Vec3::Zero();       // the point between the jaws, 60 % along them, F, m
   Vec3 jaw_axis_F = Vec3::UnitZ();  // along the closed jaws (yaw axis → jaw tips), F
   Vec3 jaw_open_F = Vec3::UnitX();  // the direction jaw a opens to, F

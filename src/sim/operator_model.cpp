@@ -320,6 +320,9 @@ void OperatorModel::update(int64_t now_ns) noexcept {
       if (in.roll_rad != 0.0) {
         X->linear() = X->linear() * Eigen::AngleAxisd(in.roll_rad, core::Vec3::UnitX());
       }
+      if (in.yaw_rad != 0.0) {
+        X->linear() = X->linear() * Eigen::AngleAxisd(in.yaw_rad, core::Vec3::UnitY());
+      }
     }
     const core::Vec3 v_H = (X_WH.translation() - X_WH_prev.translation()) / h;
     const core::Vec3 w_H = core::log_so3(X_WH.linear() * X_WH_prev.linear().transpose()) / h;

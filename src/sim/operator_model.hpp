@@ -142,13 +142,15 @@ struct OperatorConfig {
   }
 };
 
-// Hands-on input on top of the script, per arm (the live page's drag, keys and gamepad): the
-// hand target becomes X_WH = [p_script + offset_W_m, R_script · Rx(roll_rad)], so the handle is
+// Hands-on input on top of the script, per arm (the live page's drag, keys and gamepad, or the
+// practice scene's scripted operator): the hand target becomes
+// X_WH = [p_script + offset_W_m, R_script · Rx(roll_rad) · Ry(yaw_rad)], so the handle is
 // moved by the same spring–damper grip as a scripted hand (forces on the simulated handle, the
 // controllers see what they would see with a person). Defaults leave the script unchanged.
 struct HandsOnInput {
   core::Vec3 offset_W_m = core::Vec3::Zero();  // added to the scripted hand position, W, m
   double roll_rad = 0.0;  // extra twist about the hand's x axis (the q7 direction), rad
+  double yaw_rad = 0.0;   // then about the hand's y axis (the q8 direction), rad
   int pedal = -1;         // −1 scripted pedal; 0 released; 1 pressed
   double lever_deg = -1;  // < 0 scripted lever; else lever angle, deg (0 = open)
 };

@@ -109,6 +109,7 @@ struct PracticeTissueConfig {
   // radially, blades pressed into the gap between elements lock there (5-130 N for 2-8 mm).
   double friction = 0.0;
   double force_threshold_n = 3.0;  // the task's "too much force on tissue", N
+  double retraction_m = 0.0025;    // the retraction task: largest element displacement to reach, m
   template <class V>
   void visit(V& v) {
     v("enabled", enabled);
@@ -125,6 +126,7 @@ struct PracticeTissueConfig {
     v("fix_timeconst_s", fix_timeconst_s);
     v("friction", friction);
     v("force_threshold_n", force_threshold_n);
+    v("retraction_m", retraction_m);
   }
 };
 

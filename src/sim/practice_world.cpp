@@ -169,6 +169,7 @@ InstrumentTruth PracticeWorld::instrument(const mjData* d, int arm, const Pose& 
   t.wrist_yaw_rad = d->qpos[id.wrist_yaw_q];
   t.jaw_a_rad = d->qpos[id.jaw_a_q];
   t.jaw_b_rad = d->qpos[id.jaw_b_q];
+  t.jaw_command_rad = cmd_[static_cast<std::size_t>(arm)].jaw_rad;
   t.grip_F = X_SF.inverse() * vec(d->site_xpos + 3 * id.grip_site);
   const mjtNum* R = d->site_xmat + 9 * id.jaw_base_site;  // row-major S ← yaw body
   const Eigen::Matrix3d R_FS = X_SF.linear().transpose();
