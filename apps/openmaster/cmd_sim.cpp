@@ -71,6 +71,17 @@ nlohmann::json summary_json(const SimArgs& args, const session::SimSessionOption
   doc["simulated_s"] = r.simulated_s;
   doc["wall_s"] = r.wall_s;
   doc["missed_deadlines"] = r.missed_deadlines;
+  if (r.practice_ran) {
+    // The practice scenario's scripted operator: what it did (ground truth beside the task
+    // metrics, which come from the recording).
+    for (std::size_t a = 0; a < 2; ++a) {
+      const session::PracticeOperatorTruth& t = r.practice[a];
+      doc["practice_operator"][a == 0 ? "right" : "left"] = {
+          {"phase", t.phase},      {"done", t.done},         {"failed", t.failed},
+          {"done_s", t.done_s},    {"attempts", t.attempts}, {"placed", t.placed},
+          {"clutches", t.clutches}};
+    }
+  }
   for (std::size_t k = 0; k < 2; ++k) {
     nlohmann::json& loop = doc["loops"][k == 0 ? "console_200hz" : "follower_1khz"];
     loop = {{"missed_deadlines", r.missed_by_loop[k]},

@@ -12,6 +12,9 @@ float64 jaw_a                   # opening of jaw a, rad (0: the inner faces meet
 float64 jaw_b                   # opening of jaw b, rad
 float64 jaw_command             # commanded opening of each jaw, rad
 float64[3] shaft_end            # the shaft's end (the RCM controller's tip), S, m
+float64[3] shaft_axis           # unit shaft direction (flange -> shaft end), S
+float64[3] base_position        # the arm's base (frame F) origin, S, m
+float64 base_yaw                # F's rotation about S z, rad
 float64[3] grip_position        # the point between the jaws, 60 % along them, S, m
 float64[4] jaw_orientation      # jaw frame in S (z along the closed jaws, x where jaw a opens), x y z w
 float64 pinch_force             # normal force of the jaws on pieces and tissue, N

@@ -52,6 +52,7 @@ TaskMetrics analyze_task(const PracticeData& p) {
     bool armed = s.jaw_command_rad.front() > kOpenRad;
     Attempt attempt;
     int held_prev = -1, lost = 0, lost_piece = -1;
+    double held_lift = 0.0;  // m, the held piece's lift at the last sample it was held
     bool lost_while_closed = false;
     std::size_t hint = 0;
     for (std::size_t i = 0; i < s.size(); ++i) {
@@ -88,13 +89,13 @@ TaskMetrics analyze_task(const PracticeData& p) {
         TaskRecord& r = place[static_cast<std::size_t>(held)];
         r.max_lift_m = std::max(r.max_lift_m, lift);
         if (attempt.piece == held && lift >= kLiftedM) attempt.success = true;
+        held_lift = lift;
       }
-      // Drops: the held piece out of the jaws for 50 ms while they stay closed, lifted.
+      // Drops: the held piece out of the jaws for 50 ms while they stay closed, from a height
+      // (its lift at the last sample it was held).
       if (held_prev >= 0 && held != held_prev && lost == 0) {
         lost_piece = held_prev;
-        lost_while_closed =
-            cmd < kClosedRad && have_pieces &&
-            p.piece_S_m[o][static_cast<std::size_t>(held_prev)].z() - rest_z >= kDropHeightM;
+        lost_while_closed = cmd < kClosedRad && held_lift >= kDropHeightM;
       }
       if (lost_piece >= 0) {
         if (held == lost_piece) {

@@ -115,6 +115,9 @@ void encode(CdrWriter& w, const InstrumentStateMsg& m) noexcept {
   w.write(m.jaw_b_rad);
   w.write(m.jaw_command_rad);
   put(w, m.shaft_end_m);
+  put(w, m.shaft_axis);
+  put(w, m.base_position_m);
+  w.write(m.base_yaw_rad);
   put(w, m.grip_position_m);
   put(w, m.jaw_orientation_xyzw);
   w.write(m.pinch_force_n);
@@ -124,7 +127,8 @@ bool decode(CdrReader& r, InstrumentStateMsg& m) noexcept {
   return r.read(m.stamp_ns) && r.read(m.side) && r.read(m.held_piece) &&
          r.read(m.touches_other_instrument) && r.read(m.wrist_pitch_rad) &&
          r.read(m.wrist_yaw_rad) && r.read(m.jaw_a_rad) && r.read(m.jaw_b_rad) &&
-         r.read(m.jaw_command_rad) && get(r, m.shaft_end_m) && get(r, m.grip_position_m) &&
+         r.read(m.jaw_command_rad) && get(r, m.shaft_end_m) && get(r, m.shaft_axis) &&
+         get(r, m.base_position_m) && r.read(m.base_yaw_rad) && get(r, m.grip_position_m) &&
          get(r, m.jaw_orientation_xyzw) && r.read(m.pinch_force_n) && r.read(m.tissue_force_n);
 }
 

@@ -91,6 +91,9 @@ struct InstrumentStateMsg {
   double jaw_b_rad = 0.0;
   double jaw_command_rad = 0.0;
   std::array<double, 3> shaft_end_m{};
+  std::array<double, 3> shaft_axis{0, 0, 1};
+  std::array<double, 3> base_position_m{};
+  double base_yaw_rad = 0.0;
   std::array<double, 3> grip_position_m{};
   std::array<double, 4> jaw_orientation_xyzw{0, 0, 0, 1};
   double pinch_force_n = 0.0;
@@ -101,7 +104,7 @@ struct InstrumentStateMsg {
 // openmaster_msgs/msg/PracticeObjects (frame S). At most kMaxPieces pieces (fixed storage, so
 // encoding never allocates; one message fits a recording slot).
 struct PracticeObjectsMsg {
-  static constexpr std::size_t kMaxPieces = 16;
+  static constexpr std::size_t kMaxPieces = 12;
   int64_t stamp_ns = 0;
   std::array<double, 3> board_center_m{};
   std::array<double, 2> board_half_size_m{};

@@ -3,6 +3,7 @@
 #include <fmt/core.h>
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace openmaster::session {
@@ -210,7 +211,11 @@ void PracticeRecord::record_cycle(SessionRecorder& rec, record::RecordLane& lane
       m.jaw_a_rad = it.jaw_a_rad;
       m.jaw_b_rad = it.jaw_b_rad;
       m.jaw_command_rad = it.jaw_command_rad;
-      copy_to(m.shaft_end_m, X_SF * world.truth(a).p_FI);
+      const sim::FollowerTruth ft = world.truth(a);
+      copy_to(m.shaft_end_m, X_SF * ft.p_FI);
+      copy_to(m.shaft_axis, X_SF.linear() * ft.shaft_axis_F);
+      copy_to(m.base_position_m, X_SF.translation());
+      m.base_yaw_rad = std::atan2(X_SF.linear()(1, 0), X_SF.linear()(0, 0));
       copy_to(m.grip_position_m, X_SF * it.grip_F);
       const core::Vec3 z = (X_SF.linear() * it.jaw_axis_F).normalized();
       const core::Vec3 x = (X_SF.linear() * it.jaw_open_F).normalized();

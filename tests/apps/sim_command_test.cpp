@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +14,8 @@
 #include <string>
 
 #include "app_test_support.hpp"
+#include "record/mcap_reader.hpp"
+#include "record/session_msgs.hpp"
 #include "support/test_tools.hpp"
 
 namespace {
@@ -138,6 +141,74 @@ TEST_F(SimCommand, PracticeSceneRunsAWholeSessionAndOnlyOnTheSimulatedFollower) 
   EXPECT_EQ(f.exit_code, 2) << f.output;
   EXPECT_NE(f.output.find("the practice scene is the simulated FR3s'"), std::string::npos)
       << f.output;
+}
+
+// The practice scenario headless: the scripted operator places piece 0 in the target zone with the
+// right instrument and retracts the sac with the left, within the force threshold; the task
+// metrics (computed from the recorded channels) agree with what the operator did and with the
+// scene's own truth recorded on /openmaster/scene/*; the same seed gives the same payloads per
+// topic.
+TEST_F(SimCommand, PracticeScenarioCompletesBothTasksAsTheSceneRecordsThemAndRepeats) {
+  const fs::path a = dir("practice_a"), b = dir("practice_b");
+  const Result ra = sim("--scenario practice --duration 24 --seed 3", a);
+  ASSERT_EQ(ra.exit_code, 0) << ra.output;
+  ASSERT_EQ(sim("--scenario practice --duration 24 --seed 3", b).exit_code, 0);
+  const std::string da = digests(a / "session.mcap");
+  EXPECT_NE(da.find("/openmaster/scene/objects"), std::string::npos) << da;
+  EXPECT_NE(da.find("/openmaster/right/follower/instrument"), std::string::npos) << da;
+  EXPECT_EQ(da, digests(b / "session.mcap"));
+
+  const nlohmann::json s = load(a / "summary.json");
+  std::printf("practice: %.1fx real time\n%s\n", s["realtime_factor"].get<double>(),
+              s["task"].dump(1).c_str());
+  EXPECT_EQ(s["scene"], "practice");
+  const nlohmann::json& op = s["practice_operator"];
+  const nlohmann::json& task = s["task"];
+  EXPECT_TRUE(op["right"]["done"].get<bool>()) << op;
+  EXPECT_FALSE(op["right"]["failed"].get<bool>()) << op;
+  EXPECT_TRUE(op["left"]["done"].get<bool>()) << op;
+  EXPECT_FALSE(op["left"]["failed"].get<bool>()) << op;
+  EXPECT_EQ(op["right"]["placed"].get<int>(), 1);
+  ASSERT_EQ(task["completed"].get<int>(), 2) << task;
+  // The grasps the recording shows are the operator's closures at the piece.
+  EXPECT_EQ(task["grasp_attempts"].get<int>(), op["right"]["attempts"].get<int>());
+  EXPECT_EQ(task["grasp_successes"].get<int>(), 1);
+  EXPECT_EQ(task["objects_dropped"].get<int>(), 0);
+  EXPECT_EQ(task["instrument_collisions"].get<int>(), 0);
+  for (const auto& t : task["tasks"]) {
+    EXPECT_TRUE(t["completed"].get<bool>()) << t;
+    EXPECT_GT(t["time_s"].get<double>(), 0.0) << t;
+    if (t["name"] == "pick_and_place") {
+      EXPECT_EQ(t["arm"], "right");
+      EXPECT_GE(t["max_lift_mm"].get<double>(), 20.0);  // lifted at least 2 cm
+      // Completed before the operator, who rises after releasing, called its task done.
+      EXPECT_LT(t["completed_s"].get<double>(), op["right"]["done_s"].get<double>());
+    } else {
+      EXPECT_EQ(t["name"], "retraction");
+      EXPECT_EQ(t["arm"], "left");
+      EXPECT_TRUE(t["force_ok"].get<bool>()) << t;
+      EXPECT_GE(t["max_displacement_mm"].get<double>(), task["retraction_target_mm"].get<double>());
+      EXPECT_LT(t["peak_force_n"].get<double>(), task["force_threshold_n"].get<double>());
+    }
+  }
+  // The scene's truth at the end of the recording: piece 0 rests in the target zone.
+  openmaster::record::McapReader reader;
+  ASSERT_TRUE(reader.open(a / "session.mcap").ok());
+  uint16_t objects = 0;
+  for (const auto& [id, ch] : reader.channels()) {
+    if (ch.topic == "/openmaster/scene/objects") objects = id;
+  }
+  openmaster::record::PracticeObjectsMsg last;
+  int n = 0;
+  (void)reader.read_messages([&](const openmaster::record::McapMessageView& m) {
+    if (m.channel_id == objects && openmaster::record::decode_cdr(m.data, last)) ++n;
+  });
+  EXPECT_EQ(n, 24 * 50);  // 50 Hz over the 24-s session
+  ASSERT_GE(last.pieces, 1U);
+  EXPECT_TRUE(last.piece_in_target[0]);
+  const double dx = last.piece_position_m[0][0] - last.target_center_m[0];
+  const double dy = last.piece_position_m[0][1] - last.target_center_m[1];
+  EXPECT_LT(std::hypot(dx, dy), last.target_radius_m);
 }
 
 TEST_F(SimCommand, BadArgumentsAreClearErrors) {
