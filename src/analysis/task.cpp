@@ -19,31 +19,21 @@ struct Attempt {
   bool success = false;
 };
 
-}  // namespace
+struct Context {
+  const PracticeData& p;
+  int64_t t0 = 0;  // the first practice sample, ns
+  std::size_t pieces = 0;
+  double rest_z = 0.0;  // a resting piece's centre height, m
+  [[nodiscard]] double secs(int64_t t) const { return static_cast<double>(t - t0) * 1e-9; }
+};
 
-TaskMetrics analyze_task(const PracticeData& p) {
-  TaskMetrics m;
-  m.force_threshold_n = p.force_threshold_n;
-  m.retraction_target_m = p.retraction_target_m;
-  if (!p.any()) return m;
-  int64_t t0 = std::numeric_limits<int64_t>::max();
-  for (const auto& s : p.instrument) {
-    if (!s.t_ns.empty()) t0 = std::min(t0, s.t_ns.front());
-  }
-  if (!p.objects_t_ns.empty()) t0 = std::min(t0, p.objects_t_ns.front());
-  if (!p.tissue_t_ns.empty()) t0 = std::min(t0, p.tissue_t_ns.front());
-  const auto secs = [&](int64_t t) { return static_cast<double>(t - t0) * 1e-9; };
-  const std::size_t pieces = p.piece_S_m.empty() ? 0 : p.piece_S_m.front().size();
-  const double rest_z = p.board_top_m + p.piece_half_size_m;
-
-  // Pick-and-place records, one per piece (kept when the piece was ever attempted).
-  std::vector<TaskRecord> place(pieces);
-  for (std::size_t k = 0; k < pieces; ++k) {
-    place[k].name = "pick_and_place";
-    place[k].piece = static_cast<int>(k);
-  }
-
-  // Per arm: jaw closures, grasp attempts and their outcome, drops.
+// Per arm: jaw closures, grasp attempts and their outcome (counted in m), drops; each piece's
+// attempts, first attempt and highest lift (in place).
+void arm_events(const Context& c, TaskMetrics& m, std::vector<TaskRecord>& place) {
+  const PracticeData& p = c.p;
+  const std::size_t pieces = c.pieces;
+  const auto secs = [&](int64_t t) { return c.secs(t); };
+  const double rest_z = c.rest_z;
   m.arms = p.arms;
   m.jaw_closures.assign(p.arms.size(), 0);
   for (std::size_t a = 0; a < p.instrument.size(); ++a) {
@@ -111,8 +101,13 @@ TaskMetrics analyze_task(const PracticeData& p) {
     }
     if (attempt.piece >= 0 && attempt.success) ++m.grasp_successes;
   }
+}
 
-  // Completion: in the target zone, resting, out of the jaws, after a lift of 2 cm.
+// Completion: in the target zone, resting, out of the jaws, after a lift of 2 cm.
+void completions(const Context& c, std::vector<TaskRecord>& place) {
+  const PracticeData& p = c.p;
+  const std::size_t pieces = c.pieces;
+  const auto secs = [&](int64_t t) { return c.secs(t); };
   std::vector<std::size_t> hints(p.instrument.size(), 0);
   for (std::size_t o = 0; o < p.objects_t_ns.size(); ++o) {
     for (std::size_t k = 0; k < pieces; ++k) {
@@ -130,11 +125,13 @@ TaskMetrics analyze_task(const PracticeData& p) {
       r.completed_s = secs(p.objects_t_ns[o]);
     }
   }
-  for (auto& r : place) {
-    if (r.attempts > 0) m.tasks.push_back(r);
-  }
+}
 
-  // Tissue force (the larger of the arms' per sample), collisions.
+// Tissue force (the larger of the arms' per sample), time over the threshold, the retraction
+// record, instrument collisions and the report's plot series.
+void tissue_and_contacts(const Context& c, TaskMetrics& m) {
+  const PracticeData& p = c.p;
+  const auto secs = [&](int64_t t) { return c.secs(t); };
   std::size_t n = std::numeric_limits<std::size_t>::max();
   for (const auto& s : p.instrument) n = std::min(n, s.size());
   if (p.instrument.empty()) n = 0;
@@ -207,6 +204,35 @@ TaskMetrics analyze_task(const PracticeData& p) {
     }
     m.tasks.push_back(retraction);
   }
+}
+
+}  // namespace
+
+TaskMetrics analyze_task(const PracticeData& p) {
+  TaskMetrics m;
+  m.force_threshold_n = p.force_threshold_n;
+  m.retraction_target_m = p.retraction_target_m;
+  if (!p.any()) return m;
+  int64_t t0 = std::numeric_limits<int64_t>::max();
+  for (const auto& s : p.instrument) {
+    if (!s.t_ns.empty()) t0 = std::min(t0, s.t_ns.front());
+  }
+  if (!p.objects_t_ns.empty()) t0 = std::min(t0, p.objects_t_ns.front());
+  if (!p.tissue_t_ns.empty()) t0 = std::min(t0, p.tissue_t_ns.front());
+  const Context c{p, t0, p.piece_S_m.empty() ? 0 : p.piece_S_m.front().size(),
+                  p.board_top_m + p.piece_half_size_m};
+  // Pick-and-place records, one per piece (kept when the piece was ever attempted).
+  std::vector<TaskRecord> place(c.pieces);
+  for (std::size_t k = 0; k < c.pieces; ++k) {
+    place[k].name = "pick_and_place";
+    place[k].piece = static_cast<int>(k);
+  }
+  arm_events(c, m, place);
+  completions(c, place);
+  for (auto& r : place) {
+    if (r.attempts > 0) m.tasks.push_back(r);
+  }
+  tissue_and_contacts(c, m);
   for (const auto& r : m.tasks) m.completed += r.completed ? 1 : 0;
   return m;
 }

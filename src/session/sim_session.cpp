@@ -70,6 +70,75 @@ class InprocLink {
   std::array<std::array<uint8_t, link::kMasterStateWireSize>, 2> wire_{};
 };
 
+// The practice scenario's scripted operator wired into the session: each console tick it reads
+// what the operator sees (whether each adapter follows, the console's own wrist angles) and sets
+// both hands' input on the operator model. No allocation.
+class PracticeDriver {
+ public:
+  PracticeDriver(const SimSessionConfig& cfg, FollowerSide& follower)
+      : op_(follower.world(), follower.config(), with_lever(cfg)) {}
+  void apply(int64_t since_start_ns, FollowerSide& follower, ConsoleSide& console,
+             OperatorTimeline& timeline) noexcept {
+    std::array<bool, 2> engaged{};
+    std::array<std::array<double, 2>, 2> wrist{};
+    for (std::size_t a = 0; a < 2; ++a) {
+      const int h = static_cast<int>(a);
+      engaged[a] = follower.arm(h).adapter().state() == link::AdapterState::kEngaged;
+      wrist[a] = console.master_state(h).wrist_rad;
+    }
+    op_.update(core::ns_to_s(since_start_ns), core::ns_to_s(kConsolePeriodNs), engaged, wrist, in_);
+    for (std::size_t a = 0; a < 2; ++a)
+      timeline.current().set_hands_on(static_cast<int>(a), in_[a]);
+  }
+  [[nodiscard]] const PracticeOperator& op() const noexcept { return op_; }
+
+ private:
+  static PracticeOperatorConfig with_lever(const SimSessionConfig& cfg) {
+    PracticeOperatorConfig pc = cfg.practice_operator;
+    pc.lever_closed_deg = cfg.operator_model.lever_travel_deg;  // the operator's own lever travel
+    return pc;
+  }
+  PracticeOperator op_;
+  std::array<sim::HandsOnInput, 2> in_{};
+};
+
+// Each loop's slot figures (console 200 Hz, follower 1 kHz) into the result.
+void add_loop_figures(const std::array<SlotMonitor, 2>& slots, SimSessionResult& r) {
+  for (std::size_t k = 0; k < 2; ++k) {
+    const SlotFigures& f = slots[k].figures();
+    r.missed_by_loop[k] = f.missed;
+    r.overruns_by_loop[k] = f.overruns;
+    r.max_late_ms_by_loop[k] = static_cast<double>(f.max_late_ns) * 1e-6;
+    r.lateness_by_loop[k] = slots[k].lateness();
+    r.missed_deadlines += f.missed;
+  }
+}
+
+// Per hand: the adapter's alignment, its scale at the end and the page's commands.
+void add_adapter_figures(FollowerSide& follower, SimSessionResult& r) {
+  for (std::size_t a = 0; a < 2; ++a) {
+    r.alignment_F_W[a] = (a == 0 ? follower.config().right : follower.config().left).alignment_F_W;
+    r.scale[a] = follower.arm(static_cast<int>(a)).adapter().scale();
+    r.live[a] = follower.page_stats(static_cast<int>(a));
+  }
+}
+
+// The recording's session metadata (record/session_layout.hpp kSessionMetadata).
+record::StringMap session_metadata(const SimSessionOptions& o, const SimSessionConfig& cfg,
+                                   const FollowerSide& follower) {
+  const follower::RcmConfig& rcm = follower.config().rcm;
+  return {{"scenario", scenario_name(o.scenario)},
+          {"seed", std::to_string(o.seed)},
+          {"follower_tau_s", fmt::format("{}", rcm.effective_tau_s())},
+          {"follower_dead_time_s", fmt::format("{}", rcm.effective_dead_time_s())},
+          {"follower_lag_s", fmt::format("{}", follower.lag_s())},
+          {"link_latency_s", fmt::format("{}", cfg.link_latency_s)},
+          {"devices", "sim"},
+          {"transport", "inproc"},
+          {"link_fault", link::to_fault_spec(cfg.link_fault)},
+          {"unsafe_overrides", overrides_metadata(o.unsafe_overrides)}};
+}
+
 }  // namespace
 
 SimSessionResult run_sim_session(const SimSessionOptions& o) {
@@ -93,23 +162,13 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
   // Follower side: simulated dual-FR3 platform, adapters + RCM controllers.
   FollowerSide follower_side(cfg.follower_world, cfg.follower,
                              {.record_rate_hz = cfg.follower_record_rate_hz});
-  const follower::RcmConfig& rcm = follower_side.config().rcm;
 
   InprocLink link(cfg.link_latency_s, cfg.link_fault, o.seed);
 
   // Recording: the console on lane 0, the follower on lane 1.
   std::filesystem::create_directories(o.out_dir);
   SessionRecorder rec(o.out_dir / "session.mcap", o.source_dir,
-                      {{"scenario", scenario_name(o.scenario)},
-                       {"seed", std::to_string(o.seed)},
-                       {"follower_tau_s", fmt::format("{}", rcm.effective_tau_s())},
-                       {"follower_dead_time_s", fmt::format("{}", rcm.effective_dead_time_s())},
-                       {"follower_lag_s", fmt::format("{}", follower_side.lag_s())},
-                       {"link_latency_s", fmt::format("{}", cfg.link_latency_s)},
-                       {"devices", "sim"},
-                       {"transport", "inproc"},
-                       {"link_fault", link::to_fault_spec(cfg.link_fault)},
-                       {"unsafe_overrides", overrides_metadata(o.unsafe_overrides)}},
+                      session_metadata(o, cfg, follower_side),
                       /*lossless=*/!realtime,
                       /*practice=*/cfg.follower_world.practice.enabled);
   follower_side.record_to(&rec, 1, /*record_master=*/false);
@@ -141,28 +200,10 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
   std::array<HandsOnDriver, 2> hands_on{HandsOnDriver(limits), HandsOnDriver(limits)};
   // The practice scenario, headless: the scripted operator watching the scene (with --ui a person
   // does the tasks through the page instead).
-  std::unique_ptr<PracticeOperator> practice;
+  std::unique_ptr<PracticeDriver> practice;
   if (o.scenario == Scenario::kPractice && o.live == nullptr) {
-    PracticeOperatorConfig pc = cfg.practice_operator;
-    pc.lever_closed_deg = cfg.operator_model.lever_travel_deg;
-    practice =
-        std::make_unique<PracticeOperator>(follower_side.world(), follower_side.config(), pc);
+    practice = std::make_unique<PracticeDriver>(cfg, follower_side);
   }
-  std::array<sim::HandsOnInput, 2> practice_in{};
-  auto apply_practice = [&](int64_t now) {
-    std::array<bool, 2> engaged{};
-    std::array<std::array<double, 2>, 2> wrist{};
-    for (std::size_t a = 0; a < 2; ++a) {
-      const int h = static_cast<int>(a);
-      engaged[a] = follower_side.arm(h).adapter().state() == link::AdapterState::kEngaged;
-      wrist[a] = console_side.master_state(h).wrist_rad;
-    }
-    practice->update(core::ns_to_s(now - sim_start), core::ns_to_s(kConsolePeriodNs), engaged,
-                     wrist, practice_in);
-    for (std::size_t a = 0; a < 2; ++a) {
-      timeline.current().set_hands_on(static_cast<int>(a), practice_in[a]);
-    }
-  };
 
   // Live page commands (--ui), at the console rate: the adapters' commands, and the pedal and
   // handle of the simulated operator.
@@ -184,7 +225,7 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
   scheduler.add_node("console", kConsolePeriodNs, [&](int64_t now) {
     slots[0].cycle(now);
     if (o.live != nullptr) apply_live(now);
-    if (practice) apply_practice(now);
+    if (practice) practice->apply(now - sim_start, follower_side, console_side, timeline);
     console_side.cycle(now);
     for (std::size_t a = 0; a < 2; ++a) {
       const int h = static_cast<int>(a);
@@ -229,27 +270,15 @@ SimSessionResult run_sim_session(const SimSessionOptions& o) {
   r.recording = rec.path();
   r.simulated_s = core::ns_to_s(clock.now_ns() - sim_start);
   r.realtime_factor = r.wall_s > 0 ? r.simulated_s / r.wall_s : 0.0;
-  for (std::size_t k = 0; k < 2; ++k) {
-    const SlotFigures& f = slots[k].figures();
-    r.missed_by_loop[k] = f.missed;
-    r.overruns_by_loop[k] = f.overruns;
-    r.max_late_ms_by_loop[k] = static_cast<double>(f.max_late_ns) * 1e-6;
-    r.lateness_by_loop[k] = slots[k].lateness();
-    r.missed_deadlines += f.missed;
-  }
+  add_loop_figures(slots, r);
   r.recorded = stats.written;
   r.record_dropped = stats.dropped();
-  for (std::size_t a = 0; a < 2; ++a) {
-    r.alignment_F_W[a] =
-        (a == 0 ? follower_side.config().right : follower_side.config().left).alignment_F_W;
-    r.scale[a] = follower_side.arm(static_cast<int>(a)).adapter().scale();
-    r.live[a] = follower_side.page_stats(static_cast<int>(a));
-  }
+  add_adapter_figures(follower_side, r);
   link.account(r);
   r.follower_lag_s = follower_side.lag_s();
   if (practice) {
     r.practice_ran = true;
-    r.practice = {practice->truth(0), practice->truth(1)};
+    r.practice = {practice->op().truth(0), practice->op().truth(1)};
   }
   return r;
 }
