@@ -64,7 +64,7 @@ LiveCommandResult parse_live_command(std::string_view topic, std::span<const uin
     c.kind = LiveCommandKind::kHand;
     if (!number(j, "dx", c.dx_m, r.error) || !number(j, "dy", c.dy_m, r.error) ||
         !number(j, "dz", c.dz_m, r.error) || !number(j, "twist", c.twist, r.error) ||
-        !number(j, "grasp", c.grasp, r.error)) {
+        !number(j, "yaw", c.yaw, r.error) || !number(j, "grasp", c.grasp, r.error)) {
       return r;
     }
     if (j.contains("clutch")) {
@@ -81,6 +81,10 @@ LiveCommandResult parse_live_command(std::string_view topic, std::span<const uin
     }
     if (std::abs(c.twist) > 1.0) {
       r.error = "'twist' outside [-1, 1]";
+      return r;
+    }
+    if (std::abs(c.yaw) > 1.0) {
+      r.error = "'yaw' outside [-1, 1]";
       return r;
     }
     if (c.grasp < 0.0 || c.grasp > 1.0) {

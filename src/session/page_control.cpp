@@ -121,6 +121,7 @@ void HandsOnDriver::apply(const live::LiveCommand& cmd, follower::EndpointAdapte
       const double n = commanded_W_m_.norm();
       if (n > limits_.reach_m) commanded_W_m_ *= limits_.reach_m / n;
       twist_ = cmd.twist;
+      yaw_ = cmd.yaw;
       input_.lever_deg = cmd.grasp * limits_.lever_travel_deg;
       input_.pedal = cmd.clutch ? 1 : 0;
       if (cmd.clutch && adapter.state() == link::AdapterState::kDisabled) adapter.enable(now_ns);
@@ -134,9 +135,14 @@ const sim::HandsOnInput& HandsOnDriver::advance(int64_t now_ns, double dt_s) noe
   const core::Vec3 d = commanded_W_m_ - input_.offset_W_m;
   const double step = limits_.speed_m_s * dt_s;
   input_.offset_W_m += d.norm() > step ? core::Vec3(d * (step / d.norm())) : d;
-  if (last_hand_ns_ >= 0 && now_ns - last_hand_ns_ > limits_.hand_timeout_ns) twist_ = 0.0;
+  if (last_hand_ns_ >= 0 && now_ns - last_hand_ns_ > limits_.hand_timeout_ns) {
+    twist_ = 0.0;
+    yaw_ = 0.0;
+  }
   input_.roll_rad = std::clamp(input_.roll_rad + twist_ * limits_.twist_rate_rad_s * dt_s,
                                -limits_.twist_max_rad, limits_.twist_max_rad);
+  input_.yaw_rad = std::clamp(input_.yaw_rad + yaw_ * limits_.twist_rate_rad_s * dt_s,
+                              -limits_.twist_max_rad, limits_.twist_max_rad);
   return input_;
 }
 

@@ -100,8 +100,8 @@ void apply_adapter_command(const live::LiveCommand& cmd, follower::EndpointAdapt
 struct HandsOnLimits {
   double speed_m_s = 0.10;                // hand target speed limit
   double reach_m = 0.15;                  // largest displacement from the start pose
-  double twist_rate_rad_s = 1.0;          // roll rate at |twist| = 1
-  double twist_max_rad = 1.5;             // largest extra roll
+  double twist_rate_rad_s = 1.0;          // roll (and yaw) rate at |twist| (|yaw|) = 1
+  double twist_max_rad = 1.5;             // largest extra roll (and yaw)
   int64_t hand_timeout_ns = 500'000'000;  // twist stops without messages
   double lever_travel_deg = 19.53;        // lever angle at grasp = 1 (the operator config's)
 };
@@ -122,7 +122,8 @@ class HandsOnDriver {
   HandsOnLimits limits_;
   core::Vec3 commanded_W_m_ = core::Vec3::Zero();  // accumulated page displacement, W, m
   sim::HandsOnInput input_;
-  double twist_ = 0.0;         // −1 … 1, roll rate command
+  double twist_ = 0.0;         // −1 … 1, roll rate command (q7)
+  double yaw_ = 0.0;           // −1 … 1, yaw rate command (q8)
   int64_t last_hand_ns_ = -1;  // last hands-on message, session clock
 };
 

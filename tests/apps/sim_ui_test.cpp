@@ -369,6 +369,62 @@ PacedRun paced_session(const fs::path& out, bool stalled) {
   return r;
 }
 
+// The practice scene on the page (`sim --scenario practice --ui`: the hands wait for a person):
+// the instruments' jaws, the pieces and the sac drawn in the free view and in the endoscope view,
+// from the practice channels decoded by the page with the advertised schemas (an independent CDR
+// reader of our encoders); the FR3s stand where the instrument messages put their bases (their
+// drawn flange on the shaft line, their drawn tip at the shaft end). Checks in practice_check.mjs.
+TEST(SimUi, PracticePageDrawsTheInstrumentsTissueAndEndoscopeView) {
+  OPENMASTER_REQUIRE_TOOL(test_tools::need_chromium());
+  OPENMASTER_REQUIRE_TOOL(live::live_test::prepare_live_js());
+  std::string page;
+  OPENMASTER_REQUIRE_TOOL(test_tools::need_built_page(page));
+
+  const fs::path out = fresh_dir("practice_page");
+  Child sim(std::string(OPENMASTER_EXE) +
+            " sim --scenario practice --duration 600 --seed 2 --ui 127.0.0.1:0 --web '" + page +
+            "' --out '" + out.string() + "'");
+  const std::string url = url_of(sim.read_until("live view on"));
+  ASSERT_FALSE(url.empty()) << sim.text;
+  const fs::path shot = fs::path(OPENMASTER_BINARY_DIR) / "sim_ui_practice.png";
+  const auto r =
+      run_command("node '" + (live::live_test::kLiveJsDir / "practice_check.mjs").string() + "' '" +
+                  url + "' '" + shot.string() + "'");
+  ::kill(sim.pid, SIGINT);
+  ASSERT_EQ(sim.wait(), 0) << sim.text;
+
+  const auto brace = r.output.rfind("{\"errors\"");
+  ASSERT_NE(brace, std::string::npos) << r.output;
+  const json o = json::parse(r.output.substr(brace), nullptr, false);
+  ASSERT_FALSE(o.is_discarded()) << r.output;
+  for (const auto& e : o["errors"]) ADD_FAILURE() << "page: " << e;
+  ASSERT_EQ(r.exit_code, 0) << o.dump(1);
+  const json& e = o["endoscope"];
+  std::printf(
+      "practice page: free view variance %.0f, tissue px %d; endoscope variance %.0f, jaw px %d, "
+      "tissue px %d, piece px %d; %d pieces, %d elements, %d instruments drawn; %.0f s; "
+      "screenshot %s\n",
+      o["scene"]["variance"].get<double>(), o["scene"]["tissue"].get<int>(),
+      e["variance"].get<double>(), e["jaw"].get<int>(), e["tissue"].get<int>(),
+      e["piece"].get<int>(), std::stoi(o["dataset"]["practicePieces"].get<std::string>()),
+      std::stoi(o["dataset"]["practiceElements"].get<std::string>()),
+      std::stoi(o["dataset"]["practiceInstruments"].get<std::string>()), o["seconds"].get<double>(),
+      shot.c_str());
+  EXPECT_TRUE(o["ok"].get<bool>());
+  EXPECT_EQ(o["dataset"]["practiceInstruments"], "2");
+  EXPECT_EQ(o["dataset"]["practicePieces"], "3");
+  EXPECT_EQ(o["dataset"]["practiceElements"], "54");
+  // Piece 0 as the page decoded it rests on the board (S, mm): the page read our CDR right.
+  const std::vector<double> p0 = numbers(o["dataset"]["piece0"]);
+  ASSERT_EQ(p0.size(), 3u);
+  EXPECT_NEAR(p0[0], 45.0, 2.0);
+  EXPECT_NEAR(p0[1], -65.0, 2.0);
+  EXPECT_NEAR(p0[2], 804.0, 2.0);
+  const json s = load(out / "summary.json");
+  EXPECT_EQ(s["scene"], "practice");
+  EXPECT_FALSE(s.contains("practice_operator")) << "with --ui a person does the tasks";
+}
+
 TEST(SimUi, AClientThatNeverReadsCostsNoDeadlineAndNoRecordedMessage) {
   const fs::path out = fresh_dir("stall");
   const PacedRun base = paced_session(out / "base", false);

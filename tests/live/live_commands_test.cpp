@@ -38,7 +38,7 @@ TEST(LiveCommands, ControlCommands) {
 TEST(LiveCommands, HandCommand) {
   const auto r =
       parse(kLiveHandsOnTopic, R"({"cmd":"hand","side":"left","dx":0.001,"dy":-0.002,"dz":0.0005,)"
-                               R"("twist":-1,"grasp":0.4,"clutch":true})");
+                               R"("twist":-1,"yaw":0.5,"grasp":0.4,"clutch":true})");
   ASSERT_TRUE(r.ok) << r.error;
   EXPECT_EQ(r.command.kind, LiveCommandKind::kHand);
   EXPECT_EQ(r.command.side, LiveSide::kLeft);
@@ -46,6 +46,7 @@ TEST(LiveCommands, HandCommand) {
   EXPECT_DOUBLE_EQ(r.command.dy_m, -0.002);
   EXPECT_DOUBLE_EQ(r.command.dz_m, 0.0005);
   EXPECT_DOUBLE_EQ(r.command.twist, -1.0);
+  EXPECT_DOUBLE_EQ(r.command.yaw, 0.5);
   EXPECT_DOUBLE_EQ(r.command.grasp, 0.4);
   EXPECT_TRUE(r.command.clutch);
 }
@@ -70,6 +71,7 @@ TEST(LiveCommands, RefusalsNameTheProblem) {
       {kLiveHandsOnTopic, R"({"cmd":"hand","side":"right","dx":0.2})", "0.05 m"},
       {kLiveHandsOnTopic, R"({"cmd":"hand","side":"right","grasp":2})", "'grasp'"},
       {kLiveHandsOnTopic, R"({"cmd":"hand","side":"right","twist":3})", "'twist'"},
+      {kLiveHandsOnTopic, R"({"cmd":"hand","side":"right","yaw":-1.5})", "'yaw'"},
       {kLiveHandsOnTopic, R"({"cmd":"hand","side":"right","clutch":1})", "'clutch'"},
       {"/other", R"({"cmd":"estop","side":"both"})", "carries no commands"},
   };

@@ -197,6 +197,7 @@ TEST(HandsOnDriver, DragIsRateLimitedAndBoundedTwistTimesOut) {
   cmd.side = live::LiveSide::kLeft;
   cmd.dx_m = 0.04;
   cmd.twist = 1.0;
+  cmd.yaw = -0.5;
   cmd.grasp = 0.5;
   cmd.clutch = true;
   d.apply(cmd, adapter, 0, st);
@@ -211,6 +212,7 @@ TEST(HandsOnDriver, DragIsRateLimitedAndBoundedTwistTimesOut) {
   // ~1 s of cycles at 1 rad/s, but the twist stops once 0.5 s have passed without a message:
   // the cycles at 5, 10, …, 500 ms turned it (100 × 5 ms).
   EXPECT_NEAR(d.input().roll_rad, lim.twist_rate_rad_s * 100 * dt, 1e-9);
+  EXPECT_NEAR(d.input().yaw_rad, -0.5 * lim.twist_rate_rad_s * 100 * dt, 1e-9);  // q8 alike
   // Reach: displacement bounded at reach_m however far the page drags.
   for (int k = 0; k < 10; ++k) d.apply(cmd, adapter, 1'000'000'000 + k, st);
   EXPECT_NEAR(d.commanded_W_m().norm(), lim.reach_m, 1e-12);

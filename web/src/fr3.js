@@ -55,6 +55,8 @@ export class Fr3 {
     this.target = new THREE.Mesh(new THREE.SphereGeometry(0.007, 12, 8), new THREE.MeshStandardMaterial({ color: 0xee3344 }));
     this.shaft.visible = this.tip.visible = this.target.visible = false;
     this.root.add(this.shaft, this.tip, this.target);
+    // The tip and target spheres; the practice scene turns them off (its jaws mark the tip).
+    this.markers = true;
     this.setJoints([0, -Math.PI / 4, 0, -3 * Math.PI / 4, 0, Math.PI / 2, Math.PI / 4]);
   }
 
@@ -77,7 +79,7 @@ export class Fr3 {
     const t = new THREE.Vector3(...tip);
     this.tip.position.copy(t);
     this.target.position.set(...target);
-    this.tip.visible = this.target.visible = true;
+    this.tip.visible = this.target.visible = this.markers;
     if (this.flangePos) {
       placeBetween(this.shaft, this.flangePos, t);
       this.shaft.visible = true;

@@ -1,13 +1,16 @@
 // OpenMaster live page: a Foxglove WebSocket client of the live server. Decodes the CDR channels
 // with readers built from the advertised ros2msg schemas, draws both console arms (from the
 // served URDF) and both FR3 followers (modified DH), shows per-hand panels, and publishes
-// session controls and hands-on input as JSON on client channels.
+// session controls and hands-on input as JSON on client channels. In a practice-scene session
+// (the simulated follower's instrument, objects and tissue channels) it also draws that scene
+// (src/practice.js), stands the FR3s at their real bases in it, and shows an endoscope view.
 import * as THREE from "three";
 import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
 import { parse } from "@foxglove/rosmsg";
 import { MessageReader } from "@foxglove/rosmsg2-serialization";
 import { loadUrdf } from "./urdf.js";
 import { Fr3 } from "./fr3.js";
+import { PracticeScene, EndoscopeView } from "./practice.js";
 
 const SIDES = ["right", "left"];
 const STATE = ["disabled", "released", "engaged", "fault"];
@@ -20,6 +23,15 @@ const PROTECTION = ["normal", "derating", "cut-off"];
 // Placement of the four arms in the scene (display only), m.
 const CONSOLE_BASE = { right: [0, -0.3, 0], left: [0, 0.3, 0] };
 const FOLLOWER_BASE = { right: [1.4, -0.45, 0], left: [1.4, 0.45, 0] };
+// Practice scene: its frame S (the follower scene, table top at z 0.75 m) → page is this
+// translation, m, which puts the task area about where FOLLOWER_BASE puts the followers and the
+// table top on the page's grid (z 0). Once practice data arrive the FR3 roots (frame F) stand at
+// their real bases in S (InstrumentState base_position/base_yaw) under the same transform.
+const PRACTICE_S_TO_PAGE = [1.4, 0, -0.75];
+const PRACTICE_TOPICS = {
+  "/openmaster/scene/objects": "objects",
+  "/openmaster/scene/tissue": "tissue",
+};
 
 const body = document.body;
 const hands = Object.fromEntries(
@@ -33,7 +45,8 @@ let streamTimeNs = 0n; // the newest message's log time (ns), the session's cloc
 const container = document.getElementById("scene");
 const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
 renderer.setPixelRatio(window.devicePixelRatio);
-container.appendChild(renderer.domElement);
+// First in #scene (before the endoscope inset's canvas): tests read the free view as "#scene canvas".
+container.prepend(renderer.domElement);
 const scene = new THREE.Scene();
 scene.background = new THREE.Color(0x20252c);
 scene.up = new THREE.Vector3(0, 0, 1);
@@ -69,6 +82,21 @@ for (const side of SIDES) {
   f.root.position.set(...FOLLOWER_BASE[side]);
   scene.add(f.root);
   followers[side] = f;
+}
+
+// The practice scene joins the page's scene at its first message (a bench session draws exactly
+// what it drew before); the endoscope inset opens with it.
+const practice = new PracticeScene({ sToPage: PRACTICE_S_TO_PAGE });
+const endoscopeBox = document.getElementById("endoscope");
+const endoscope = new EndoscopeView(endoscopeBox, scene, practice.endoscopeCamera);
+endoscopeBox.addEventListener("click", () => endoscopeBox.classList.toggle("large"));
+let practiceSeen = false;
+function notePractice() {
+  if (practiceSeen) return;
+  practiceSeen = true;
+  scene.add(practice.group);
+  document.getElementById("practice").hidden = false;
+  body.dataset.practice = "1";
 }
 
 loadUrdf("models/console_arm.urdf")
@@ -148,6 +176,64 @@ function log(text) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Practice readouts (panel and data attributes, ≤ 10 Hz). Positions in S, mm.
+const mm = (a) => Array.from(a, (v) => (v * 1000).toFixed(2)).join(",");
+const pcell = (cls) => document.querySelector(`#practice .${cls}`);
+const _flange = new THREE.Vector3();
+const _tip = new THREE.Vector3();
+function updatePractice() {
+  const st = practice.stats;
+  const d = body.dataset;
+  d.practiceInstruments = String(st.instruments);
+  d.practicePieces = String(st.pieces);
+  d.practiceElements = String(st.elements);
+  d.piecesInTarget = String(st.piecesInTarget);
+  d.tissueForceMax = st.tissueForceMax.toFixed(3);
+  d.forceThreshold = st.forceThreshold.toFixed(3);
+  d.sacDisplacementMm = (st.maxDisplacement * 1000).toFixed(3);
+  const objects = practice.latest.objects;
+  if (objects && objects.piece_position.length >= 3) d.piece0 = mm(objects.piece_position.slice(0, 3));
+  d.endoscopeLook = mm(practice.endoscopeLook);
+  for (const side of SIDES) {
+    const m = practice.latest[side];
+    if (!m) continue;
+    const C = cap(side);
+    d[`grip${C}`] = mm(m.grip_position);
+    d[`held${C}`] = String(m.held_piece);
+    d[`jaw${C}`] = `${m.jaw_a.toFixed(4)},${m.jaw_b.toFixed(4)}`;
+    d[`pinch${C}`] = m.pinch_force.toFixed(3);
+    d[`tissueForce${C}`] = m.tissue_force.toFixed(3);
+    d[`touch${C}`] = m.touches_other_instrument ? "1" : "0";
+    d[`wristLinkMm${C}`] = (practice.instruments[side].wristLinkM * 1000).toFixed(2);
+    // Does the drawn FR3 meet the instrument? Its flange (DH, at the base the message gives) off
+    // the shaft line (shaft_end along shaft_axis), and its measured tip (follower_state, F) off
+    // the shaft end, mm.
+    const f = followers[side];
+    const [ex, ey, ez] = m.shaft_end;
+    if (m.shaft_axis && m.base_position) {
+      practice.pageToS(f.flange.getWorldPosition(_flange), _flange);
+      const [ax, ay, az] = m.shaft_axis;
+      const rx = _flange.x - ex, ry = _flange.y - ey, rz = _flange.z - ez;
+      const off = Math.hypot(ry * az - rz * ay, rz * ax - rx * az, rx * ay - ry * ax);
+      d[`flangeLineMm${C}`] = (off * 1000).toFixed(2);
+    }
+    if (hands[side].state && m.base_position) {
+      f.root.localToWorld(_tip.fromArray(hands[side].state.tip));
+      practice.pageToS(_tip, _tip);
+      d[`tipShaftEndMm${C}`] = (Math.hypot(_tip.x - ex, _tip.y - ey, _tip.z - ez) * 1000).toFixed(2);
+    }
+    pcell(`held-${side}`).textContent = m.held_piece >= 0 ? `piece ${m.held_piece}` : "–";
+    pcell(`pinch-${side}`).textContent = `${m.pinch_force.toFixed(2)} N`;
+    pcell(`tissue-${side}`).textContent = `${m.tissue_force.toFixed(2)} N`;
+    pcell(`jaw-${side}`).textContent = `${m.jaw_a.toFixed(2)}/${m.jaw_b.toFixed(2)}`;
+  }
+  pcell("target").textContent = `${st.piecesInTarget} of ${st.pieces}`;
+  pcell("force").textContent = `${st.tissueForceMax.toFixed(2)} / ${st.forceThreshold.toFixed(2)} N`;
+  pcell("force").className = `force${st.tissueForceMax >= st.forceThreshold && st.forceThreshold > 0 ? " fault" : ""}`;
+  pcell("disp").textContent = `${(st.maxDisplacement * 1000).toFixed(2)} / ${(st.retractionTarget * 1000).toFixed(2)} mm`;
+}
+
+// ---------------------------------------------------------------------------------------------
 // Foxglove WebSocket client
 const channels = new Map(); // id → {topic, reader}
 let ws = null;
@@ -220,7 +306,8 @@ function onBinary(buf) {
   const ch = channels.get(view.getUint32(1, true));
   if (!ch) return;
   const m = /^\/openmaster\/(right|left)\/(.+)$/.exec(ch.topic);
-  if (!m) return;
+  const sceneTopic = PRACTICE_TOPICS[ch.topic];
+  if (!m && !sceneTopic) return;
   let msg;
   try {
     msg = ch.reader.readMessage(new Uint8Array(buf, 13));
@@ -231,6 +318,12 @@ function onBinary(buf) {
   messageCount += 1;
   const stamp = view.getBigUint64(5, true);
   if (stamp > streamTimeNs) streamTimeNs = stamp;
+  if (sceneTopic) {
+    notePractice();
+    if (sceneTopic === "objects") practice.setObjects(msg);
+    else practice.setTissue(msg);
+    return;
+  }
   const h = hands[m[1]];
   switch (m[2]) {
     case "leader/measured_js": h.leaderQ = { name: msg.name, position: Array.from(msg.position) }; break;
@@ -238,6 +331,7 @@ function onBinary(buf) {
     case "follower_state": h.state = { ...msg, tip: Array.from(msg.tip), target: Array.from(msg.target) }; break;
     case "grasp": h.grasp = msg; break;
     case "wrist/state": h.wrist = { ...msg, current_reported: Array.from(msg.current_reported), temperature_model: Array.from(msg.temperature_model) }; break;
+    case "follower/instrument": notePractice(); practice.setInstrument(m[1], msg); break;
     default: break;
   }
 }
@@ -272,7 +366,7 @@ for (const b of document.querySelectorAll("#controls button[data-cmd]")) {
 
 // ---------------------------------------------------------------------------------------------
 // Hands-on input: mouse drag of the handle, keys, gamepad → {"cmd":"hand", ...} at ≤ 50 Hz.
-const input = { dx: 0, dy: 0, dz: 0, twist: 0, grasp: 0, clutch: false };
+const input = { dx: 0, dy: 0, dz: 0, twist: 0, yaw: 0, grasp: 0, clutch: false };
 // Displacement sent so far per hand (W = scene frame), m: what the simulated hand was asked to do.
 const sent = { right: [0, 0, 0], left: [0, 0, 0] };
 const keys = new Set();
@@ -327,6 +421,7 @@ let lastSend = 0;
 function pollHandsOn(now, dt) {
   if (!handsOnBox.checked) return;
   input.twist = (keys.has("KeyE") ? 1 : 0) - (keys.has("KeyQ") ? 1 : 0); // rad/s command, ±1
+  input.yaw = (keys.has("KeyX") ? 1 : 0) - (keys.has("KeyZ") ? 1 : 0); // the wrist's other axis (q8)
   if (keys.has("KeyG")) input.grasp = Math.min(1, input.grasp + dt);
   if (keys.has("KeyF")) input.grasp = Math.max(0, input.grasp - dt);
   input.clutch = keys.has("Space") || pedalLatched[handsOnSide()];
@@ -344,11 +439,11 @@ function pollHandsOn(now, dt) {
     break;
   }
   if (now - lastSend < 20) return;
-  const moved = input.dx || input.dy || input.dz || input.twist;
+  const moved = input.dx || input.dy || input.dz || input.twist || input.yaw;
   if (!moved && !input.clutch && now - lastSend < 200) return;
   lastSend = now;
   const msg = { cmd: "hand", side: handsOnSide(), dx: input.dx, dy: input.dy, dz: input.dz,
-    twist: input.twist, grasp: input.grasp, clutch: input.clutch };
+    twist: input.twist, yaw: input.yaw, grasp: input.grasp, clutch: input.clutch };
   if (publish(clientChannels.handsOn, msg)) {
     const acc = sent[msg.side];
     acc[0] += msg.dx;
@@ -357,7 +452,7 @@ function pollHandsOn(now, dt) {
     body.dataset[`handsOnSent${cap(msg.side)}`] = acc.map((v) => v.toFixed(6)).join(",");
   }
   document.getElementById("handson-state").textContent =
-    `grasp ${input.grasp.toFixed(2)}  clutch ${input.clutch ? "pressed" : "up"}  twist ${input.twist}`;
+    `grasp ${input.grasp.toFixed(2)}  clutch ${input.clutch ? "pressed" : "up"}  twist ${input.twist}  yaw ${input.yaw}`;
   body.dataset.lastHand = JSON.stringify(msg);
   input.dx = input.dy = input.dz = 0;
 }
@@ -372,6 +467,13 @@ let panelsT = -Infinity;
 function frame(now) {
   const dt = Math.min(0.1, (now - lastT) / 1000);
   lastT = now;
+  if (practiceSeen) {
+    practice.update();
+    for (const side of SIDES) {
+      // The FR3 at its real base in S; the instrument's jaws mark the tip instead of the spheres.
+      if (practice.placeBase(side, followers[side].root)) followers[side].markers = false;
+    }
+  }
   for (const side of SIDES) {
     const h = hands[side];
     if (h.leaderQ && consoleArms[side]) consoleArms[side].setJoints(h.leaderQ.name, h.leaderQ.position);
@@ -393,9 +495,19 @@ function frame(now) {
   // WebGL on a loaded machine) still shows the engagement state within a frame.
   if (now - panelsT >= 100) {
     updatePanels();
+    if (practiceSeen) updatePractice();
     panelsT = now;
   }
   renderer.render(scene, camera);
+  if (practiceSeen) {
+    endoscope.show();
+    if (endoscope.render()) {
+      body.dataset.endoscope = "1";
+      body.dataset.endoscopeFrames = String(endoscope.frames);
+      const r = endoscope.renderer.domElement.getBoundingClientRect();
+      body.dataset.endoscopeRect = [r.left, r.top, r.width, r.height].map((v) => v.toFixed(1)).join(",");
+    }
+  }
   frames += 1;
   rateCount += 1;
   if (now - rateT > 1000) {
