@@ -158,9 +158,10 @@ void FollowerArmRecord::record_cycle(SessionRecorder& rec, record::RecordLane& l
 }
 
 namespace {
-template <std::size_t N>
-void copy_to(std::array<double, N>& out, const Eigen::Ref<const Eigen::VectorXd>& v) {
-  for (std::size_t i = 0; i < N; ++i) out[i] = v[static_cast<Eigen::Index>(i)];
+// (A fixed-size vector by value: an Eigen::Ref<VectorXd> parameter would copy an expression
+// into a heap temporary on the 1-kHz path.)
+void copy_to(std::array<double, 3>& out, const core::Vec3& v) {
+  for (std::size_t i = 0; i < 3; ++i) out[i] = v[static_cast<Eigen::Index>(i)];
 }
 }  // namespace
 

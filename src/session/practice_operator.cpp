@@ -16,6 +16,8 @@ void check(bool ok, const char* prefix, const char* key, double value, const cha
   }
 }
 
+constexpr double kMaxTwistRad = 1.5;  // rad, the handle's extra roll or yaw at most
+
 core::Vec3 clamp_norm(const core::Vec3& v, double max) {
   const double n = v.norm();
   return n > max ? core::Vec3(v * (max / n)) : v;
@@ -146,7 +148,10 @@ void PracticeOperator::point_wrist(int hand, Hand& h,
   for (std::size_t k = 0; k < 2; ++k) {
     const double rate =
         kTwistToWrist[k] * config_.wrist_gain_per_s * (want[k] - console_wrist_rad[k]);
-    h.twist[k] += std::clamp(rate * dt_s, -step, step);
+    // Bounded like a person's wrist (and the page's twist): an angle past the console wrist's
+    // range is not wound up.
+    h.twist[k] =
+        std::clamp(h.twist[k] + std::clamp(rate * dt_s, -step, step), -kMaxTwistRad, kMaxTwistRad);
   }
 }
 
